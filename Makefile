@@ -1,0 +1,35 @@
+# The two set-up commands: `make demo` runs the main job, `make test` runs the tests.
+# Both create .venv and install the package from setup.cfg when it is missing.
+PY := .venv/bin/python
+STAMP := .venv/.installed
+
+.PHONY: demo test lint format quick bench clean
+
+$(STAMP): setup.cfg pyproject.toml
+	test -x $(PY) || python3 -m venv .venv
+	$(PY) -m pip install --upgrade pip >/dev/null
+	$(PY) -m pip install -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(PY) -m training demo
+
+quick: $(STAMP)
+	$(PY) -m training demo --quick
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: $(STAMP)
+	$(PY) -m ruff format .
+	$(PY) -m ruff check --fix .
+
+test: lint
+	$(PY) -m pytest -q tests
+
+bench: $(STAMP)
+	for f in bench/bench_*.py; do $(PY) $$f || exit 1; done
+
+clean:
+	rm -rf .venv *.egg-info .pytest_cache .ruff_cache
