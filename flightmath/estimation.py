@@ -1,0 +1,96 @@
+"""Position/velocity smoothing with a constant-velocity Kalman filter (filterpy).
+
+The state is [east, north, up, v_east, v_north, v_up] (m, m/s). Measurements
+are position and velocity as reported by the vehicle (LOCAL_POSITION_NED),
+at whatever rate and latency the link gives. ``predict_to`` extrapolates to
+another timestamp (the attitude's) without changing the filter.
+
+With clean measurements (``position_sigma_m`` small) the filter's gain is
+near one and the estimate stays within centimetres of the measurement, so it
+does not distort a noise-free state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Noise model of the position filter."""
+
+    position_sigma_m: float = 0.05
+    """Expected standard deviation of a position measurement, m."""
+    velocity_sigma_m_s: float = 0.05
+    """Expected standard deviation of a velocity measurement, m/s."""
+    accel_sigma_m_s2: float = 30.0
+    """Process noise: unmodelled acceleration, m/s^2 (a fighter pulls ~9 g)."""
+
+
+def _transition(dt_s: float) -> np.ndarray:
+    f = np.eye(6)
+    f[0:3, 3:6] = np.eye(3) * dt_s
+    return f
+
+
+def _process_noise(dt_s: float, accel_sigma: float) -> np.ndarray:
+    # Discrete white-noise acceleration, per axis.
+    q1 = np.array([[dt_s**4 / 4, dt_s**3 / 2], [dt_s**3 / 2, dt_s**2]]) * accel_sigma**2
+    q = np.zeros((6, 6))
+    for a in range(3):
+        idx = [a, a + 3]
+        q[np.ix_(idx, idx)] = q1
+    return q
+
+
+class PositionEstimator:
+    """Kalman-filtered position and velocity in the local ENU frame."""
+
+    def __init__(self, config: EstimatorConfig | None = None) -> None:
+        self.config = config or EstimatorConfig()
+        self._kf = KalmanFilter(dim_x=6, dim_z=6)
+        self._kf.H = np.eye(6)
+        self._kf.R = np.diag(
+            [self.config.position_sigma_m**2] * 3 + [self.config.velocity_sigma_m_s**2] * 3
+        )
+        self._t_s: float | None = None
+
+    @property
+    def initialised(self) -> bool:
+        return self._t_s is not None
+
+    @property
+    def t_s(self) -> float | None:
+        return self._t_s
+
+    def update(self, t_s: float, position_enu: np.ndarray, velocity_enu: np.ndarray) -> None:
+        """Fuse one measurement taken at time ``t_s`` (s). Out-of-order samples are ignored."""
+        z = np.concatenate([np.asarray(position_enu, float), np.asarray(velocity_enu, float)])
+        if not np.all(np.isfinite(z)):
+            return
+        if self._t_s is None:
+            self._kf.x = z.reshape(6, 1).copy()
+            self._kf.P = self._kf.R.copy()
+            self._t_s = t_s
+            return
+        dt = t_s - self._t_s
+        if dt < 0:
+            return
+        if dt > 0:
+            self._kf.F = _transition(dt)
+            self._kf.Q = _process_noise(dt, self.config.accel_sigma_m_s2)
+            self._kf.predict()
+        self._kf.update(z.reshape(6, 1))
+        self._t_s = t_s
+
+    def predict_to(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(position, velocity) extrapolated to ``t_s`` without changing the filter."""
+        if self._t_s is None:
+            raise RuntimeError("PositionEstimator.predict_to before any measurement")
+        x = self._kf.x.reshape(6)
+        dt = t_s - self._t_s
+        x = _transition(dt) @ x if dt != 0 else x
+        return x[0:3].copy(), x[3:6].copy()

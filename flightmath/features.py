@@ -1,0 +1,230 @@
+"""The paper's 12-D, direction-invariant state (SPEC.md section 2, eq. 7-11).
+
+==== ============ ====== ==============================================
+idx  name         unit   meaning
+==== ============ ====== ==============================================
+0    pitch_n      1      theta / pi                         (in [-0.5, 0.5])
+1    roll_n       1      phi / (2 pi)                       (in [-0.5, 0.5])
+2    roll_rate    rad/s  phi_dot   (Euler-angle derivative, not p)
+3    pitch_rate   rad/s  theta_dot (Euler-angle derivative, not q)
+4    yaw_rate     rad/s  psi_dot   (Euler-angle derivative, not r)
+5-7  wp_i_{x,y,z} 1      unit vector to waypoint i, body frame (eq. 8)
+8-10 wp_n_{x,y,z} 1      unit vector to waypoint i+1, body frame
+11   dist_i_n     1      ||Delta'_i|| / d, d = the track's leg length
+==== ============ ====== ==============================================
+
+Body frame: x forward, y right wing, z down. The same functions build the
+state in flight (companion) and from logs (training); nothing else may.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .frames import rotation_global_to_body
+from .tracks import Track
+
+FEATURE_VERSION = "bcpilot-state-v1"
+FEATURE_NAMES: tuple[str, ...] = (
+    "pitch_n",
+    "roll_n",
+    "roll_rate",
+    "pitch_rate",
+    "yaw_rate",
+    "wp_i_x",
+    "wp_i_y",
+    "wp_i_z",
+    "wp_next_x",
+    "wp_next_y",
+    "wp_next_z",
+    "dist_i_n",
+)
+FEATURE_UNITS: tuple[str, ...] = (
+    "1",
+    "1",
+    "rad/s",
+    "rad/s",
+    "rad/s",
+    "1",
+    "1",
+    "1",
+    "1",
+    "1",
+    "1",
+    "1",
+)
+ACTION_NAMES: tuple[str, ...] = ("aileron", "elevator", "rudder")
+N_FEATURES = len(FEATURE_NAMES)
+N_ACTIONS = len(ACTION_NAMES)
+
+#: Mirror about the aircraft's vertical plane: negate roll, roll rate, yaw rate
+#: and the body-y component of both waypoint vectors (SPEC.md section 4).
+MIRROR_STATE_SIGNS = np.array([1, -1, -1, 1, -1, 1, -1, 1, 1, -1, 1, 1], dtype=float)
+#: u_aug = [-aileron, elevator, -rudder].
+MIRROR_ACTION_SIGNS = np.array([-1, 1, -1], dtype=float)
+
+
+def feature_spec() -> dict:
+    """What a checkpoint records so a mismatched runtime can be refused."""
+    return {
+        "version": FEATURE_VERSION,
+        "names": list(FEATURE_NAMES),
+        "units": list(FEATURE_UNITS),
+        "actions": list(ACTION_NAMES),
+    }
+
+
+def feature_spec_mismatch(spec: dict) -> str | None:
+    """None if ``spec`` equals this build's feature spec, else what differs."""
+    ours = feature_spec()
+    diffs = []
+    for key, want in ours.items():
+        got = spec.get(key)
+        if got != want:
+            diffs.append(f"{key}: checkpoint has {got!r}, runtime has {want!r}")
+    return "; ".join(diffs) if diffs else None
+
+
+def waypoint_vector_body(
+    waypoint_enu: np.ndarray, position_enu: np.ndarray, t_global_to_body: np.ndarray
+) -> np.ndarray:
+    """Delta'_{j,t} = T (w_j - p_t)  (eq. 7-8), metres in the body frame."""
+    return t_global_to_body @ (np.asarray(waypoint_enu, float) - np.asarray(position_enu, float))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])
+
+
+def state_vector(
+    *,
+    roll_rad: float,
+    pitch_rad: float,
+    roll_rate_rad_s: float,
+    pitch_rate_rad_s: float,
+    yaw_rate_rad_s: float,
+    delta_i_body_m: np.ndarray,
+    delta_next_body_m: np.ndarray,
+    leg_m: float,
+) -> np.ndarray:
+    """x_t (eq. 11) from attitude, Euler-angle rates and body-frame waypoint vectors."""
+    x = np.empty(N_FEATURES)
+    x[0] = pitch_rad / math.pi
+    x[1] = roll_rad / (2.0 * math.pi)
+    x[2] = roll_rate_rad_s
+    x[3] = pitch_rate_rad_s
+    x[4] = yaw_rate_rad_s
+    x[5:8] = _unit(np.asarray(delta_i_body_m, float))
+    x[8:11] = _unit(np.asarray(delta_next_body_m, float))
+    x[11] = float(np.linalg.norm(delta_i_body_m)) / leg_m
+    return x
+
+
+def mirror_state(x: np.ndarray) -> np.ndarray:
+    """Mirrored twin of a state or a batch (..., 12). An involution."""
+    return np.asarray(x) * MIRROR_STATE_SIGNS
+
+
+def mirror_action(u: np.ndarray) -> np.ndarray:
+    """Mirrored twin of an action or a batch (..., 3). An involution."""
+    return np.asarray(u) * MIRROR_ACTION_SIGNS
+
+
+def nearest_ahead_index(
+    waypoints_enu: np.ndarray, position_enu: np.ndarray, t_global_to_body: np.ndarray
+) -> int | None:
+    """The paper's rule (eq. 10): the nearest waypoint with positive body-x, or None."""
+    d = (np.asarray(waypoints_enu) - position_enu) @ t_global_to_body.T
+    ahead = np.flatnonzero(d[:, 0] > 0)
+    if len(ahead) == 0:
+        return None
+    return int(ahead[np.argmin(np.linalg.norm(d[ahead], axis=1))])
+
+
+@dataclass(frozen=True)
+class WaypointPass:
+    """Waypoint number ``k`` (0-based count along the track) was passed."""
+
+    k: int
+    waypoint_index: int
+    min_distance_m: float
+    t_s: float
+
+
+class WaypointSequencer:
+    """Current waypoint i on a track (SPEC.md section 2).
+
+    i starts at the track's first waypoint and advances when waypoint i falls
+    behind the aircraft (Delta'_x <= 0). While j is current, the minimum of
+    ||Delta_{j,t}|| is kept; eq. 12 averages these minima.
+    """
+
+    def __init__(self, track: Track) -> None:
+        self.track = track
+        self.k = 0  # number of waypoints passed so far
+        self._min_m = math.inf
+
+    @property
+    def laps(self) -> int:
+        return self.k // self.track.n_waypoints
+
+    @property
+    def finished(self) -> bool:
+        """An open track is finished when its last waypoint has been passed."""
+        return (not self.track.closed) and self.k >= self.track.n_waypoints
+
+    def current(self) -> np.ndarray:
+        return self.track.waypoint(self.k)
+
+    def following(self) -> np.ndarray:
+        return self.track.waypoint(self.k + 1)
+
+    def update(
+        self, position_enu: np.ndarray, t_global_to_body: np.ndarray, t_s: float
+    ) -> WaypointPass | None:
+        """Advance on a pass; return the pass event (at most one per call)."""
+        if self.finished:
+            return None
+        wp = self.current()
+        dist = float(np.linalg.norm(wp - position_enu))
+        self._min_m = min(self._min_m, dist)
+        if waypoint_vector_body(wp, position_enu, t_global_to_body)[0] > 0.0:
+            return None
+        event = WaypointPass(
+            k=self.k,
+            waypoint_index=self.k % self.track.n_waypoints,
+            min_distance_m=self._min_m,
+            t_s=t_s,
+        )
+        self.k += 1
+        self._min_m = math.inf
+        return event
+
+
+def build_state(
+    *,
+    roll_rad: float,
+    pitch_rad: float,
+    yaw_rad: float,
+    euler_rates_rad_s: tuple[float, float, float],
+    position_enu: np.ndarray,
+    wp_i_enu: np.ndarray,
+    wp_next_enu: np.ndarray,
+    leg_m: float,
+) -> np.ndarray:
+    """x_t from attitude, Euler rates, position and the two current waypoints."""
+    t = rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
+    return state_vector(
+        roll_rad=roll_rad,
+        pitch_rad=pitch_rad,
+        roll_rate_rad_s=euler_rates_rad_s[0],
+        pitch_rate_rad_s=euler_rates_rad_s[1],
+        yaw_rate_rad_s=euler_rates_rad_s[2],
+        delta_i_body_m=waypoint_vector_body(wp_i_enu, position_enu, t),
+        delta_next_body_m=waypoint_vector_body(wp_next_enu, position_enu, t),
+        leg_m=leg_m,
+    )
