@@ -1,0 +1,95 @@
+"""The exported policy file the companion flies (numpy only, no torch needed).
+
+Format: a ``.npz`` with arrays ``W0, b0, W1, b1, ...``, ``input_mean``,
+``input_std`` and ``meta`` (a JSON string) holding at least::
+
+    {"format": "bcpilot-policy-v1", "activation": "tanh", "output": "clip",
+     "feature_spec": flightmath.features.feature_spec(), ...provenance...}
+
+Training writes it (``training export`` / alongside every checkpoint);
+``load_policy_file`` refuses a file whose feature spec differs from this
+runtime's, naming the difference.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from flightmath.features import feature_spec_mismatch
+from flightmath.mlp import NumpyMLP
+
+from .errors import CheckpointError
+
+POLICY_FORMAT = "bcpilot-policy-v1"
+
+
+def save_policy_file(
+    path: str | Path,
+    *,
+    weights: list[np.ndarray],
+    biases: list[np.ndarray],
+    activation: str,
+    output: str,
+    input_mean: np.ndarray,
+    input_std: np.ndarray,
+    meta: dict,
+) -> Path:
+    """Write atomically (temp file + rename): a crash never leaves a partial policy."""
+    path = Path(path)
+    meta = dict(meta, format=POLICY_FORMAT, activation=activation, output=output)
+    if "feature_spec" not in meta:
+        raise CheckpointError("policy meta must include feature_spec")
+    arrays = {f"W{i}": np.asarray(w) for i, w in enumerate(weights)}
+    arrays.update({f"b{i}": np.asarray(b) for i, b in enumerate(biases)})
+    arrays["input_mean"] = np.asarray(input_mean)
+    arrays["input_std"] = np.asarray(input_std)
+    arrays["meta"] = np.array(json.dumps(meta))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_policy_file(path: str | Path) -> tuple[NumpyMLP, dict]:
+    """(network, meta) from an exported policy; CheckpointError on any mismatch."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as exc:
+        raise CheckpointError(f"{path}: not a readable policy file: {exc}") from exc
+    try:
+        meta = json.loads(str(arrays.pop("meta")))
+    except (KeyError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{path}: policy file has no valid 'meta' record") from exc
+    if meta.get("format") != POLICY_FORMAT:
+        raise CheckpointError(
+            f"{path}: format is {meta.get('format')!r}, this runtime reads {POLICY_FORMAT!r}"
+        )
+    diff = feature_spec_mismatch(meta.get("feature_spec") or {})
+    if diff:
+        raise CheckpointError(f"{path}: feature spec mismatch: {diff}")
+    n = sum(1 for k in arrays if k.startswith("W"))
+    try:
+        net = NumpyMLP(
+            [arrays[f"W{i}"] for i in range(n)],
+            [arrays[f"b{i}"] for i in range(n)],
+            activation=meta["activation"],
+            output=meta["output"],
+            input_mean=arrays["input_mean"],
+            input_std=arrays["input_std"],
+        )
+    except (KeyError, ValueError) as exc:
+        raise CheckpointError(f"{path}: inconsistent policy file: {exc}") from exc
+    return net, meta
