@@ -215,9 +215,18 @@ def build_state(
     wp_i_enu: np.ndarray,
     wp_next_enu: np.ndarray,
     leg_m: float,
+    t_global_to_body: np.ndarray | None = None,
 ) -> np.ndarray:
-    """x_t from attitude, Euler rates, position and the two current waypoints."""
-    t = rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
+    """x_t (eq. 11) from attitude, Euler rates, position and the two current waypoints.
+
+    ``t_global_to_body`` is T(roll, pitch, yaw) (eq. 3) when the caller already
+    has it (the pipeline does); otherwise it is computed here.
+    """
+    t = (
+        rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
+        if t_global_to_body is None
+        else t_global_to_body
+    )
     return state_vector(
         roll_rad=roll_rad,
         pitch_rad=pitch_rad,

@@ -20,14 +20,34 @@ def rotation_global_to_body(roll_rad: float, pitch_rad: float, yaw_rad: float) -
 
     Maps a vector in the global ENU frame into the body frame (x forward,
     y right wing, z down). The result is orthonormal with determinant +1.
+    The product is written out in closed form (the columns of the NED->body
+    direction-cosine matrix, permuted and signed by T0); ``rotation_factors``
+    gives the four factors for checking.
     """
+    cf, sf = math.cos(roll_rad), math.sin(roll_rad)
+    ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
+    cp, sp = math.cos(yaw_rad), math.sin(yaw_rad)
+    # Columns: body components of global east, north and up.
+    return np.array(
+        [
+            [ct * sp, ct * cp, st],
+            [sf * st * sp + cf * cp, sf * st * cp - cf * sp, -sf * ct],
+            [cf * st * sp - sf * cp, cf * st * cp + sf * sp, -cf * ct],
+        ]
+    )
+
+
+def rotation_factors(
+    roll_rad: float, pitch_rad: float, yaw_rad: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(T_phi, T_theta, T_psi, T0) exactly as written in eq. 3."""
     cf, sf = math.cos(roll_rad), math.sin(roll_rad)
     ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
     cp, sp = math.cos(yaw_rad), math.sin(yaw_rad)
     t_phi = np.array([[1.0, 0.0, 0.0], [0.0, cf, sf], [0.0, -sf, cf]])
     t_theta = np.array([[ct, 0.0, -st], [0.0, 1.0, 0.0], [st, 0.0, ct]])
     t_psi = np.array([[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]])
-    return t_phi @ t_theta @ t_psi @ T0
+    return t_phi, t_theta, t_psi, T0.copy()
 
 
 def euler_rates_from_body_rates(
@@ -66,3 +86,20 @@ def unwrap_yaw(yaw_rad: np.ndarray) -> np.ndarray:
 def heading_of(vector_en: np.ndarray) -> float:
     """Heading (rad, from north towards east) of a horizontal (east, north) vector."""
     return math.atan2(float(vector_en[0]), float(vector_en[1]))
+
+
+class YawUnwrapper:
+    """Streaming ``unwrap_yaw``: each sample moves by the wrapped difference."""
+
+    def __init__(self) -> None:
+        self._last: float | None = None
+        self._value = 0.0
+
+    def update(self, yaw_rad: float) -> float:
+        """The continuous yaw for this (wrapped) sample, rad."""
+        if self._last is None:
+            self._value = float(yaw_rad)
+        else:
+            self._value += float(wrap_pi(float(yaw_rad) - self._last))
+        self._last = float(yaw_rad)
+        return self._value

@@ -1,6 +1,6 @@
 """Policy network inference in plain numpy (no torch at flight time).
 
-An exported policy is a dict of arrays and metadata (see ``training`` export):
+An exported policy is a dict of arrays and metadata (see ``common.policy_file``):
 
     weights:        list of (out, in) arrays, layer order
     biases:         list of (out,) arrays
@@ -9,18 +9,31 @@ An exported policy is a dict of arrays and metadata (see ``training`` export):
     input_mean, input_std: (12,) standardisation applied before layer 0
 
 forward: h0 = (x - mean)/std; h_{l+1} = act(W_l h_l + b_l); y = out(W_L h_L + b_L).
+
+For speed the standardisation is folded into layer 0 (W0' = W0 / std,
+b0' = b0 - W0' mean), which is the same affine map; results agree with the
+unfolded form (and with torch) to ~1e-15.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda z: np.maximum(z, 0.0)}
-_OUTPUTS = {
-    "tanh": np.tanh,
-    "clip": lambda z: np.clip(z, -1.0, 1.0),
-    "linear": lambda z: z,
-}
+
+def _relu(z: np.ndarray) -> np.ndarray:
+    return np.maximum(z, 0.0)
+
+
+def _clip(z: np.ndarray) -> np.ndarray:
+    return z.clip(-1.0, 1.0)
+
+
+def _linear(z: np.ndarray) -> np.ndarray:
+    return z
+
+
+_ACTIVATIONS = {"tanh": np.tanh, "relu": _relu}
+_OUTPUTS = {"tanh": np.tanh, "clip": _clip, "linear": _linear}
 
 
 class NumpyMLP:
@@ -52,18 +65,26 @@ class NumpyMLP:
                     f"layer {i}: expects {w.shape[1]} inputs, layer {i - 1} gives "
                     f"{self.weights[i - 1].shape[0]}"
                 )
+            if not (np.all(np.isfinite(w)) and np.all(np.isfinite(b))):
+                raise ValueError(f"layer {i}: non-finite weights or biases")
         self._act = _ACTIVATIONS[activation]
         self._out = _OUTPUTS[output]
         self.activation = activation
         self.output = output
         self.input_mean = np.asarray(input_mean, dtype=np.float64)
         std = np.asarray(input_std, dtype=np.float64)
-        self.input_inv_std = 1.0 / np.where(std > 0, std, 1.0)
         if self.input_mean.shape != (self.n_inputs,) or std.shape != (self.n_inputs,):
             raise ValueError(
                 f"normalisation has shape {self.input_mean.shape}/{std.shape}, "
                 f"network expects ({self.n_inputs},)"
             )
+        if not (np.all(np.isfinite(self.input_mean)) and np.all(np.isfinite(std))):
+            raise ValueError("normalisation statistics are not finite")
+        # A zero std (a constant feature) leaves that feature unscaled.
+        self.input_inv_std = 1.0 / np.where(std > 0, std, 1.0)
+        w0 = self.weights[0] * self.input_inv_std  # scales columns: W0 diag(1/std)
+        self._folded = [(w0, self.biases[0] - w0 @ self.input_mean)]
+        self._folded += list(zip(self.weights[1:], self.biases[1:], strict=True))
 
     @property
     def n_inputs(self) -> int:
@@ -74,7 +95,24 @@ class NumpyMLP:
         return self.weights[-1].shape[0]
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """x: (12,) or (N, 12) -> (3,) or (N, 3)."""
+        """x: (n_inputs,) or (N, n_inputs) -> (n_outputs,) or (N, n_outputs)."""
+        h = np.asarray(x, dtype=np.float64)
+        if h.shape[-1:] != (self.n_inputs,):
+            raise ValueError(f"input has shape {h.shape}, network expects (..., {self.n_inputs})")
+        layers = self._folded
+        act = self._act
+        if h.ndim == 1:
+            for w, b in layers[:-1]:
+                h = act(w @ h + b)
+            w, b = layers[-1]
+            return self._out(w @ h + b)
+        for w, b in layers[:-1]:
+            h = act(h @ w.T + b)
+        w, b = layers[-1]
+        return self._out(h @ w.T + b)
+
+    def reference(self, x: np.ndarray) -> np.ndarray:
+        """The forward pass exactly as written in the module docstring (for tests)."""
         h = (np.asarray(x, dtype=np.float64) - self.input_mean) * self.input_inv_std
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):

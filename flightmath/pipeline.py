@@ -3,19 +3,26 @@
 The companion feeds it live messages; the dataset builder feeds it the same
 messages read back from a tlog. Both get identical frames for identical input.
 Samples are plain numbers (no pymavlink types), aligned by the vehicle's
-``time_boot_ms`` (seconds here).
+``time_boot_ms``: use ``on_local_position_ned`` / ``on_attitude_ms`` with the
+message fields as they are on the wire, so both sides convert them the same way.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .estimation import EstimatorConfig, PositionEstimator
 from .features import WaypointPass, WaypointSequencer, build_state
-from .frames import euler_rates_from_body_rates, rotation_global_to_body
+from .frames import YawUnwrapper, euler_rates_from_body_rates, rotation_global_to_body
 from .tracks import Track
+
+
+def boot_ms_to_s(time_boot_ms: int) -> float:
+    """MAVLink ``time_boot_ms`` (simulation time on the bridge) -> seconds."""
+    return time_boot_ms / 1000.0
 
 
 @dataclass(frozen=True)
@@ -38,6 +45,12 @@ class Frame:
     """Waypoints passed before this frame (index of the current one along the track)."""
     passed: WaypointPass | None
     """The waypoint passed on this frame, if any."""
+    yaw_unwrapped_rad: float = math.nan
+    """Yaw made continuous across +-pi since the pipeline started, rad."""
+    position_age_s: float = 0.0
+    """t_s minus the time of the last position measurement, s (> 0: extrapolated)."""
+    t_global_to_body: np.ndarray | None = None
+    """T(roll, pitch, yaw) of eq. 3 (3x3), as used for this frame's waypoint vectors."""
 
 
 class StatePipeline:
@@ -47,9 +60,49 @@ class StatePipeline:
         self.track = track
         self.sequencer = WaypointSequencer(track)
         self.estimator = PositionEstimator(estimator)
+        self._yaw = YawUnwrapper()
 
     def on_position(self, t_s: float, position_enu: np.ndarray, velocity_enu: np.ndarray) -> None:
+        """A position/velocity measurement in the local ENU frame at vehicle time t_s."""
         self.estimator.update(t_s, position_enu, velocity_enu)
+
+    def on_local_position_ned(
+        self,
+        time_boot_ms: int,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        vx_m_s: float,
+        vy_m_s: float,
+        vz_m_s: float,
+    ) -> None:
+        """LOCAL_POSITION_NED fields as sent (x north, y east, z down, relative to home)."""
+        self.on_position(
+            boot_ms_to_s(time_boot_ms),
+            np.array([y_m, x_m, -z_m], dtype=float),
+            np.array([vy_m_s, vx_m_s, -vz_m_s], dtype=float),
+        )
+
+    def on_attitude_ms(
+        self,
+        time_boot_ms: int,
+        roll_rad: float,
+        pitch_rad: float,
+        yaw_rad: float,
+        rollspeed_rad_s: float,
+        pitchspeed_rad_s: float,
+        yawspeed_rad_s: float,
+    ) -> Frame | None:
+        """ATTITUDE fields as sent (the speeds are body rates p, q, r)."""
+        return self.on_attitude(
+            boot_ms_to_s(time_boot_ms),
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+            rollspeed_rad_s,
+            pitchspeed_rad_s,
+            yawspeed_rad_s,
+        )
 
     def on_attitude(
         self,
@@ -64,7 +117,7 @@ class StatePipeline:
         """A frame for this attitude sample, or None until a position has arrived
         or when the sample is not finite."""
         att = (roll_rad, pitch_rad, yaw_rad, p_rad_s, q_rad_s, r_rad_s)
-        if not self.estimator.initialised or not np.all(np.isfinite(att)):
+        if not self.estimator.initialised or not all(math.isfinite(v) for v in att):
             return None
         pos, vel = self.estimator.predict_to(t_s)
         rates = euler_rates_from_body_rates(roll_rad, pitch_rad, p_rad_s, q_rad_s, r_rad_s)
@@ -80,6 +133,7 @@ class StatePipeline:
             wp_i_enu=self.track.waypoint(k),
             wp_next_enu=self.track.waypoint(k + 1),
             leg_m=self.track.leg_m,
+            t_global_to_body=t_body,
         )
         return Frame(
             t_s=t_s,
@@ -90,4 +144,7 @@ class StatePipeline:
             euler_rates_rad_s=np.array(rates),
             waypoint_k=k,
             passed=passed,
+            yaw_unwrapped_rad=self._yaw.update(yaw_rad),
+            position_age_s=t_s - float(self.estimator.t_s),
+            t_global_to_body=t_body,
         )
