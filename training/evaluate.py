@@ -1,0 +1,330 @@
+"""``python -m training eval MODEL --task TASK``: fly a policy over MAVLink, score it.
+
+Each run is a real bridge + companion pair in lockstep (``rollout.fly_episode``),
+seeded: runs differ by seed (initial-condition jitter and, when the bridge
+config enables it, sensor noise); the same seed reproduces a run exactly.
+Runs go to a pool of worker processes (default: one per core), each flight
+with its own bridge and port, behind one progress bar.
+
+Per run: waypoints passed, laps, d-bar (eq. 12), d-bar tau* (eq. 13) against
+the expert's trajectory when one is given, the altitude band, and whether and
+why the flight failed. Over runs: d-bar over all passes with a bootstrap 1-sigma.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from common.errors import BcpilotError
+from common.jsonio import write_json_atomic
+from common.trackfile import load_track
+from flightmath.metrics import bootstrap_std, mean_passing_distance, trajectory_deviation
+from flightmath.tracks import Track
+
+from .config import DatasetConfig
+from .logread import read_vehicle_log
+from .rollout import EpisodeSpec, RolloutError, fly_episode
+from .samples import segment_samples
+
+log = logging.getLogger("training.eval")
+
+TASKS = {
+    "task1": "configs/tracks/task1.yaml",
+    "task2": "configs/tracks/task2.yaml",
+    "task3": "configs/tracks/task3.yaml",
+}
+
+
+def task_path(task: str) -> str:
+    """A task name (task1..3) or a track file path."""
+    if task in TASKS:
+        return TASKS[task]
+    if Path(task).is_file():
+        return task
+    raise BcpilotError(f"unknown task {task!r}: use one of {sorted(TASKS)} or a track file")
+
+
+def pilot_arg(model: str) -> str:
+    """Companion --pilot for a model argument: expert, neutral, a .npz or a .pt checkpoint."""
+    if model in ("expert", "neutral") or model.startswith("bc:"):
+        return model
+    p = Path(model)
+    if p.suffix == ".pt":
+        p = p.with_suffix(".policy.npz")
+    if not p.is_file():
+        raise BcpilotError(f"{model}: no policy file {p} (export the checkpoint first)")
+    return f"bc:{p}"
+
+
+# ---------------------------------------------------------------------------
+# What a flight's tlog says
+# ---------------------------------------------------------------------------
+
+
+def flight_trajectory(tlog: str | Path, track: Track) -> dict[str, np.ndarray]:
+    """Per-frame columns of a flight, rebuilt from its tlog by the shared pipeline."""
+    cfg = DatasetConfig()
+    vlog = read_vehicle_log(tlog)
+    parts = [
+        segment_samples(seg, track, cfg, log_id=0, segment_id=i).columns
+        for i, seg in enumerate(vlog.segments)
+    ]
+    parts = [p for p in parts if len(p["t_s"])]
+    if not parts:
+        return {"t_s": np.zeros(0), "position_enu_m": np.zeros((0, 3))}
+    # An episode is the last segment (earlier ones are frame-0 holds before a reset).
+    return parts[-1]
+
+
+def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> dict:
+    """Metrics of one rollout record (see ``rollout.fly_episode``)."""
+    summary = record.get("summary") or {}
+    passes = summary.get("passes") or []
+    dists = np.array([p["min_distance_m"] for p in passes], dtype=float)
+    out = {
+        "name": record["spec"]["name"],
+        "seed": record["spec"]["seed"],
+        "exit_code": record["exit_code"],
+        "exit_reason": record["exit_reason"],
+        "completed": record["exit_code"] == 0,
+        "waypoints_passed": len(passes),
+        "laps": len(passes) // track.n_waypoints
+        if track.closed
+        else int(len(passes) >= track.n_waypoints),
+        "passing_distances_m": dists.tolist(),
+        "d_bar_m": mean_passing_distance(dists),
+        "wall_s": record["wall_s"],
+        "tlog": record["tlog"],
+    }
+    if not out["completed"]:
+        out["failure"] = summary.get("exit_message") or record["exit_reason"]
+    try:
+        traj = flight_trajectory(record["tlog"], track)
+    except BcpilotError as exc:
+        out["trajectory_error"] = str(exc)
+        return out
+    pos = traj["position_enu_m"]
+    out["sim_s"] = float(traj["t_s"][-1] - traj["t_s"][0]) if len(pos) else 0.0
+    if len(pos):
+        out["alt_min_m"] = float(pos[:, 2].min())
+        out["alt_max_m"] = float(pos[:, 2].max())
+    if expert_xyz_m is not None and len(pos):
+        out["d_tau_m"] = trajectory_deviation(pos, expert_xyz_m)
+    return out
+
+
+def aggregate(runs: list[dict], *, seed: int = 0) -> dict:
+    """Over runs: d-bar over all passes (bootstrap 1-sigma), per-run spread, failures."""
+    rng = np.random.default_rng(seed)
+    dists = (
+        np.concatenate([np.asarray(r["passing_distances_m"], float) for r in runs])
+        if runs
+        else np.zeros(0)
+    )
+    per_run = np.array([r["d_bar_m"] for r in runs if np.isfinite(r["d_bar_m"])])
+    taus = np.array([r["d_tau_m"] for r in runs if "d_tau_m" in r])
+    agg = {
+        "runs": len(runs),
+        "completed_runs": sum(r["completed"] for r in runs),
+        "waypoints_passed": int(sum(r["waypoints_passed"] for r in runs)),
+        "laps": int(sum(r["laps"] for r in runs)),
+        "d_bar_m": mean_passing_distance(dists),
+        "d_bar_bootstrap_std_m": bootstrap_std(dists, rng=rng),
+        "d_bar_per_run_mean_m": float(per_run.mean()) if per_run.size else float("nan"),
+        "d_bar_per_run_std_m": float(per_run.std(ddof=1)) if per_run.size > 1 else float("nan"),
+        "failures": [
+            {"name": r["name"], "seed": r["seed"], "reason": r.get("failure", "")}
+            for r in runs
+            if not r["completed"]
+        ],
+    }
+    if taus.size:
+        agg["d_tau_m"] = float(taus.mean())
+        agg["d_tau_std_m"] = float(taus.std(ddof=1)) if taus.size > 1 else float("nan")
+    alts = [(r["alt_min_m"], r["alt_max_m"]) for r in runs if "alt_min_m" in r]
+    if alts:
+        agg["alt_min_m"] = float(min(a[0] for a in alts))
+        agg["alt_max_m"] = float(max(a[1] for a in alts))
+    return agg
+
+
+# ---------------------------------------------------------------------------
+# Running many flights
+# ---------------------------------------------------------------------------
+
+
+def _fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
+    track, _ = load_track(spec.track)
+    try:
+        record = fly_episode(spec)
+    except RolloutError as exc:
+        return {
+            "name": spec.name, "seed": spec.seed, "exit_code": -2, "exit_reason": "rollout error",
+            "completed": False, "failure": str(exc), "waypoints_passed": 0, "laps": 0,
+            "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": "",
+        }  # fmt: skip
+    return score_run(record, track, expert_xyz_m)
+
+
+def run_many(
+    specs: Sequence[EpisodeSpec],
+    *,
+    expert_xyz_m: np.ndarray | None = None,
+    workers: int | None = None,
+    desc: str = "flights",
+    progress: bool = True,
+    on_result: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Fly every spec in a process pool; results in spec order."""
+    workers = max(1, min(workers or os.cpu_count() or 1, len(specs) or 1))
+    results: dict[int, dict] = {}
+    bar = tqdm(total=len(specs), desc=desc, unit="flight", disable=not progress, file=sys.stderr)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = {pool.submit(_fly_and_score, s, expert_xyz_m): i for i, s in enumerate(specs)}
+        for fut in as_completed(futs):
+            i = futs[fut]
+            results[i] = fut.result()
+            if on_result:
+                on_result(results[i])
+            bar.update(1)
+            bar.set_postfix_str(f"{specs[i].name}: {results[i]['exit_reason']}")
+    bar.close()
+    return [results[i] for i in range(len(specs))]
+
+
+def evaluation_specs(
+    *,
+    pilot: str,
+    task: str,
+    out_dir: str | Path,
+    runs: int,
+    seed0: int,
+    aircraft: str = "f16",
+    laps: int | None = None,
+    waypoints: int | None = None,
+    max_sim_s: float | None = None,
+    prefix: str = "run",
+    bridge_config: str | None = None,
+    companion_config: str | None = None,
+) -> list[EpisodeSpec]:
+    """``runs`` specs differing only by seed (seed0, seed0+1, ...)."""
+    track_file = task_path(task)
+    track, _ = load_track(track_file)
+    if max_sim_s is None:
+        n_wp = (laps * track.n_waypoints if laps else waypoints) or track.n_waypoints
+        # Generous: 2.5x the time at 250 m/s along the legs flown.
+        legs = np.resize(track.leg_lengths_m()[: track.n_waypoints], n_wp)
+        max_sim_s = float(2.5 * legs.sum() / 250.0)
+    base = EpisodeSpec(
+        name="",
+        out_dir=str(out_dir),
+        pilot=pilot,
+        track=track_file,
+        aircraft=aircraft,
+        laps=laps,
+        waypoints=waypoints,
+        max_sim_s=max_sim_s,
+        wall_timeout_s=max(300.0, max_sim_s),
+        bridge_config=bridge_config,
+        companion_config=companion_config,
+    )
+    return [replace(base, name=f"{prefix}{k:02d}", seed=seed0 + k) for k in range(runs)]
+
+
+def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> None:
+    print(f"\n{title}", file=file)
+    print(
+        f"{'run':>8} {'seed':>6} {'wp':>4} {'laps':>4} {'d_bar m':>9} {'d_tau m':>9} {'alt m':>13}  result",
+        file=file,
+    )
+    for r in runs:
+        alt = f"{r.get('alt_min_m', float('nan')):.0f}-{r.get('alt_max_m', float('nan')):.0f}"
+        print(
+            f"{r['name']:>8} {r['seed']:>6} {r['waypoints_passed']:>4} {r['laps']:>4} "
+            f"{r['d_bar_m']:>9.1f} {r.get('d_tau_m', float('nan')):>9.1f} {alt:>13}  {r['exit_reason']}",
+            file=file,
+        )
+    line = (
+        f"  all: {agg['completed_runs']}/{agg['runs']} completed, {agg['waypoints_passed']} waypoints, "
+        f"d_bar = {agg['d_bar_m']:.1f} +- {agg['d_bar_bootstrap_std_m']:.1f} m (bootstrap 1 sigma)"
+    )
+    if "d_tau_m" in agg:
+        line += f", d_tau* = {agg['d_tau_m']:.1f} m"
+    print(line, file=file)
+
+
+def expert_positions(dataset: str | Path | None, task: str) -> np.ndarray | None:
+    """The expert trajectory tau* for a task from a dataset's raw (unmirrored) rows.
+
+    Task 2 is task 1 mirrored, so its tau* is the task-1 demonstrations mirrored
+    about the y-axis (x -> -x). No expert trajectory exists for task 3.
+    """
+    if dataset is None or task == "task3":
+        return None
+    with np.load(dataset, allow_pickle=False) as z:
+        pos = z["position_enu_m"][~z["mirrored"]]
+    return pos * np.array([-1.0, 1.0, 1.0]) if task == "task2" else pos
+
+
+# ---------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "model", help="policy: MODEL.pt (its .policy.npz export), POLICY.npz, expert or neutral"
+    )
+    p.add_argument("--task", required=True, help="task1, task2, task3 or a track file")
+    p.add_argument("--laps", type=int, default=None, help="laps per run (closed tracks)")
+    p.add_argument("--waypoints", type=int, default=None, help="waypoints per run")
+    p.add_argument("--runs", type=int, default=5, help="seeded runs (default 5)")
+    p.add_argument("--seed", type=int, default=1000, help="seed of the first run (default 1000)")
+    p.add_argument("--aircraft", default="f16", help="aircraft config name (default f16)")
+    p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    p.add_argument(
+        "--expert-data", default=None, help="dataset .npz whose raw rows are tau* (eq. 13)"
+    )
+    p.add_argument("--bridge-config", default=None, help="extra bridge config (e.g. realism)")
+    p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
+    p.add_argument("--max-sim-s", type=float, default=None, help="sim-time limit per run, s")
+
+
+def run(args: argparse.Namespace) -> int:
+    track_file = task_path(args.task)
+    laps, wps = args.laps, args.waypoints
+    track, _ = load_track(track_file)
+    if laps is None and wps is None:
+        laps = 1 if track.closed else None
+        wps = None if track.closed else track.n_waypoints
+    out = Path(args.out)
+    specs = evaluation_specs(
+        pilot=pilot_arg(args.model), task=args.task, out_dir=out / "flights", runs=args.runs,
+        seed0=args.seed, aircraft=args.aircraft, laps=laps, waypoints=wps,
+        max_sim_s=args.max_sim_s, prefix=f"{Path(track_file).stem}_", bridge_config=args.bridge_config,
+    )  # fmt: skip
+    runs = run_many(
+        specs, expert_xyz_m=expert_positions(args.expert_data, args.task), workers=args.workers
+    )
+    agg = aggregate(runs, seed=args.seed)
+    result = {
+        "model": args.model,
+        "task": args.task,
+        "aircraft": args.aircraft,
+        "aggregate": agg,
+        "runs": runs,
+    }
+    path = write_json_atomic(out / f"eval_{Path(track_file).stem}.json", result)
+    print_table(f"{args.model} on {args.task} ({args.aircraft})", agg, runs)
+    print(f"results: {path}")
+    return 0 if agg["completed_runs"] == agg["runs"] else 1

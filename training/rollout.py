@@ -1,0 +1,185 @@
+"""One flight over real MAVLink: a bridge process, a companion process, a tlog.
+
+``fly_episode(spec) -> dict`` is a pure function of its spec (no shared
+state): it starts ``python -m sim_bridge`` in lockstep on a free port and
+``python -m companion`` against it, waits for the companion to finish,
+stops the bridge, and returns what happened plus the paths of the run's
+artefacts (tlog, companion summary JSON, process logs). A cluster engine can
+run it anywhere the package is installed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from common.errors import BcpilotError
+
+#: Companion exit codes (docs/ARCHITECTURE.md).
+EXIT_REASONS = {
+    0: "completed",
+    1: "error",
+    2: "usage",
+    3: "link lost",
+    4: "vehicle emergency (crash / out of envelope)",
+    5: "time limit before the track was complete",
+}
+
+
+class RolloutError(BcpilotError):
+    """A rollout could not be run at all (the bridge did not start, ...)."""
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Everything that defines one flight. Same spec => same flight."""
+
+    name: str
+    """Run name; artefacts are ``out_dir/name.*``."""
+    out_dir: str
+    """Folder for the tlog, summary and process logs."""
+    pilot: str
+    """Companion pilot: ``expert``, ``neutral`` or ``bc:POLICY.npz``."""
+    track: str
+    """Track file (configs/tracks/*.yaml); the bridge stores it as its mission."""
+    aircraft: str = "f16"
+    """Aircraft config name (configs/aircraft/NAME.yaml)."""
+    seed: int = 0
+    """Seeds the bridge (initial-condition jitter, sensor noise) and the companion."""
+    laps: int | None = None
+    """Stop after this many laps (closed tracks)."""
+    waypoints: int | None = None
+    """Stop after this many waypoints (any track)."""
+    max_sim_s: float = 3600.0
+    """Simulation-time limit, s; reaching it is a failure to complete."""
+    wall_timeout_s: float = 900.0
+    """Wall-clock limit for the whole episode, s."""
+    bridge_config: str | None = None
+    """Extra bridge config file (``--config``)."""
+    companion_config: str | None = None
+    """Extra companion config file (``--config``)."""
+
+
+def _python() -> str:
+    return sys.executable
+
+
+def _wait_port(port_file: Path, proc: subprocess.Popen, timeout_s: float, log_path: Path) -> int:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RolloutError(
+                f"bridge exited with code {proc.returncode} before listening; see {log_path}:\n"
+                + _tail(log_path)
+            )
+        if port_file.exists():
+            text = port_file.read_text().strip()
+            if text.isdigit():
+                return int(text)
+        time.sleep(0.02)
+    raise RolloutError(f"bridge did not report its port within {timeout_s:g} s; see {log_path}")
+
+
+def _tail(path: Path, n: int = 15) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
+    except OSError:
+        return ""
+
+
+def _stop(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def fly_episode(spec: EpisodeSpec) -> dict:
+    """Fly one episode; returns a JSON-able record (see module docstring)."""
+    out = Path(spec.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = out / spec.name
+    tlog = stem.with_suffix(".tlog")
+    summary = stem.with_suffix(".summary.json")
+    port_file = stem.with_suffix(".port")
+    bridge_log = stem.with_suffix(".bridge.log")
+    companion_log = stem.with_suffix(".companion.log")
+    for p in (tlog, summary, port_file):
+        p.unlink(missing_ok=True)
+
+    bridge_cmd = [
+        _python(), "-m", "sim_bridge",
+        "--aircraft", spec.aircraft,
+        "--listen", "127.0.0.1:0",
+        "--port-file", str(port_file),
+        "--clock", "lockstep",
+        "--mission", spec.track,
+        "--seed", str(spec.seed),
+    ]  # fmt: skip
+    if spec.bridge_config:
+        bridge_cmd += ["--config", spec.bridge_config]
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    t0 = time.monotonic()
+    with open(bridge_log, "wb") as blog:
+        bridge = subprocess.Popen(bridge_cmd, stdout=blog, stderr=subprocess.STDOUT, env=env)
+    try:
+        port = _wait_port(port_file, bridge, 60.0, bridge_log)
+        comp_cmd = [
+            _python(), "-m", "companion",
+            "--connect", f"udpout:127.0.0.1:{port}",
+            "--pilot", spec.pilot,
+            "--track", spec.track,
+            "--aircraft", spec.aircraft,
+            "--seed", str(spec.seed),
+            "--record", str(tlog),
+            "--summary", str(summary),
+            "--max-sim-s", str(spec.max_sim_s),
+            "--quiet",
+        ]  # fmt: skip
+        if spec.laps is not None:
+            comp_cmd += ["--laps", str(spec.laps)]
+        if spec.waypoints is not None:
+            comp_cmd += ["--waypoints", str(spec.waypoints)]
+        if spec.companion_config:
+            comp_cmd += ["--config", spec.companion_config]
+        with open(companion_log, "wb") as clog:
+            comp = subprocess.Popen(comp_cmd, stdout=clog, stderr=subprocess.STDOUT, env=env)
+            try:
+                code = comp.wait(timeout=spec.wall_timeout_s)
+            except subprocess.TimeoutExpired:
+                _stop(comp)
+                code = -1
+    finally:
+        bridge_code = _stop(bridge)
+        port_file.unlink(missing_ok=True)
+    wall_s = time.monotonic() - t0
+
+    record: dict = {
+        "spec": asdict(spec),
+        "exit_code": code,
+        "exit_reason": EXIT_REASONS.get(
+            code, "wall-clock timeout" if code == -1 else f"code {code}"
+        ),
+        "bridge_exit_code": bridge_code,
+        "wall_s": wall_s,
+        "tlog": str(tlog),
+        "summary_path": str(summary),
+        "bridge_log": str(bridge_log),
+        "companion_log": str(companion_log),
+    }
+    try:
+        record["summary"] = json.loads(summary.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        record["summary"] = None
+        record["summary_error"] = f"{summary}: {exc}; companion log tail:\n{_tail(companion_log)}"
+    return record
