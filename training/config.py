@@ -1,0 +1,191 @@
+"""Typed configs of the training stages (loaded with ``common.config``).
+
+``DatasetConfig``  configs/train/preprocess.yaml: tlog -> samples, mirror, resample
+``TrainConfig``    configs/train/paper.yaml: split, input noise, model, optimiser
+
+Every preprocessing step (SPEC.md section 4) and every training choice
+(section 5) is a field here, so ablations are config edits, not code edits.
+Unknown keys are rejected with the file and key named (``common.config``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from common.config import from_dict, load_config
+from flightmath.estimation import EstimatorConfig
+
+# ---------------------------------------------------------------------------
+# Dataset building and preprocessing
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MirrorConfig:
+    enabled: bool = True
+    """Add the mirrored twin (SPEC.md section 4) of every kept sample."""
+
+
+@dataclass(frozen=True)
+class ResampleConfig:
+    enabled: bool = True
+    """Rebalance towards manoeuvres (SPEC.md section 4)."""
+    threshold: float = 0.6
+    """Samples with ||u|| > threshold are all kept (1, stick units)."""
+    keep_fraction: float = 0.5
+    """Fraction of the remaining samples kept, drawn uniformly without replacement."""
+    seed: int = 0
+    """Seed of the uniform draw."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.keep_fraction <= 1.0:
+            raise ValueError(f"keep_fraction must be in [0, 1], got {self.keep_fraction}")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """How telemetry logs become (x, u) samples."""
+
+    vehicle_system: int = 1
+    """MAVLink system id of the vehicle; other sources are ignored."""
+    vehicle_component: int = 1
+    """MAVLink component id of the vehicle (MAV_COMP_ID_AUTOPILOT1)."""
+    label_lag_frames: int = 1
+    """Label of x_k: the n-th RC_CHANNELS with time_boot_ms > t_k (n >= 1); 0 = the
+    last one at or before t_k. 1 is right for the bridge (docs/ARCHITECTURE.md)."""
+    max_label_gap_s: float = 0.25
+    """Drop a sample whose label is further than this from its frame, s."""
+    reset_backjump_s: float = 1.0
+    """time_boot_ms going back by more than this starts a new segment (episode reset), s."""
+    pwm_valid_us: tuple[int, int] = (800, 2200)
+    """RC_CHANNELS values outside this range (0, 65535 = unused) make a label invalid, us."""
+    estimator: EstimatorConfig = EstimatorConfig()
+    """Position filter; must match the companion's for identical features."""
+    mirror: MirrorConfig = MirrorConfig()
+    """Mirror augmentation."""
+    resample: ResampleConfig = ResampleConfig()
+    """Resampling by stick magnitude."""
+
+    def __post_init__(self) -> None:
+        if self.label_lag_frames < 0:
+            raise ValueError(f"label_lag_frames must be >= 0, got {self.label_lag_frames}")
+        if self.max_label_gap_s <= 0:
+            raise ValueError(f"max_label_gap_s must be > 0, got {self.max_label_gap_s}")
+
+
+# ---------------------------------------------------------------------------
+# Training
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """The policy network (SPEC.md section 5)."""
+
+    hidden: tuple[int, ...] = (20, 20, 20, 20)
+    """Width of each hidden layer (number of layers = length)."""
+    activation: Literal["tanh", "relu"] = "tanh"
+    """Hidden-layer activation."""
+    output: Literal["clip", "tanh", "linear"] = "clip"
+    """Output bound: clip to [-1, 1] at inference (trained on the raw output), tanh, or none."""
+    init: Literal["xavier_uniform", "xavier_normal"] = "xavier_uniform"
+    """Weight initialisation (biases start at zero)."""
+    init_gain: float = 1.0
+    """Gain of the Xavier initialisation."""
+    standardize: bool = True
+    """Standardise inputs with the training split's mean and std (kept in the checkpoint)."""
+
+    def __post_init__(self) -> None:
+        if not self.hidden or any(h < 1 for h in self.hidden):
+            raise ValueError(f"hidden widths must be >= 1, got {list(self.hidden)}")
+
+
+@dataclass(frozen=True)
+class SplitConfig:
+    mode: Literal["random", "lap", "none"] = "random"
+    """random (the paper), lap (whole laps held out: no 10 Hz neighbours across the
+    split), or none (train on everything)."""
+    train_fraction: float = 0.8
+    """Share of the samples in the training split."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.train_fraction <= 1.0:
+            raise ValueError(f"train_fraction must be in (0, 1], got {self.train_fraction}")
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    enabled: bool = True
+    """Gaussian input noise at training time (SPEC.md section 5)."""
+    scale: float = 0.05
+    """x~_k = x_k + scale * sigma_k * eps; the paper's 1/20."""
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    lr: float = 0.01
+    """Learning rate of epoch 1."""
+    lr_decay: float = 0.98
+    """lr(epoch) = lr * lr_decay^(epoch - 1)."""
+    beta1: float = 0.9
+    """Adam beta1."""
+    beta2: float = 0.999
+    """Adam beta2."""
+    eps: float = 1e-8
+    """Adam epsilon."""
+    weight_decay: float = 0.0
+    """L2 penalty added to the gradient (0: no regularisation, as in the paper)."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run."""
+
+    model: ModelConfig = ModelConfig()
+    """Network architecture."""
+    loss: Literal["mae", "mse"] = "mae"
+    """Mean absolute error (the paper) or mean squared error."""
+    optim: OptimConfig = OptimConfig()
+    """Adam and the learning-rate schedule."""
+    epochs: int = 100
+    """Number of passes over the training split."""
+    batch_size: int = 16
+    """Samples per optimiser step."""
+    split: SplitConfig = SplitConfig()
+    """Train/validation split."""
+    noise: NoiseConfig = NoiseConfig()
+    """Training-time input noise."""
+    seed: int = 0
+    """Seeds the split, the initial weights, the batch order and the noise."""
+    threads: int = 1
+    """torch CPU threads (1 is fastest for this tiny network and keeps runs repeatable)."""
+    engine: Literal["fast", "autograd"] = "fast"
+    """fast: hand-written backward pass and Adam on one flat tensor (same maths,
+    ~3x faster); autograd: torch.autograd + torch.optim.Adam (the reference)."""
+    freeze_all_but_last: int | None = None
+    """Fine-tuning: train only the last k linear layers (None: the whole network)."""
+    extra: dict = field(default_factory=dict)
+    """Free-form notes recorded in the checkpoint."""
+
+    def __post_init__(self) -> None:
+        if self.epochs < 0:
+            raise ValueError(f"epochs must be >= 0, got {self.epochs}")
+        if self.batch_size < 1:
+            raise ValueError(f"batch_size must be >= 1, got {self.batch_size}")
+        if self.threads < 1:
+            raise ValueError(f"threads must be >= 1, got {self.threads}")
+        if self.freeze_all_but_last is not None and self.freeze_all_but_last < 1:
+            raise ValueError(f"freeze_all_but_last must be >= 1, got {self.freeze_all_but_last}")
+
+
+def load_dataset_config(path: str | None, overrides: dict | None = None) -> DatasetConfig:
+    if path is None:
+        return from_dict(DatasetConfig, overrides or {}, source="<defaults>")
+    return load_config(DatasetConfig, path, overrides)
+
+
+def load_train_config(path: str | None, overrides: dict | None = None) -> TrainConfig:
+    if path is None:
+        return from_dict(TrainConfig, overrides or {}, source="<defaults>")
+    return load_config(TrainConfig, path, overrides)

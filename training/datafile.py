@@ -1,0 +1,128 @@
+"""The dataset file: an ``.npz`` of per-sample columns plus a JSON ``meta`` record.
+
+Rows are every labelled raw sample of every log (``mirrored`` False), then the
+mirrored twin of each raw sample the resampling kept (``mirrored`` True,
+``twin_of`` = the row it mirrors). Training uses the rows with ``kept`` True;
+evaluation and plots can use all raw rows (whole trajectories).
+
+==================  ========  =====================================================
+column              shape     meaning
+==================  ========  =====================================================
+x                   (N, 12)   state, flightmath.features FEATURE_NAMES (eq. 11)
+u                   (N, 3)    label [aileron, elevator, rudder] in [-1, 1]
+t_s                 (N,)      vehicle time of the frame (time_boot_ms / 1000), s
+label_t_s           (N,)      vehicle time of the RC_CHANNELS giving the label, s
+log_id              (N,)      index into meta["sources"]
+segment_id          (N,)      episode within the log (vehicle resets split a log)
+lap_id              (N,)      waypoint_k // waypoints per lap
+waypoint_k          (N,)      waypoints passed before this frame
+position_enu_m      (N, 3)    estimated position (east, north, up), m
+velocity_enu_m_s    (N, 3)    estimated velocity, m/s
+attitude_rad        (N, 3)    roll, pitch, yaw, rad
+euler_rates_rad_s   (N, 3)    roll, pitch, yaw rates (Euler-angle derivatives), rad/s
+mirrored            (N,)      this row is a mirrored twin
+kept                (N,)      the row survives resampling (a twin always does)
+twin_of             (N,)      row mirrored by this one, -1 for raw rows
+==================  ========  =====================================================
+
+Written atomically (temp file + rename); a crash never leaves a partial file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from common.errors import BcpilotError
+from flightmath.features import feature_spec_mismatch
+
+from .samples import COLUMNS
+
+DATASET_FORMAT = "bcpilot-dataset-v1"
+EXTRA_COLUMNS = {"mirrored": np.bool_, "kept": np.bool_, "twin_of": np.int64}
+
+
+class DatasetError(BcpilotError):
+    """A dataset file is unreadable, inconsistent or built for another feature spec."""
+
+
+@dataclass(frozen=True)
+class Dataset:
+    columns: dict[str, np.ndarray]
+    meta: dict
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.columns["x"])
+
+    def kept(self) -> dict[str, np.ndarray]:
+        """The training rows (resampled raw samples and their twins)."""
+        m = self.columns["kept"]
+        return {k: v[m] for k, v in self.columns.items()}
+
+
+def save_dataset(path: str | Path, columns: dict[str, np.ndarray], meta: dict) -> Path:
+    path = Path(path)
+    missing = [k for k in (*COLUMNS, *EXTRA_COLUMNS) if k not in columns]
+    if missing:
+        raise DatasetError(f"cannot save dataset {path}: missing columns {missing}")
+    meta = dict(meta, format=DATASET_FORMAT)
+    arrays = dict(columns)
+    arrays["meta"] = np.array(json.dumps(meta))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_dataset(path: str | Path) -> Dataset:
+    """Read a dataset; DatasetError if it is not one or its feature spec differs."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as exc:
+        raise DatasetError(f"{path}: not a readable dataset file: {exc}") from exc
+    try:
+        meta = json.loads(str(arrays.pop("meta")))
+    except (KeyError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{path}: dataset has no valid 'meta' record") from exc
+    if meta.get("format") != DATASET_FORMAT:
+        raise DatasetError(f"{path}: format {meta.get('format')!r}, expected {DATASET_FORMAT!r}")
+    diff = feature_spec_mismatch(meta.get("feature_spec") or {})
+    if diff:
+        raise DatasetError(f"{path}: built with another feature spec: {diff}")
+    missing = [k for k in (*COLUMNS, *EXTRA_COLUMNS) if k not in arrays]
+    if missing:
+        raise DatasetError(f"{path}: missing columns {missing}")
+    n = len(arrays["x"])
+    bad = [k for k, v in arrays.items() if len(v) != n]
+    if bad:
+        raise DatasetError(f"{path}: columns {bad} do not have {n} rows like 'x'")
+    return Dataset(columns=arrays, meta=meta)
+
+
+def write_json_atomic(path: str | Path, obj) -> Path:
+    """JSON to ``path`` via a temp file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(obj, fh, indent=2)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

@@ -1,0 +1,223 @@
+"""``python -m training dataset LOGS... --out DATA.npz``: telemetry logs -> dataset.
+
+Per log: read the vehicle's messages (``logread``), rebuild the track from the
+mission in the log (or ``--track``), rebuild the 10 Hz state and label it
+(``samples``); then over all logs: resample and mirror (``preprocess``), and
+write the dataset atomically with its metadata (``datafile``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from common.config import to_dict
+from common.errors import BcpilotError, LinkError, LogFormatError
+from common.mav import items_to_mission
+from common.trackfile import load_track
+from flightmath.features import feature_spec
+from flightmath.mission import track_from_mission
+from flightmath.tracks import Track, TrackError
+
+from .config import DatasetConfig, load_dataset_config
+from .datafile import save_dataset, write_json_atomic
+from .logread import VehicleLog, read_vehicle_log, require_telemetry
+from .preprocess import mirror_rows, resample_mask
+from .samples import concat_columns, segment_samples
+
+log = logging.getLogger("training.dataset")
+DEFAULT_CONFIG = "configs/train/preprocess.yaml"
+
+
+def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, dict]:
+    """The log's track and a description of where it came from."""
+    mission_track = None
+    if vlog.mission_items:
+        try:
+            mission_track, _ = track_from_mission(
+                items_to_mission(vlog.mission_items), name=f"mission:{vlog.path.name}"
+            )
+        except (LinkError, TrackError) as exc:
+            if track_file is None:
+                raise LogFormatError(
+                    f"{vlog.path}: the mission in the log is unusable: {exc}"
+                ) from exc
+    if track_file is not None:
+        track, _ = load_track(track_file)
+        if mission_track is not None and not _same_track(track, mission_track):
+            log.warning("%s: --track %s differs from the mission in the log; using --track",
+                        vlog.path, track_file)  # fmt: skip
+        source = f"track file {track_file}"
+    elif mission_track is not None:
+        track, source = mission_track, "mission in the log"
+    else:
+        raise LogFormatError(
+            f"{vlog.path}: no complete mission download (MISSION_COUNT + MISSION_ITEM_INT "
+            "seq 0..N-1 from the vehicle) in the log, and no --track given"
+        )
+    info = {
+        "name": track.name,
+        "source": source,
+        "n_waypoints": track.n_waypoints,
+        "closed": track.closed,
+        "leg_m": track.leg_m,
+        "waypoints_enu_m": track.waypoints_enu.round(3).tolist(),
+    }
+    return track, info
+
+
+def _same_track(a: Track, b: Track, tol_m: float = 1.0) -> bool:
+    return (
+        a.n_waypoints == b.n_waypoints
+        and a.closed == b.closed
+        and bool(np.all(np.abs(a.waypoints_enu - b.waypoints_enu) < tol_m))
+    )
+
+
+def build_dataset(
+    log_paths: list[str | Path],
+    cfg: DatasetConfig,
+    *,
+    track_file: str | None = None,
+    progress: bool = True,
+) -> tuple[dict[str, np.ndarray], dict]:
+    """(columns, meta) of the dataset built from ``log_paths`` (see module docstring)."""
+    if not log_paths:
+        raise LogFormatError("no logs given")
+    parts, sources = [], []
+    for log_id, path in enumerate(tqdm(log_paths, desc="logs", unit="log", disable=not progress)):
+        vlog = read_vehicle_log(
+            path,
+            vehicle_system=cfg.vehicle_system,
+            vehicle_component=cfg.vehicle_component,
+            reset_backjump_s=cfg.reset_backjump_s,
+        )
+        require_telemetry(vlog, vehicle_system=cfg.vehicle_system)
+        track, track_info = track_for_log(vlog, track_file)
+        counts = dict(vlog.counts)
+        for seg_id, seg in enumerate(vlog.segments):
+            ss = segment_samples(seg, track, cfg, log_id=log_id, segment_id=seg_id)
+            parts.append(ss.columns)
+            for k, v in ss.counts.items():
+                counts[k] = counts.get(k, 0) + v
+        counts["segments"] = len(vlog.segments)
+        if vlog.counts["bad_frames"] or vlog.counts["unreadable_frames"]:
+            log.warning("%s: skipped %d corrupt and %d unreadable frames", path,
+                        vlog.counts["bad_frames"], vlog.counts["unreadable_frames"])  # fmt: skip
+        log.info("%s: %d segments, %d frames, %d samples", path, counts["segments"],
+                 counts.get("frames", 0), counts.get("samples", 0))  # fmt: skip
+        sources.append(
+            {
+                "path": str(path),
+                "sha256": vlog.sha256,
+                "size_bytes": vlog.size_bytes,
+                "track": track_info,
+                "counts": counts,
+            }
+        )
+    raw = concat_columns(parts)
+    n_raw = len(raw["x"])
+    if n_raw == 0:
+        raise LogFormatError(
+            f"no labelled samples in {len(log_paths)} log(s): "
+            + "; ".join(f"{s['path']}: {s['counts']}" for s in sources)
+        )
+
+    steps = [{"step": "labelled raw samples", "rows": n_raw}]
+    if cfg.resample.enabled:
+        rng = np.random.default_rng(cfg.resample.seed)
+        kept = resample_mask(
+            raw["u"], threshold=cfg.resample.threshold,
+            keep_fraction=cfg.resample.keep_fraction, rng=rng,
+        )  # fmt: skip
+    else:
+        kept = np.ones(n_raw, dtype=bool)
+    n_kept = int(kept.sum())
+    steps.append({"step": "resample", "enabled": cfg.resample.enabled, "rows": n_kept,
+                  "above_threshold": int(np.count_nonzero(
+                      np.linalg.norm(raw["u"], axis=1) > cfg.resample.threshold))})  # fmt: skip
+    raw["mirrored"] = np.zeros(n_raw, dtype=bool)
+    raw["kept"] = kept
+    raw["twin_of"] = np.full(n_raw, -1, dtype=np.int64)
+    if cfg.mirror.enabled:
+        rows = np.flatnonzero(kept)
+        twin = mirror_rows(raw, rows)
+        twin["mirrored"][:] = True
+        twin["kept"][:] = True
+        twin["twin_of"] = rows.astype(np.int64)
+        columns = {k: np.concatenate([raw[k], twin[k]]) for k in raw}
+    else:
+        columns = raw
+    n_train_rows = int(columns["kept"].sum())
+    steps.append({"step": "mirror", "enabled": cfg.mirror.enabled, "rows": n_train_rows})
+
+    meta = {
+        "created_unix_s": time.time(),
+        "feature_spec": feature_spec(),
+        "config": to_dict(cfg),
+        "sources": sources,
+        "steps": steps,
+        "counts": {
+            "raw_samples": n_raw,
+            "after_resample": n_kept,
+            "after_mirror": n_train_rows,
+            "rows": len(columns["x"]),
+        },
+    }
+    return columns, meta
+
+
+# ---------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("logs", nargs="+", help="telemetry logs (.tlog) to read")
+    p.add_argument("--out", required=True, help="dataset file to write (.npz)")
+    p.add_argument(
+        "--track", help="track file (configs/tracks/*.yaml) instead of the logs' mission"
+    )
+    p.add_argument("--config", default=DEFAULT_CONFIG,
+                   help=f"dataset/preprocessing config (default {DEFAULT_CONFIG})")  # fmt: skip
+    p.add_argument("--no-mirror", action="store_true", help="skip mirror augmentation")
+    p.add_argument("--no-resample", action="store_true", help="skip resampling")
+    p.add_argument("--summary", help="also write the metadata as JSON to this file")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    overrides: dict = {}
+    if args.no_mirror:
+        overrides["mirror"] = {"enabled": False}
+    if args.no_resample:
+        overrides["resample"] = {"enabled": False}
+    # Outside the repository the default config file is absent: use the built-in defaults.
+    config_path = (
+        None if args.config == DEFAULT_CONFIG and not Path(DEFAULT_CONFIG).exists() else args.config
+    )
+    try:
+        cfg = load_dataset_config(config_path, overrides)
+        columns, meta = build_dataset(
+            args.logs, cfg, track_file=args.track, progress=not args.no_progress
+        )
+        meta["config_file"] = config_path
+        save_dataset(args.out, columns, meta)
+    except BcpilotError as exc:
+        log.error("%s", exc)
+        return 1
+    if args.summary:
+        write_json_atomic(args.summary, meta)
+    c = meta["counts"]
+    log.info("wrote %s: %d raw samples -> %d after resampling -> %d after mirroring",
+             args.out, c["raw_samples"], c["after_resample"], c["after_mirror"])  # fmt: skip
+    json.dump({"out": str(args.out), "counts": c, "steps": meta["steps"]}, sys.stdout)
+    sys.stdout.write("\n")
+    return 0

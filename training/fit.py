@@ -1,0 +1,148 @@
+"""The behaviour-cloning loop shared by ``train`` and ``finetune`` (SPEC.md section 5).
+
+Per epoch e = 1..E: lr = lr0 * decay^(e-1); shuffle the training split; add
+the input noise x~_k = x_k + scale * sigma_k * eps (sigma_k over the training
+split); one pass of minibatch Adam; then score the deployed policy (bounded
+output, no noise) on the training and validation splits. Everything random
+comes from one ``torch.Generator`` seeded from the config, and torch runs
+deterministically on ``threads`` CPU threads, so a seed gives the same run.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from .config import OptimConfig, TrainConfig
+from .datafile import Dataset
+from .engines import make_engine
+from .model import PolicyNet
+from .preprocess import input_noise_std, lap_groups, split_mask
+
+log = logging.getLogger("training.fit")
+
+
+def lr_at(epoch: int, optim: OptimConfig) -> float:
+    """lr = lr0 * decay^(epoch - 1), epoch counted from 1 (the paper's schedule)."""
+    return optim.lr * optim.lr_decay ** (epoch - 1)
+
+
+def set_determinism(threads: int) -> None:
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+
+
+@dataclass(frozen=True)
+class SplitData:
+    x_train: np.ndarray
+    """(Nt, 12) training states."""
+    u_train: np.ndarray
+    """(Nt, 3) training labels."""
+    x_val: np.ndarray
+    """(Nv, 12) validation states."""
+    u_val: np.ndarray
+    """(Nv, 3) validation labels."""
+    info: dict
+    """Split mode and counts (recorded in the checkpoint)."""
+
+
+def split_dataset(ds: Dataset, cfg: TrainConfig) -> SplitData:
+    """The kept rows of ``ds`` split per ``cfg.split`` (seeded by ``cfg.seed``)."""
+    rows = ds.kept()
+    n = len(rows["x"])
+    if n == 0:
+        raise ValueError("the dataset keeps no rows to train on")
+    groups = lap_groups(rows["log_id"], rows["segment_id"], rows["lap_id"])
+    rng = np.random.default_rng(cfg.seed)
+    train = split_mask(
+        n, mode=cfg.split.mode, train_fraction=cfg.split.train_fraction, groups=groups, rng=rng
+    )
+    info = {
+        "mode": cfg.split.mode,
+        "train_fraction": cfg.split.train_fraction,
+        "rows": n,
+        "train": int(train.sum()),
+        "val": int((~train).sum()),
+        "laps": int(len(np.unique(groups))),
+        "val_laps": int(len(np.unique(groups[~train]))),
+    }
+    return SplitData(rows["x"][train], rows["u"][train], rows["x"][~train], rows["u"][~train], info)
+
+
+def policy_loss(model: PolicyNet, x: np.ndarray, u: np.ndarray, loss: str) -> float:
+    """The loss of the deployed (bounded) policy on (x, u); NaN for no rows."""
+    if len(x) == 0:
+        return float("nan")
+    with torch.no_grad():
+        d = model(torch.as_tensor(x, dtype=torch.float32)) - torch.as_tensor(u, dtype=torch.float32)
+        return float(d.abs().mean() if loss == "mae" else (d * d).mean())
+
+
+def fit(
+    model: PolicyNet,
+    data: SplitData,
+    cfg: TrainConfig,
+    *,
+    generator: torch.Generator,
+    on_epoch: Callable[[int, dict], None] | None = None,
+    progress: bool = True,
+) -> dict:
+    """Train ``model`` in place for ``cfg.epochs``; returns the loss history.
+
+    ``on_epoch(epoch, history)`` runs after each epoch (and once for epoch 0,
+    before training) with the model's weights current, e.g. to save it.
+    """
+    x_tr = torch.as_tensor(data.x_train, dtype=torch.float32)
+    y_tr = torch.as_tensor(data.u_train, dtype=torch.float32)
+    with torch.no_grad():
+        z_tr = model.standardise(x_tr)  # (Nt, 12) standardised once
+    if cfg.noise.enabled and cfg.noise.scale > 0:
+        sigma = torch.as_tensor(input_noise_std(data.x_train, cfg.noise.scale), dtype=torch.float32)
+        noise_z = sigma / model.input_std  # the same noise, in standardised units
+    else:
+        noise_z = None
+    engine = make_engine(model, cfg)
+    history: dict = {k: [] for k in ("epoch", "lr", "train_loss", "train_clean_loss", "val_loss")}
+    history["time_s"] = []
+
+    def record(epoch: int, lr: float, train_loss: float, t: float) -> None:
+        history["epoch"].append(epoch)
+        history["lr"].append(lr)
+        history["train_loss"].append(train_loss)
+        history["train_clean_loss"].append(policy_loss(model, data.x_train, data.u_train, cfg.loss))
+        history["val_loss"].append(policy_loss(model, data.x_val, data.u_val, cfg.loss))
+        history["time_s"].append(t)
+        if on_epoch is not None:
+            on_epoch(epoch, history)
+
+    record(0, float("nan"), float("nan"), 0.0)
+    n = len(z_tr)
+    t_start = time.perf_counter()
+    bar = tqdm(range(1, cfg.epochs + 1), desc="epochs", unit="ep", disable=not progress)
+    for epoch in bar:
+        lr = lr_at(epoch, cfg.optim)
+        perm = torch.randperm(n, generator=generator)
+        z, y = z_tr[perm], y_tr[perm]  # (Nt, 12), (Nt, 3) in this epoch's order
+        if noise_z is not None:
+            z = z + torch.randn(z.shape, generator=generator) * noise_z
+        train_loss = engine.train_epoch(z, y, lr)
+        engine.sync_to_model()
+        record(epoch, lr, train_loss, time.perf_counter() - t_start)
+        bar.set_postfix(train=f"{train_loss:.4f}", val=f"{history['val_loss'][-1]:.4f}")
+        log.debug("epoch %d lr %.5f train %.5f val %.5f", epoch, lr, train_loss,
+                  history["val_loss"][-1])  # fmt: skip
+    return history
+
+
+def set_normalisation_from(model: PolicyNet, x_train: np.ndarray, standardize: bool) -> None:
+    """Input statistics of the training split (or the identity when not standardising)."""
+    if standardize:
+        model.set_normalisation(x_train.mean(axis=0), x_train.std(axis=0))
+    else:
+        model.set_normalisation(np.zeros(x_train.shape[1]), np.ones(x_train.shape[1]))

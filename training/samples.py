@@ -1,0 +1,137 @@
+"""Vehicle telemetry -> labelled samples (x_k, u_k), one per control frame.
+
+The state is rebuilt by ``flightmath.pipeline.StatePipeline`` only: every
+LOCAL_POSITION_NED goes to ``on_local_position_ned`` and every new ATTITUDE to
+``on_attitude_ms``, in arrival order, exactly as the companion feeds them live.
+The label of x_k is the stick the vehicle reported in RC_CHANNELS:
+``label_lag_frames = n >= 1`` takes the n-th RC_CHANNELS with time_boot_ms > t_k
+(the bridge reports u_{k-1} at frame k, so n = 1 gives u_k), n = 0 the last
+one at or before t_k. PWM -> stick by ``flightmath.sticks.pwm_to_stick``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flightmath.features import N_FEATURES
+from flightmath.pipeline import StatePipeline
+from flightmath.sticks import pwm_to_stick
+from flightmath.tracks import Track
+
+from .config import DatasetConfig
+from .logread import ATTITUDE, Segment
+
+#: Per-sample columns of a dataset, with their trailing shape and dtype.
+COLUMNS: dict[str, tuple[tuple[int, ...], type]] = {
+    "x": ((N_FEATURES,), np.float64),
+    "u": ((3,), np.float64),
+    "t_s": ((), np.float64),
+    "label_t_s": ((), np.float64),
+    "log_id": ((), np.int32),
+    "segment_id": ((), np.int32),
+    "lap_id": ((), np.int32),
+    "waypoint_k": ((), np.int32),
+    "position_enu_m": ((3,), np.float64),
+    "velocity_enu_m_s": ((3,), np.float64),
+    "attitude_rad": ((3,), np.float64),
+    "euler_rates_rad_s": ((3,), np.float64),
+}
+
+
+@dataclass(frozen=True)
+class SegmentSamples:
+    columns: dict[str, np.ndarray]
+    """COLUMNS for each labelled frame."""
+    counts: dict[str, int]
+    """frames, duplicate_frames, no_frame (before the first position),
+    no_label, invalid_label, samples."""
+
+
+def empty_columns(n: int = 0) -> dict[str, np.ndarray]:
+    return {k: np.zeros((n, *shape), dtype=dt) for k, (shape, dt) in COLUMNS.items()}
+
+
+def segment_samples(
+    segment: Segment, track: Track, cfg: DatasetConfig, *, log_id: int, segment_id: int
+) -> SegmentSamples:
+    """Run one segment through a fresh pipeline and label its frames."""
+    pipe = StatePipeline(track, cfg.estimator)
+    on_pos, on_att = pipe.on_local_position_ned, pipe.on_attitude_ms
+    frames = []
+    duplicates = no_frame = 0
+    last_att_ms = None
+    for ev in segment.events:
+        if ev[0] == ATTITUDE:
+            if ev[1] == last_att_ms:
+                duplicates += 1  # the bridge re-publishes frame 0 until the first command
+                continue
+            last_att_ms = ev[1]
+            frame = on_att(*ev[1:])
+            if frame is None:
+                no_frame += 1
+            else:
+                frames.append((ev[1], frame))
+        else:
+            on_pos(*ev[1:])
+
+    n_wp = track.n_waypoints
+    rc_ms = np.asarray(segment.rc_time_boot_ms, dtype=np.int64)
+    order = np.argsort(rc_ms, kind="stable")
+    rc_ms = rc_ms[order]
+    rc_pwm = np.asarray(segment.rc_pwm_us, dtype=np.int64).reshape(-1, 3)[order]
+    lo, hi = cfg.pwm_valid_us
+    # Deduplicate RC reports with the same stamp (the frame-0 hold): keep the last.
+    if len(rc_ms):
+        keep = np.append(rc_ms[1:] != rc_ms[:-1], True)
+        rc_ms, rc_pwm = rc_ms[keep], rc_pwm[keep]
+    frame_ms = np.array([f[0] for f in frames], dtype=np.int64)
+    lag = cfg.label_lag_frames
+    if lag >= 1:
+        idx = np.searchsorted(rc_ms, frame_ms, side="right") + (lag - 1)
+    else:
+        idx = np.searchsorted(rc_ms, frame_ms, side="right") - 1
+    ok = (idx >= 0) & (idx < len(rc_ms))
+    idx_c = np.clip(idx, 0, max(len(rc_ms) - 1, 0))
+    if len(rc_ms):
+        gap_ok = np.abs(rc_ms[idx_c] - frame_ms) <= cfg.max_label_gap_s * 1000.0
+        pwm = rc_pwm[idx_c]
+        valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
+    else:
+        gap_ok = valid = np.zeros(len(frame_ms), dtype=bool)
+    labelled = ok & gap_ok
+    use = labelled & valid
+
+    sel = np.flatnonzero(use)
+    cols = empty_columns(len(sel))
+    for row, i in enumerate(sel):
+        fr = frames[i][1]
+        cols["x"][row] = fr.x
+        cols["position_enu_m"][row] = fr.position_enu
+        cols["velocity_enu_m_s"][row] = fr.velocity_enu
+        cols["attitude_rad"][row] = fr.attitude_rad
+        cols["euler_rates_rad_s"][row] = fr.euler_rates_rad_s
+        cols["waypoint_k"][row] = fr.waypoint_k
+        cols["lap_id"][row] = fr.waypoint_k // n_wp
+        cols["t_s"][row] = fr.t_s
+        p = pwm[i]
+        cols["u"][row] = (pwm_to_stick(p[0]), pwm_to_stick(p[1]), pwm_to_stick(p[2]))
+        cols["label_t_s"][row] = rc_ms[idx_c[i]] / 1000.0
+    cols["log_id"][:] = log_id
+    cols["segment_id"][:] = segment_id
+    counts = {
+        "frames": len(frames),
+        "duplicate_frames": duplicates,
+        "no_frame": no_frame,
+        "no_label": int(np.count_nonzero(~labelled)),
+        "invalid_label": int(np.count_nonzero(labelled & ~valid)),
+        "samples": len(sel),
+    }
+    return SegmentSamples(columns=cols, counts=counts)
+
+
+def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    if not parts:
+        return empty_columns()
+    return {k: np.concatenate([p[k] for p in parts]) for k in COLUMNS}

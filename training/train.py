@@ -1,0 +1,221 @@
+"""``python -m training train DATA.npz --config configs/train/paper.yaml --out MODEL.pt``
+
+Behaviour cloning from scratch (SPEC.md section 5): a fresh Xavier-initialised
+network, inputs standardised with the training split's statistics, the paper's
+schedule. Writes MODEL.pt, its numpy export MODEL.policy.npz, the loss history
+MODEL.history.json and a loss plot MODEL.loss.png; ``--save-every 5,10,20``
+also keeps MODEL.epoch005.pt (+ .policy.npz) etc. at those epochs (0 = the
+initial weights).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import logging
+import math
+from pathlib import Path
+
+import torch
+
+from common.config import to_dict
+from common.errors import BcpilotError, ConfigError
+
+from .checkpoint import policy_path_for, save_checkpoint
+from .config import TrainConfig, load_train_config
+from .datafile import Dataset, DatasetError, load_dataset, write_json_atomic
+from .fit import SplitData, fit, set_determinism, set_normalisation_from, split_dataset
+from .model import ModelArgs, PolicyNet
+
+log = logging.getLogger("training.train")
+DEFAULT_CONFIG = "configs/train/paper.yaml"
+
+
+# ---------------------------------------------------------------------------
+# Shared with finetune
+# ---------------------------------------------------------------------------
+
+
+def add_common_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, help="checkpoint to write (MODEL.pt)")
+    p.add_argument(
+        "--config", default=DEFAULT_CONFIG, help=f"training config (default {DEFAULT_CONFIG})"
+    )
+    p.add_argument("--save-every", default="",
+                   help="comma-separated epochs to keep checkpoints at, e.g. 0,5,10,20,30")  # fmt: skip
+    p.add_argument("--epochs", type=int, help="override the config's epochs")
+    p.add_argument("--batch-size", type=int, help="override the config's batch size")
+    p.add_argument("--lr", type=float, help="override the initial learning rate")
+    p.add_argument("--seed", type=int, help="override the config's seed")
+    p.add_argument("--split", choices=["random", "lap", "none"], help="override the split mode")
+    p.add_argument("--engine", choices=["fast", "autograd"], help="override the optimiser engine")
+    p.add_argument("--no-plot", action="store_true", help="do not write MODEL.loss.png")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def config_from_args(args: argparse.Namespace, extra: dict | None = None) -> TrainConfig:
+    ov: dict = dict(extra or {})
+    if args.epochs is not None:
+        ov["epochs"] = args.epochs
+    if args.batch_size is not None:
+        ov["batch_size"] = args.batch_size
+    if args.lr is not None:
+        ov["optim"] = {"lr": args.lr}
+    if args.seed is not None:
+        ov["seed"] = args.seed
+    if args.split is not None:
+        ov["split"] = {"mode": args.split}
+    if args.engine is not None:
+        ov["engine"] = args.engine
+    path = (
+        None if args.config == DEFAULT_CONFIG and not Path(DEFAULT_CONFIG).exists() else args.config
+    )
+    return load_train_config(path, ov)
+
+
+def parse_epochs(text: str, max_epoch: int) -> set[int]:
+    try:
+        epochs = {int(t) for t in text.split(",") if t.strip()}
+    except ValueError as exc:
+        raise ConfigError(f"--save-every: expected comma-separated integers, got {text!r}") from exc
+    bad = sorted(e for e in epochs if not 0 <= e <= max_epoch)
+    if bad:
+        raise ConfigError(f"--save-every: epochs {bad} are outside 0..{max_epoch}")
+    return epochs
+
+
+def epoch_path(out: Path, epoch: int) -> Path:
+    """MODEL.pt -> MODEL.epoch005.pt"""
+    return out.with_name(f"{out.stem}.epoch{epoch:03d}{out.suffix or '.pt'}")
+
+
+def data_provenance(path: str | Path, ds: Dataset, split: SplitData) -> dict:
+    return {
+        "dataset": str(path),
+        "dataset_sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+        "dataset_counts": ds.meta.get("counts"),
+        "sources": [
+            {"path": s["path"], "sha256": s["sha256"], "track": s["track"]["name"]}
+            for s in ds.meta.get("sources", [])
+        ],
+        "split": split.info,
+    }
+
+
+def run_fit(
+    model: PolicyNet,
+    split: SplitData,
+    cfg: TrainConfig,
+    info: dict,
+    *,
+    generator: torch.Generator,
+    out: Path,
+    save_epochs: set[int],
+    progress: bool,
+    plot: bool,
+) -> dict:
+    """fit() with checkpoints at ``save_epochs`` and at the end; returns the history."""
+
+    def on_epoch(epoch: int, history: dict) -> None:
+        if epoch in save_epochs:
+            p = epoch_path(out, epoch)
+            save_checkpoint(p, model, _ckpt_info(info, epoch, history))
+            log.info("epoch %d: saved %s and %s", epoch, p, policy_path_for(p).name)
+
+    history = fit(model, split, cfg, generator=generator, on_epoch=on_epoch, progress=progress)
+    save_checkpoint(out, model, _ckpt_info(info, cfg.epochs, history))
+    write_json_atomic(out.with_name(out.stem + ".history.json"), history)
+    if plot:
+        plot_history(history, out.with_name(out.stem + ".loss.png"), title=out.stem)
+    last = {k: history[k][-1] for k in ("train_loss", "train_clean_loss", "val_loss")}
+    log.info("saved %s and %s after %d epochs: %s", out, policy_path_for(out).name, cfg.epochs,
+             ", ".join(f"{k} {v:.4f}" for k, v in last.items()))  # fmt: skip
+    return history
+
+
+def _ckpt_info(info: dict, epoch: int, history: dict) -> dict:
+    n = history["epoch"].index(epoch) + 1
+    hist = {k: v[:n] for k, v in history.items()}
+    loss = {k: _finite(hist[k][-1]) for k in ("train_loss", "train_clean_loss", "val_loss")}
+    return dict(info, epoch=epoch, history=hist, loss=loss)
+
+
+def _finite(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def plot_history(history: dict, path: Path, *, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ep = history["epoch"][1:]
+    for key, label in (("train_loss", "train (noisy, batches)"), ("train_clean_loss", "train"),
+                       ("val_loss", "validation")):  # fmt: skip
+        ax.plot(ep, history[key][1:], label=label)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("loss")
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+# ---------------------------------------------------------------------------
+# train
+# ---------------------------------------------------------------------------
+
+
+def new_model(cfg: TrainConfig, split: SplitData, generator: torch.Generator) -> PolicyNet:
+    m = cfg.model
+    model = PolicyNet(ModelArgs(hidden=tuple(m.hidden), activation=m.activation, output=m.output))
+    model.init_weights(kind=m.init, gain=m.init_gain, generator=generator)
+    set_normalisation_from(model, split.x_train, m.standardize)
+    return model
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", help="dataset file from `python -m training dataset`")
+    add_common_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        cfg = config_from_args(args)
+        save_epochs = parse_epochs(args.save_every, cfg.epochs)
+        ds = load_dataset(args.data)
+        set_determinism(cfg.threads)
+        split = split_dataset(ds, cfg)
+        gen = torch.Generator().manual_seed(cfg.seed)
+        model = new_model(cfg, split, gen)
+    except (BcpilotError, DatasetError, ValueError) as exc:
+        log.error("%s", exc)
+        return 1
+    log.info("training on %d samples, validating on %d (%s split)", split.info["train"],
+             split.info["val"], split.info["mode"])  # fmt: skip
+    info = {
+        "kind": "train",
+        "feature_spec": ds.meta["feature_spec"],
+        "normalisation": normalisation_info(model, cfg.model.standardize),
+        "train_config": to_dict(cfg),
+        "config_file": args.config,
+        "data": data_provenance(args.data, ds, split),
+        "base": None,
+    }
+    run_fit(model, split, cfg, info, generator=gen, out=Path(args.out), save_epochs=save_epochs,
+            progress=not args.no_progress, plot=not args.no_plot)  # fmt: skip
+    return 0
+
+
+def normalisation_info(model: PolicyNet, standardize: bool) -> dict:
+    return {
+        "standardize": standardize,
+        "mean": model.input_mean.double().tolist(),
+        "std": model.input_std.double().tolist(),
+    }

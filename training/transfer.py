@@ -1,0 +1,148 @@
+"""The transfer study (paper section VI; SPEC.md section 7).
+
+1. Quantify how the second FDM differs (step responses, ``fdm_compare``).
+2. Record expert demonstrations on task 1 with the second FDM (the synthetic
+   pilot flies with its own gains for that aircraft: its "practice").
+3. Policy A: fine-tune the task-1 policy on them; policy B: train from random
+   weights; both keep checkpoints at the configured epochs.
+4. Fly A at epoch 0 (the un-tuned policy) and A, B at every saved epoch,
+   ``runs`` seeded runs of at most ``max_waypoints`` waypoints each.
+
+Writes ``transfer.json`` with the curves (d-bar, d-bar tau*, waypoints,
+train/val loss against epochs) that the report plots as the paper's Fig. 8.
+"""
+
+from __future__ import annotations
+
+import logging
+import subprocess
+import sys
+from pathlib import Path
+
+from common.errors import BcpilotError
+from common.jsonio import read_json, write_json_atomic
+
+from . import evaluate
+from .demo_config import TransferConfig
+from .fdm_compare import step_responses
+
+log = logging.getLogger("training.transfer")
+
+
+def _run(cmd: list[str], what: str) -> None:
+    log.info("%s: %s", what, " ".join(cmd))
+    if subprocess.run(cmd).returncode != 0:
+        raise BcpilotError(f"{what} failed: {' '.join(cmd)}")
+
+
+def epoch_checkpoint(model: Path, epoch: int) -> Path:
+    """The checkpoint ``training train --save-every`` keeps for ``epoch``."""
+    return model.with_name(f"{model.stem}.epoch{epoch:03d}.pt")
+
+
+def run_transfer(
+    cfg: TransferConfig,
+    *,
+    base_policy: Path,
+    base_aircraft: str,
+    out_dir: Path,
+    train_config: str,
+    preprocess_config: str,
+    workers: int | None,
+    epochs_override: int | None = None,
+) -> dict:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    py = [sys.executable, "-m", "training"]
+
+    # 1. How different is the second FDM?
+    fdm = {ac: step_responses(ac, workdir=out_dir / "fdm") for ac in (base_aircraft, cfg.aircraft)}
+
+    # 2. Expert data with the second FDM.
+    specs = evaluate.evaluation_specs(
+        pilot="expert", task="task1", out_dir=out_dir / "demos", runs=cfg.demo_flights,
+        seed0=cfg.demo_seed, aircraft=cfg.aircraft, laps=cfg.demo_laps_per_flight,
+        prefix=f"expert_{cfg.aircraft}_",
+    )  # fmt: skip
+    demos = evaluate.run_many(specs, workers=workers, desc=f"expert demos ({cfg.aircraft})")
+    demo_agg = evaluate.aggregate(demos, seed=cfg.demo_seed)
+    evaluate.print_table(f"expert on task1 ({cfg.aircraft})", demo_agg, demos)
+    good = [r["tlog"] for r in demos if r["completed"]]
+    if not good:
+        raise BcpilotError(
+            f"no expert flight on {cfg.aircraft} completed; cannot run the transfer study"
+        )
+    dataset = out_dir / "dataset.npz"
+    _run(
+        py + ["dataset", *good, "--out", str(dataset), "--config", preprocess_config],
+        "transfer dataset",
+    )
+
+    # 3. Policy A (fine-tuned) and B (random init), checkpoints at the study's epochs.
+    epochs = sorted(set(cfg.epochs))
+    save = ",".join(str(e) for e in sorted({0, *epochs}))
+    max_epoch = max(epochs)
+    model_a, model_b = out_dir / "A" / "policy_a.pt", out_dir / "B" / "policy_b.pt"
+    common = ["--config", train_config, "--epochs", str(max_epoch), "--save-every", save]
+    _run(
+        py + ["finetune", str(base_policy), str(dataset), "--out", str(model_a), *common],
+        "finetune A",
+    )
+    _run(py + ["train", str(dataset), "--out", str(model_b), *common], "train B")
+
+    # 4. Fly every checkpoint on the second FDM.
+    points = [("A", 0, epoch_checkpoint(model_a, 0))]
+    points += [
+        (name, e, epoch_checkpoint(m, e))
+        for name, m in (("A", model_a), ("B", model_b))
+        for e in epochs
+    ]
+    expert_xyz = evaluate.expert_positions(dataset, "task1")
+    all_specs, owners = [], []
+    for name, epoch, ckpt in points:
+        specs = evaluate.evaluation_specs(
+            pilot=evaluate.pilot_arg(str(ckpt)), task="task1", out_dir=out_dir / "flights",
+            runs=cfg.runs, seed0=cfg.seed, aircraft=cfg.aircraft, waypoints=cfg.max_waypoints,
+            prefix=f"{name}_e{epoch:03d}_",
+        )  # fmt: skip
+        all_specs += specs
+        owners += [(name, epoch)] * len(specs)
+    runs = evaluate.run_many(
+        all_specs, expert_xyz_m=expert_xyz, workers=workers, desc="transfer flights"
+    )
+
+    curves: dict[str, list[dict]] = {"A": [], "B": []}
+    histories = {
+        "A": read_json(model_a.with_suffix(".history.json")),
+        "B": read_json(model_b.with_suffix(".history.json")),
+    }
+    for name, epoch, _ in points:
+        rs = [r for r, o in zip(runs, owners, strict=True) if o == (name, epoch)]
+        agg = evaluate.aggregate(rs, seed=cfg.seed)
+        hist = histories[name]
+        curves[name].append({
+            "epoch": epoch,
+            "aggregate": agg,
+            "runs": rs,
+            "train_loss": _history_at(hist, "train_loss", epoch),
+            "val_loss": _history_at(hist, "val_loss", epoch),
+        })  # fmt: skip
+    result = {
+        "config": {k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+        "fdm_comparison": fdm,
+        "expert": {"aggregate": demo_agg, "runs": demos},
+        "curves": curves,
+        "histories": histories,
+        "max_waypoints": cfg.max_waypoints,
+    }
+    write_json_atomic(out_dir / "transfer.json", result)
+    return result
+
+
+def _history_at(history: dict, key: str, epoch: int) -> float | None:
+    """Loss after ``epoch`` epochs from a training history (epoch 0 = initial weights)."""
+    epochs = history.get("epoch") or []
+    values = history.get(key) or []
+    for e, v in zip(epochs, values, strict=False):
+        if e == epoch:
+            return v
+    return None
