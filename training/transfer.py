@@ -49,7 +49,6 @@ def run_transfer(
     train_config: str,
     preprocess_config: str,
     workers: int | None,
-    epochs_override: int | None = None,
 ) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     py = [sys.executable, "-m", "training"]

@@ -1,0 +1,25 @@
+# The full reproduction (python -m training demo / make demo). Counts follow the paper
+# (SPEC.md sections 3-7); the evaluation seeds are never used for demonstrations.
+aircraft: f16
+demo_task: task1
+demo_flights: 2              # run in parallel ...
+demo_laps_per_flight: 3      # ... 6 laps of task 1 in all, as in the paper
+demo_seed: 0
+preprocess_config: configs/train/preprocess.yaml
+train_config: configs/train/paper.yaml
+eval_tasks:
+  - {task: task1, laps: 9}
+  - {task: task2, laps: 9}
+  - {task: task3, waypoints: 10}   # one pass of the zig-zag
+eval_runs: 5
+eval_seed: 1000
+transfer:
+  enabled: true
+  aircraft: f15
+  demo_flights: 2
+  demo_laps_per_flight: 3
+  epochs: [5, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
+  runs: 3
+  max_waypoints: 15
+  seed: 2000
+  demo_seed: 500

@@ -1,0 +1,25 @@
+# The same pipeline with small counts (python -m training demo --quick): a few minutes.
+aircraft: f16
+demo_task: task1
+demo_flights: 2
+demo_laps_per_flight: 1
+demo_seed: 0
+preprocess_config: configs/train/preprocess.yaml
+train_config: configs/train/paper.yaml
+epochs: 10
+eval_tasks:
+  - {task: task1, laps: 1}
+  - {task: task2, laps: 1}
+  - {task: task3, waypoints: 3}
+eval_runs: 2
+eval_seed: 1000
+transfer:
+  enabled: true
+  aircraft: f15
+  demo_flights: 2
+  demo_laps_per_flight: 1
+  epochs: [2, 5]
+  runs: 1
+  max_waypoints: 3
+  seed: 2000
+  demo_seed: 500

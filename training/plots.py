@@ -1,0 +1,159 @@
+"""The report's figures (PNG, matplotlib, no display needed).
+
+fig_trajectory_TASK.png   top view of policy and expert flights (paper Fig. 6a/7a/9)
+fig_attitude_TASK.png     roll/pitch/yaw and their rates over one lap, passes marked (Fig. 6b/7b)
+fig_transfer.png          d-bar, d-bar tau* and train/val loss against epochs, A vs B (Fig. 8)
+fig_fdm.png               the two aircraft's responses to the same stick step
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from flightmath.frames import unwrap_yaw  # noqa: E402
+from flightmath.tracks import Track  # noqa: E402
+
+POLICY_STYLE = {"color": "tab:blue", "lw": 1.4}
+EXPERT_STYLE = {"color": "tab:orange", "lw": 1.2, "ls": "--"}
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def _waypoints(ax, track: Track) -> None:
+    w = track.waypoints_enu / 1000.0
+    ax.plot(w[:, 0], w[:, 1], "kx", ms=9, mew=2, label="waypoints", zorder=5)
+    s = track.start_enu / 1000.0
+    ax.plot(s[0], s[1], "k*", ms=13, label="start", zorder=5)
+    for i, p in enumerate(w):
+        ax.annotate(str(i + 1), p[:2], textcoords="offset points", xytext=(6, 6), fontsize=9)
+
+
+def trajectory_plot(
+    path: Path, track: Track, title: str, policy: list[np.ndarray], expert: np.ndarray | None
+) -> Path:
+    """Top view; ``policy`` is a list of (N, 3) runs (first drawn solid, others faint)."""
+    fig, ax = plt.subplots(figsize=(7.5, 7))
+    if expert is not None and len(expert):
+        e = expert / 1000.0
+        ax.plot(e[:, 0], e[:, 1], label="expert (demonstrations)", **EXPERT_STYLE)
+    for i, p in enumerate(policy):
+        q = p / 1000.0
+        style = dict(POLICY_STYLE, alpha=1.0 if i == 0 else 0.35)
+        ax.plot(q[:, 0], q[:, 1], label="policy" if i == 0 else None, **style)
+    _waypoints(ax, track)
+    ax.set_xlabel("x east [km]")
+    ax.set_ylabel("y north [km]")
+    ax.set_title(title)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    return _save(fig, path)
+
+
+def attitude_plot(path: Path, title: str, flights: dict[str, dict]) -> Path:
+    """flights: label -> {"t_s", "attitude_rad" (N,3), "euler_rates_rad_s" (N,3), "pass_t_s"}."""
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    names = ["roll", "pitch", "yaw"]
+    styles = [POLICY_STYLE, EXPERT_STYLE]
+    for (label, f), style in zip(flights.items(), styles, strict=False):
+        t = f["t_s"] - f["t_s"][0]
+        att = np.degrees(f["attitude_rad"].copy())
+        att[:, 2] = np.degrees(unwrap_yaw(f["attitude_rad"][:, 2]))
+        rates = np.degrees(f["euler_rates_rad_s"])
+        for i in range(3):
+            axes[i, 0].plot(t, att[:, i], label=label, **style)
+            axes[i, 1].plot(t, rates[:, i], label=label, **style)
+        for tp in f.get("pass_t_s", []):
+            for ax in axes.ravel():
+                ax.axvline(tp - f["t_s"][0], color=style["color"], alpha=0.35, lw=0.8, ls=":")
+    for i, n in enumerate(names):
+        axes[i, 0].set_ylabel(f"{n} [deg]")
+        axes[i, 1].set_ylabel(f"{n} rate [deg/s]")
+        for j in range(2):
+            axes[i, j].grid(alpha=0.3)
+    axes[2, 0].set_xlabel("time in lap [s]")
+    axes[2, 1].set_xlabel("time in lap [s]")
+    axes[0, 0].legend(fontsize=9, loc="best")
+    fig.suptitle(f"{title} (dotted lines: waypoint passes)")
+    return _save(fig, path)
+
+
+def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int) -> Path:
+    """Three panels against epochs for policies A and B; hollow markers = not all waypoints."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    colors = {"A": "tab:blue", "B": "tab:red"}
+    labels = {"A": "A (fine-tuned from F-16 policy)", "B": "B (random init)"}
+    for name, pts in curves.items():
+        ep = np.array([p["epoch"] for p in pts])
+        d = np.array([_f(p["aggregate"].get("d_bar_m")) for p in pts])
+        tau = np.array([_f(p["aggregate"].get("d_tau_m")) for p in pts])
+        runs = np.array([p["aggregate"]["runs"] for p in pts])
+        wp = np.array([p["aggregate"]["waypoints_passed"] for p in pts])
+        full = wp >= runs * max_waypoints
+        c = colors.get(name, "k")
+        for ax, y in ((axes[0], d), (axes[1], tau)):
+            ax.plot(ep, y, "-", color=c, label=labels.get(name, name))
+            ax.plot(ep[full], y[full], "o", color=c)
+            ax.plot(ep[~full], y[~full], "o", mfc="white", color=c)
+        tl = np.array([_f(p.get("train_loss")) for p in pts])
+        vl = np.array([_f(p.get("val_loss")) for p in pts])
+        axes[2].plot(ep, tl, "-o", color=c, ms=4, label=f"{name} train")
+        axes[2].plot(ep, vl, "--s", color=c, ms=4, label=f"{name} validation")
+        for e, y, w, r in zip(ep, d, wp, runs, strict=True):
+            if np.isfinite(y):
+                axes[0].annotate(
+                    f"{w}/{r * max_waypoints}",
+                    (e, y),
+                    fontsize=7,
+                    xytext=(3, 4),
+                    textcoords="offset points",
+                )
+    axes[0].set_ylabel("d-bar, mean min passing distance [m]")
+    axes[1].set_ylabel("d-bar tau*, deviation from expert [m]")
+    axes[2].set_ylabel("MAE loss [stick units]")
+    for ax in axes:
+        ax.set_xlabel("epoch")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[2].legend(fontsize=8)
+    fig.suptitle(
+        "Transfer to the second FDM (filled: all waypoints passed in every run; labels: waypoints passed)"
+    )
+    return _save(fig, path)
+
+
+def fdm_plot(path: Path, fdm: dict[str, dict]) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ac, r in fdm.items():
+        s = r["series"]
+        axes[0].plot(s["t_s"], s["roll_rate_deg_s"], label=ac)
+        axes[1].plot(s["pitch_t_s"], s["load_factor_g"], label=ac)
+        for ax in axes:
+            ax.axvline(s["step_start_s"], color="gray", ls=":", lw=0.8)
+    some = next(iter(fdm.values()))
+    axes[0].set_title(f"aileron step {some['aileron_step']:+.1f}")
+    axes[1].set_title(f"elevator step {some['elevator_step']:+.1f}")
+    axes[0].set_ylabel("roll rate p [deg/s]")
+    axes[1].set_ylabel("load factor n [g]")
+    for ax in axes:
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    return _save(fig, path)
+
+
+def _f(v) -> float:
+    return float("nan") if v is None else float(v)

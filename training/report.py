@@ -1,0 +1,271 @@
+"""REPORT.md for a demo run: every figure beside the paper's, from the run's own files.
+
+Nothing here is typed in except the paper's numbers (SPEC.md section 6-7),
+which are labelled as the paper's. Every other number is read from the
+stage outputs in the run folder (demos.json, dataset.npz, eval.json,
+transfer.json, timings.json); the report names the command that made them.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from common.jsonio import read_json
+from common.trackfile import load_track
+
+from . import evaluate, plots
+
+#: The paper's figures (SPEC.md section 6), for comparison only.
+PAPER = {
+    "expert_d_bar_m": 43.95,
+    "expert_loo_mean_m": 220.09,
+    "expert_loo_range_m": (149.75, 376.90),
+    "task1": {"d_bar_m": 152.49, "std_m": 8.84, "d_tau_m": 414.53, "laps": 9},
+    "task2": {"d_bar_m": 129.21, "std_m": 4.65, "d_tau_m": 220.17, "laps": 9},
+    "task3": {"d_bar_m": 215.85, "std_m": 15.72, "attempts": 3, "completed": 3},
+    "raw_samples": 13644,
+    "after_resample": 9506,
+}
+
+
+def _fmt(v, nd: int = 1) -> str:
+    return "n/a" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{nd}f}"
+
+
+def _pm(agg: dict) -> str:
+    return f"{_fmt(agg.get('d_bar_m'))} ± {_fmt(agg.get('d_bar_bootstrap_std_m'))} m"
+
+
+def _frames_with_passes(cols: dict) -> dict:
+    k = cols["waypoint_k"]
+    changes = np.flatnonzero(np.diff(k) > 0) + 1
+    return {**cols, "pass_t_s": cols["t_s"][changes].tolist()}
+
+
+def _one_lap(cols: dict, lap: int) -> dict:
+    m = cols["lap_id"] == lap
+    if not m.any():
+        m = cols["lap_id"] == cols["lap_id"].min()
+    sub = {k: v[m] for k, v in cols.items() if isinstance(v, np.ndarray) and len(v) == len(m)}
+    return _frames_with_passes(sub)
+
+
+def _dataset_flight(dataset: Path, log_id: int = 0) -> dict:
+    with np.load(dataset, allow_pickle=False) as z:
+        m = (~z["mirrored"]) & (z["log_id"] == log_id)
+        return {
+            k: z[k][m]
+            for k in (
+                "t_s",
+                "position_enu_m",
+                "attitude_rad",
+                "euler_rates_rad_s",
+                "waypoint_k",
+                "lap_id",
+            )
+        }
+
+
+def make_figures(rd, ev: dict, tr: dict | None) -> list[tuple[str, str]]:
+    """All PNGs; returns (file, caption) pairs."""
+    figs = []
+    expert = _dataset_flight(rd.dataset) if rd.dataset.exists() else None
+    for task, res in ev["tasks"].items():
+        track, _ = load_track(evaluate.task_path(task))
+        runs = [r for r in res["runs"] if r.get("tlog")]
+        trajs = []
+        for r in runs:
+            try:
+                trajs.append(evaluate.flight_trajectory(r["tlog"], track))
+            except Exception:  # a failed run may have an unreadable log; it is listed in the table
+                continue
+        exp_pos = None
+        if expert is not None and task in ("task1", "task2"):
+            exp_pos = expert["position_enu_m"] * (
+                np.array([-1.0, 1.0, 1.0]) if task == "task2" else 1.0
+            )
+        title = (
+            f"{task}: policy ({len(trajs)} runs) vs expert"
+            if exp_pos is not None
+            else f"{task}: policy ({len(trajs)} runs)"
+        )
+        p = plots.trajectory_plot(rd.figures / f"fig_trajectory_{task}.png", track, title,
+                                  [t["position_enu_m"] for t in trajs if len(t["t_s"])], exp_pos)  # fmt: skip
+        figs.append(
+            (
+                p.name,
+                f"Top view, {task}"
+                + (" (expert: task-1 demonstrations mirrored)" if task == "task2" else ""),
+            )
+        )
+        if trajs and len(trajs[0]["t_s"]):
+            lap = 1 if track.closed else 0
+            flights = {"policy": _one_lap(trajs[0], lap)}
+            if expert is not None and task == "task1":
+                flights["expert"] = _one_lap(expert, lap)
+            p = plots.attitude_plot(rd.figures / f"fig_attitude_{task}.png",
+                                    f"{task}, {'lap ' + str(lap + 1) if track.closed else 'the pass'}", flights)  # fmt: skip
+            figs.append((p.name, f"Attitude and Euler-angle rates, {task}"))
+    if tr:
+        p = plots.transfer_plot(rd.figures / "fig_transfer.png", tr["curves"], tr["max_waypoints"])
+        figs.append((p.name, "Transfer study: A (fine-tuned) vs B (random init) against epochs"))
+        p = plots.fdm_plot(rd.figures / "fig_fdm.png", tr["fdm_comparison"])
+        figs.append((p.name, "Same stick step on both aircraft"))
+    return figs
+
+
+def _task_row(task: str, res: dict | None) -> str:
+    pp = PAPER[task]
+    if res is None:
+        return f"| {task} d̄ | not run | |"
+    a = res["aggregate"]
+    laps = res["config"].get("laps")
+    length = f"{laps} laps" if laps else f"{res['config'].get('waypoints')} waypoints"
+    ours = f"{_pm(a)} / {_fmt(a.get('d_tau_m'))} m" if task != "task3" else _pm(a)
+    paper = (
+        f"{pp['d_bar_m']} ± {pp['std_m']} m / {pp['d_tau_m']} m, {pp['laps']} laps"
+        if task != "task3"
+        else f"{pp['d_bar_m']} ± {pp['std_m']} m, {pp['attempts']} attempts, all completed"
+    )
+    return (
+        f"| {task} d̄{' / d̄τ*' if task != 'task3' else ''} | {paper} | {ours}; "
+        f"{a['completed_runs']}/{a['runs']} runs of {length} completed, {a['waypoints_passed']} waypoints |"
+    )
+
+
+def write_report(rd, cfg) -> Path:
+    ev = read_json(rd.eval / "eval.json")
+    tr = (
+        read_json(rd.transfer / "transfer.json")
+        if (rd.transfer / "transfer.json").exists()
+        else None
+    )
+    with np.load(rd.dataset, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+    timings = read_json(rd.timings) if rd.timings.exists() else {}
+    figs = make_figures(rd, ev, tr)
+    ex = ev["expert"]
+    c = meta["counts"]
+    L: list[str] = []
+    L += ["# bcpilot reproduction of *Fighter Pilot Behavior Cloning*", ""]
+    L += [f"Run folder `{rd.root}`, written {time.strftime('%Y-%m-%d %H:%M:%S %Z')} on "
+          f"{platform.node()} ({platform.machine()}, {platform.python_implementation()} {platform.python_version()}).", ""]  # fmt: skip
+    L += ["## How to reproduce", "",
+          f"```sh\nmake demo            # or: python -m training demo --run-dir {rd.root}\n"
+          f"python -m training demo --run-dir {rd.root} --stages report   # this report alone\n```", "",
+          "Configuration: `demo_config.json` in this folder; every flight's tlog, companion summary and process logs "
+          "are under `01_demos/`, `04_eval/` and `05_transfer/`. Evaluation seeds start at "
+          f"{cfg.eval_seed} and are never used for demonstrations or tuning.", ""]  # fmt: skip
+    L += ["## Results beside the paper", "",
+          "Our numbers come from this run only. The paper's aircraft, speed and pilots differ "
+          "(see *Departures*), so agreement in kind, not in metres, is what can be expected.", "",
+          "| quantity | paper | this run |", "|---|---|---|",
+          f"| expert d̄ (task 1) | {PAPER['expert_d_bar_m']} m | {_fmt(ex['d_bar_m'])} ± {_fmt(ex['d_bar_bootstrap_std_m'])} m over {ex['waypoints_passed']} waypoints |",
+          f"| expert lap-vs-laps d̄τ* | {PAPER['expert_loo_mean_m']} m mean ({PAPER['expert_loo_range_m'][0]}–{PAPER['expert_loo_range_m'][1]}) | "
+          f"{_fmt(ex['lap_vs_laps_mean_m'])} m mean ({_fmt(ex['lap_vs_laps_min_m'])}–{_fmt(ex['lap_vs_laps_max_m'])}), {ex['laps']} laps |"]  # fmt: skip
+    for task in ("task1", "task2", "task3"):
+        L.append(_task_row(task, ev["tasks"].get(task)))
+    L += ["", "± is the bootstrap 1σ of the mean over all passes of all runs (eq. 12); d̄τ* (eq. 13) is against the "
+          "expert demonstrations (task 2: mirrored about the y-axis; task 3 has none).", ""]  # fmt: skip
+    L += ["## Dataset", "", "| step | paper | this run |", "|---|---|---|",
+          f"| raw samples (6 laps, 10 Hz) | {PAPER['raw_samples']} | {c['raw_samples']} |",
+          f"| after resampling (‖u‖ > 0.6 kept, 50 % of the rest) | — | {c['after_resample']} |",
+          f"| after mirroring (training rows) | {PAPER['after_resample']} (the paper's N) | {c['after_mirror']} |", "",
+          "The paper reports N = 9,506 after preprocessing without saying whether that count includes the mirrored "
+          "twins; both of our counts are shown.", ""]  # fmt: skip
+    L += ["## Per-task runs", ""]
+    for task, res in ev["tasks"].items():
+        a = res["aggregate"]
+        L += [
+            f"### {task}",
+            "",
+            "| run | seed | waypoints | laps | d̄ m | d̄τ* m | altitude m | result |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in res["runs"]:
+            L.append(f"| {r['name']} | {r['seed']} | {r['waypoints_passed']} | {r['laps']} | {_fmt(r['d_bar_m'])} | "
+                     f"{_fmt(r.get('d_tau_m'))} | {_fmt(r.get('alt_min_m'), 0)}–{_fmt(r.get('alt_max_m'), 0)} | "
+                     f"{r['exit_reason']}{': ' + r['failure'] if r.get('failure') else ''} |")  # fmt: skip
+        L += [
+            "",
+            f"Per-run d̄: {_fmt(a['d_bar_per_run_mean_m'])} ± {_fmt(a['d_bar_per_run_std_m'])} m (mean ± std over runs).",
+            "",
+        ]
+        if a["failures"]:
+            L += [
+                f"**{len(a['failures'])} run(s) did not complete** — this is a result, see the reasons above.",
+                "",
+            ]
+    if tr:
+        L += _transfer_section(tr)
+    L += ["## Figures", ""] + [
+        f"![{cap}](figures/{name})\n\n*{cap}* (`figures/{name}`)\n" for name, cap in figs
+    ]
+    L += _departures()
+    if timings:
+        L += ["## Stage timings (wall clock, this machine)", "", "| stage | s |", "|---|---|"]
+        L += [f"| {k} | {v:.1f} |" for k, v in timings.items()] + [""]
+    tmp = rd.report.with_name(".REPORT.md.tmp")
+    tmp.write_text("\n".join(L) + "\n")
+    tmp.replace(rd.report)
+    return rd.report
+
+
+def _transfer_section(tr: dict) -> list[str]:
+    fdm = tr["fdm_comparison"]
+    L = ["## Transfer to a second FDM (paper section VI)", "",
+         "Same stick step on both aircraft (lockstep bridge, from the trimmed initial condition):", "",
+         "| aircraft | peak roll rate after aileron step | roll after hold | peak load factor after elevator step |", "|---|---|---|---|"]  # fmt: skip
+    for ac, r in fdm.items():
+        L.append(f"| {ac} | {r['peak_roll_rate_deg_s']:.1f} deg/s (δa = {r['aileron_step']}) | {r['roll_after_hold_deg']:.1f} deg after {r['hold_s']} s | "
+                 f"{r['peak_load_factor_g']:.2f} g (δe = {r['elevator_step']}) |")  # fmt: skip
+    e = tr["expert"]["aggregate"]
+    L += ["", f"Expert on the second FDM (its own practised gains): d̄ = {_pm(e)}, {e['completed_runs']}/{e['runs']} flights completed.", "",
+          f"Each point: {tr['config']['runs']} seeded runs of at most {tr['max_waypoints']} waypoints.", "",
+          "| policy | epoch | waypoints passed | runs completed | d̄ m | d̄τ* m | train loss | val loss |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name in ("A", "B"):
+        for p in tr["curves"][name]:
+            a = p["aggregate"]
+            L.append(f"| {name} | {p['epoch']} | {a['waypoints_passed']}/{a['runs'] * tr['max_waypoints']} | {a['completed_runs']}/{a['runs']} | "
+                     f"{_fmt(a.get('d_bar_m'))} | {_fmt(a.get('d_tau_m'))} | {_fmt(p.get('train_loss'), 4)} | {_fmt(p.get('val_loss'), 4)} |")  # fmt: skip
+    L += ["", "The paper: A was better at every point but epochs 90 and 100; B failed to finish at epochs 5, 60 and 100; "
+          "un-tuned A finished 33 of 45 waypoints; lower loss did not mean better flight.", ""]  # fmt: skip
+    return L
+
+
+def _departures() -> list[str]:
+    return [
+        "## Departures from the paper", "",
+        "- **FDM.** JSBSim's `f16` instead of the VBS3 Jas 39 Gripen (not available); the transfer target is JSBSim's `f15`.",
+        "- **Speed.** About 500 KCAS at 5000 ft (Mach ≈ 0.8) instead of Mach 1.3: JSBSim's F-16 oscillates above ~550 KCAS (JSBSim issue 674).",
+        "- **Pilot.** Demonstrations come from a synthetic human-like pilot (reaction delay, stick noise, roll-pull-roll-out, "
+        "overshoot), not from people. Human demonstrations can be recorded through any MAVLink ground station (README).",
+        "- **Clock.** Lockstep simulation, many seeded runs per figure instead of a few real-time runs; runs differ by "
+        "initial-condition jitter (and sensor noise when enabled), the paper's only source of run-to-run variation being the human/real-time loop.",
+        "- **Transport.** Sticks travel as RC_CHANNELS_OVERRIDE PWM (1 µs resolution) over MAVLink, and labels are the "
+        "sticks the vehicle reported in RC_CHANNELS, as they would be on a real ArduPlane.",
+        "- **Open choices.** Inputs standardised with the training split's statistics; outputs clipped to [-1, 1] at inference "
+        "(both recorded in every checkpoint).", "",
+    ]  # fmt: skip
+
+
+def print_summary(rd) -> None:
+    ev = read_json(rd.eval / "eval.json")
+    ex = ev["expert"]
+    print("\nsummary (this run vs the paper)")
+    print(
+        f"  expert d_bar task1   {_fmt(ex['d_bar_m']):>8} m   (paper {PAPER['expert_d_bar_m']} m)"
+    )
+    print(
+        f"  expert lap-vs-laps   {_fmt(ex['lap_vs_laps_mean_m']):>8} m   (paper {PAPER['expert_loo_mean_m']} m)"
+    )
+    for task, res in ev["tasks"].items():
+        a = res["aggregate"]
+        print(f"  policy {task} d_bar   {_fmt(a['d_bar_m']):>8} m +- {_fmt(a['d_bar_bootstrap_std_m'])}"
+              f"  d_tau* {_fmt(a.get('d_tau_m')):>7} m  {a['completed_runs']}/{a['runs']} runs completed"
+              f"   (paper {PAPER[task]['d_bar_m']} m)")  # fmt: skip
