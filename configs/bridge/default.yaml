@@ -1,0 +1,35 @@
+# Default bridge config: every key shown with its default value.
+aircraft: f16
+initial: {lat_deg: 59.0, lon_deg: 18.0, alt_m: 1524.0, airspeed_kcas: 500.0, heading_deg: 0.0}
+initial_from_mission: true     # with --mission: start point and heading from the track
+envelope: {floor_m: 30.0, ceiling_m: 20000.0}
+fdm_rate_hz: 120.0
+control_period_s: 0.1          # one telemetry frame / stick sample (10 Hz)
+rc_override_timeout_s: 3.0     # RC_OVERRIDE_TIME
+gcs_sysid: 255                 # MAV_GCS_SYSID
+reversed: {aileron: false, elevator: false, throttle: false, rudder: false}
+throttle_from_rc: false        # keep the trimmed constant throttle
+lockstep_timeout_s: 2.0
+streams:
+  ATTITUDE: 10.0
+  GLOBAL_POSITION_INT: 10.0
+  LOCAL_POSITION_NED: 10.0
+  RC_CHANNELS: 10.0
+  SERVO_OUTPUT_RAW: 1.0
+  VFR_HUD: 4.0
+  SYS_STATUS: 1.0
+  SYSTEM_TIME: 1.0
+realism:
+  attitude_noise_rad: 0.0
+  rate_noise_rad_s: 0.0
+  position_noise_m: 0.0
+  gps_rate_hz: 0.0
+  gps_latency_s: 0.0
+  telemetry_latency_s: 0.0
+  wind_speed_m_s: 0.0
+  wind_from_deg: 0.0
+  turbulence_severity: 0
+  turbulence_wind_20ft_m_s: 15.0
+signing_key_file: null
+peer_timeout_s: 30.0
+status_interval_s: 5.0

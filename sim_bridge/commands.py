@@ -1,0 +1,138 @@
+"""COMMAND_LONG / COMMAND_INT handling: every command gets a COMMAND_ACK.
+
+Supported: SET_MESSAGE_INTERVAL (511), GET_MESSAGE_INTERVAL (510),
+REQUEST_MESSAGE (512), REQUEST_AUTOPILOT_CAPABILITIES (520) and the episode
+reset MAV_CMD_USER_1 (31010, docs/ARCHITECTURE.md):
+
+    param1  seed (< 0: keep the current one)
+    param2  heading, degrees (0 or NaN: the default; use 360 for north)
+    param3  altitude, m MSL (0 or NaN: the default)
+    param4  airspeed, KCAS (0 or NaN: the default)
+
+Anything else is answered MAV_RESULT_UNSUPPORTED and counted.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from common.errors import BcpilotError
+
+from . import telemetry as tm
+from .streams import NAME_OF_ID
+
+log = logging.getLogger("sim_bridge.commands")
+M = mavlink2
+CMD_RESET = M.MAV_CMD_USER_1  # 31010
+
+
+def _given(v: float) -> bool:
+    return math.isfinite(v) and v != 0.0
+
+
+class CommandHandler:
+    def __init__(self, bridge) -> None:
+        self.b = bridge
+        self._after: list = []
+
+    def on_command(self, m, peer) -> None:
+        if m.target_system not in (1, 0):
+            self.b.rejects.add("command_wrong_target")
+            return
+        if m.get_type() == "COMMAND_INT":
+            p = (m.param1, m.param2, m.param3, m.param4, float(m.x), float(m.y), m.z)
+        else:
+            p = (m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7)
+        cmd = m.command
+        fn = {
+            M.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_interval,
+            M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_interval,
+            M.MAV_CMD_REQUEST_MESSAGE: self._request_message,
+            M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._capabilities,
+            CMD_RESET: self._reset,
+        }.get(cmd)
+        if fn is None:
+            self.b.rejects.add("command_unsupported")
+            log.info("unsupported command %d from system %d", cmd, m.get_srcSystem())
+            result = M.MAV_RESULT_UNSUPPORTED
+        else:
+            self._after = []
+            result = fn(p, peer)
+        self.b.link.send_to(
+            M.MAVLink_command_ack_message(
+                cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()
+            ),
+            peer,
+        )
+        for reply in self._after:  # the ACK first, then what was asked for
+            self.b.link.send_to(reply, peer)
+        self._after = []
+
+    def _set_interval(self, p, peer) -> int:
+        if not self.b.streams.set_interval_us(int(p[0]), p[1]):
+            self.b.rejects.add("command_bad_value")
+            return M.MAV_RESULT_DENIED
+        return M.MAV_RESULT_ACCEPTED
+
+    def _get_interval(self, p, peer) -> int:
+        us = self.b.streams.interval_us(int(p[0]))
+        if us is None:
+            return M.MAV_RESULT_DENIED
+        self._after.append(M.MAVLink_message_interval_message(int(p[0]), us))
+        return M.MAV_RESULT_ACCEPTED
+
+    def _request_message(self, p, peer) -> int:
+        msg_id = int(p[0])
+        b = self.b
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
+            self._after.append(tm.heartbeat(b.system_status))
+        elif msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self._capabilities(p, peer)
+        elif msg_id in NAME_OF_ID:
+            ms = int(round(b.t_s * 1000.0))
+            self._after.append(b._build(NAME_OF_ID[msg_id], b.state, ms))
+        else:
+            b.rejects.add("command_bad_value")
+            return M.MAV_RESULT_DENIED
+        return M.MAV_RESULT_ACCEPTED
+
+    def _capabilities(self, p, peer) -> int:
+        caps = (
+            M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+            | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+            | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+            | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        )
+        self._after.append(
+            M.MAVLink_autopilot_version_message(
+                caps, 0, 0, 0, 0, bytes(8), bytes(8), bytes(8), 0, 0, 1, bytes(18)
+            )
+        )
+        return M.MAV_RESULT_ACCEPTED
+
+    def _reset(self, p, peer) -> int:
+        b = self.b
+        seed = None if p[0] < 0 or not math.isfinite(p[0]) else int(p[0])
+        ic = b.default_ic
+        try:
+            if _given(p[1]):
+                ic = replace(ic, heading_deg=float(p[1]) % 360.0)
+            if _given(p[2]):
+                ic = replace(ic, alt_m=float(p[2]))
+            if _given(p[3]):
+                ic = replace(ic, airspeed_kcas=float(p[3]))
+        except ValueError as exc:
+            log.warning("reset refused: %s", exc)
+            b.rejects.add("command_bad_value")
+            return M.MAV_RESULT_DENIED
+        try:
+            b.reset(seed, ic)
+        except BcpilotError as exc:  # e.g. the new condition does not trim
+            log.error("reset failed: %s; back to the default condition", exc)
+            b.reset(seed, b.default_ic)
+            return M.MAV_RESULT_FAILED
+        return M.MAV_RESULT_ACCEPTED

@@ -1,0 +1,146 @@
+"""Stick inputs with ArduPilot semantics (MAVLINK.md "Stick input").
+
+RC_CHANNELS_OVERRIDE and MANUAL_CONTROL drive the same per-channel override
+slots. A slot lapses ``timeout_s`` (RC_OVERRIDE_TIME, simulation time) after
+its last update and the channel returns to neutral (trim for the sticks, the
+configured constant throttle for channel 3). There is no radio, so a
+released channel is neutral too.
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from flightmath.sticks import PWM_MAX_US, PWM_MIN_US, PWM_TRIM_US, pwm_to_stick
+
+from .counters import Rejects
+
+N_SLOTS = 16
+INT16_MAX = 32767
+#: channels 9..16 of RC_CHANNELS_OVERRIDE (MAVLink 2 extension fields)
+_EXT_FIELDS = tuple(f"chan{i}_raw" for i in range(9, 19))
+
+
+class StickInputs:
+    """Override slots for RC channels 1..16, their timeouts, and the applied stick."""
+
+    def __init__(
+        self,
+        *,
+        rejects: Rejects,
+        gcs_sysid: int = 255,
+        vehicle_sysid: int = 1,
+        timeout_s: float = 3.0,
+        reversed_: tuple[bool, bool, bool, bool] = (False, False, False, False),
+    ) -> None:
+        self.rejects = rejects
+        self.gcs_sysid = gcs_sysid
+        self.vehicle_sysid = vehicle_sysid
+        self.timeout_s = timeout_s
+        self.reversed = reversed_
+        self.pwm: list[int | None] = [None] * N_SLOTS
+        self.t_set: list[float] = [0.0] * N_SLOTS
+        self.accepted = 0
+
+    def reset(self) -> None:
+        self.pwm = [None] * N_SLOTS
+        self.accepted = 0
+
+    # -- messages -----------------------------------------------------------
+    def on_rc_override(self, m, now_s: float) -> bool:
+        """Apply RC_CHANNELS_OVERRIDE; True when accepted (GCS id, our target)."""
+        if m.get_srcSystem() != self.gcs_sysid:
+            self.rejects.add("override_not_gcs")
+            return False
+        if m.target_system != self.vehicle_sysid:
+            self.rejects.add("override_wrong_target")
+            return False
+        for i in range(8):
+            v = getattr(m, f"chan{i + 1}_raw")
+            if v == 65535:
+                continue
+            if v == 0:
+                self.pwm[i] = None
+            else:
+                self._set(i, v, now_s, "pwm_out_of_range")
+        for i, name in enumerate(_EXT_FIELDS[: N_SLOTS - 8]):
+            v = getattr(m, name, 0)
+            if v in (0, 65535):
+                continue
+            if v == 65534:
+                self.pwm[8 + i] = None
+            else:
+                self._set(8 + i, v, now_s, "pwm_out_of_range")
+        self.accepted += 1
+        return True
+
+    def on_manual_control(self, m, now_s: float) -> bool:
+        """MANUAL_CONTROL: y roll, x pitch (positive = stick forward = nose down), r yaw,
+        z throttle 0..1000; INT16_MAX releases an axis. Same slots and timeout."""
+        if m.get_srcSystem() != self.gcs_sysid:
+            self.rejects.add("manual_not_gcs")
+            return False
+        if m.target != self.vehicle_sysid:
+            self.rejects.add("manual_wrong_target")
+            return False
+        for ch, v, scale in ((0, m.y, 0.5), (1, m.x, -0.5), (3, m.r, 0.5)):
+            if v == INT16_MAX:
+                self.pwm[ch] = None
+                continue
+            if not -1000 <= v <= 1000:
+                self.rejects.add("manual_out_of_range")
+                v = max(-1000, min(1000, v))
+            self._set(ch, int(round(PWM_TRIM_US + scale * v)), now_s, "manual_out_of_range")
+        if m.z == INT16_MAX:
+            self.pwm[2] = None
+        else:
+            z = m.z
+            if not 0 <= z <= 1000:
+                self.rejects.add("manual_out_of_range")
+                z = max(0, min(1000, z))
+            self._set(2, PWM_MIN_US + z, now_s, "manual_out_of_range")
+        self.accepted += 1
+        return True
+
+    def _set(self, i: int, v: int, now_s: float, counter: str) -> None:
+        if not PWM_MIN_US <= v <= PWM_MAX_US:
+            self.rejects.add(counter)
+            v = max(PWM_MIN_US, min(PWM_MAX_US, v))
+        self.pwm[i] = v
+        self.t_set[i] = now_s
+
+    # -- applied values -----------------------------------------------------
+    def expire(self, now_s: float) -> None:
+        """Lapse overrides older than the timeout (negative timeout: never)."""
+        if self.timeout_s < 0:
+            return
+        for i, v in enumerate(self.pwm):
+            if v is not None and now_s - self.t_set[i] > self.timeout_s:
+                self.pwm[i] = None
+
+    def channel_pwm(self, throttle_pwm_us: int) -> list[int]:
+        """Applied PWM of channels 1..16 (neutral where nothing overrides)."""
+        out = [PWM_TRIM_US if v is None else v for v in self.pwm]
+        if self.pwm[2] is None:
+            out[2] = throttle_pwm_us
+        return out
+
+    def sticks(self) -> tuple[float, float, float]:
+        """u = (aileron, elevator, rudder) from channels 1, 2, 4 with RCn_REVERSED."""
+        p = self.pwm
+        rev = self.reversed
+        a = 0.0 if p[0] is None else pwm_to_stick(p[0], rev[0])
+        e = 0.0 if p[1] is None else pwm_to_stick(p[1], rev[1])
+        r = 0.0 if p[3] is None else pwm_to_stick(p[3], rev[3])
+        return (a, e, r)
+
+    def throttle_pwm(self) -> int | None:
+        """Channel 3 override, if any (reversal applied)."""
+        v = self.pwm[2]
+        if v is None:
+            return None
+        return 3000 - v if self.reversed[2] else v
+
+
+MSG_OVERRIDE = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE
+MSG_MANUAL = mavlink2.MAVLINK_MSG_ID_MANUAL_CONTROL

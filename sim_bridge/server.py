@@ -1,0 +1,311 @@
+"""The bridge process core: one loop, one socket, frames of simulation time.
+
+Each control frame k the bridge publishes the streams due at t_k = k * period,
+all stamped time_boot_ms = t_k, HEARTBEAT first when due and ATTITUDE last
+(docs/ARCHITECTURE.md). Then, depending on the clock, it waits for the
+frame's wall time (realtime / speedup) or for the pilot's command (lockstep),
+applies the sticks and steps the FDM one period.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import select
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from common.mav import mission_to_items
+from flightmath.geo import GeoOrigin
+from flightmath.mission import track_to_mission
+from flightmath.sticks import throttle_to_pwm
+from flightmath.tracks import Track
+
+from . import telemetry as tm
+from .aircraft import AircraftConfig
+from .clock import ClockSpec, Pacer
+from .commands import CommandHandler
+from .config import BridgeConfig
+from .counters import Rejects
+from .inputs import StickInputs
+from .link import Link
+from .mission import MissionStore
+from .params import ParamTable
+from .params_set import build_params
+from .realism import Realism
+from .streams import StreamSchedule
+from .vehicle import InitialCondition, Vehicle, VehicleState
+
+log = logging.getLogger("sim_bridge")
+M = mavlink2
+_HOLD_REPUBLISH_S = 0.1
+_HEARTBEAT_WALL_S = 1.0
+
+
+class Bridge:
+    """The simulated vehicle as MAVLink system 1, component 1."""
+
+    def __init__(
+        self,
+        cfg: BridgeConfig,
+        aircraft: AircraftConfig,
+        *,
+        clock: ClockSpec,
+        listen: tuple[str, int] = ("127.0.0.1", 14550),
+        out: tuple[tuple[str, int], ...] = (),
+        track: Track | None = None,
+        track_origin: GeoOrigin | None = None,
+        seed: int = 0,
+        signing_key: bytes | None = None,
+    ) -> None:
+        self.cfg = cfg
+        self.clock = clock
+        self.seed = seed
+        self.rejects = Rejects()
+        ic = cfg.initial
+        if track is not None and track_origin is not None:
+            origin = track_origin
+            if cfg.initial_from_mission:
+                lat, lon, alt = origin.to_geodetic(track.start_enu)
+                hdg = math.degrees(track.start_heading_rad) % 360.0
+                ic = InitialCondition(lat, lon, alt, ic.airspeed_kcas, hdg)
+        else:
+            origin = GeoOrigin(ic.lat_deg, ic.lon_deg)
+        self.origin = origin
+        self.default_ic = ic
+        self.vehicle = Vehicle(
+            aircraft, ic, fdm_rate_hz=cfg.fdm_rate_hz, envelope=cfg.envelope, origin=origin
+        )
+        self.steps_per_frame = self.vehicle.steps_for(cfg.control_period_s)
+        self.period_s = cfg.control_period_s
+        self.link = Link(
+            listen[0],
+            listen[1],
+            rejects=self.rejects,
+            signing_key=signing_key,
+            out=out,
+            peer_timeout_s=cfg.peer_timeout_s,
+        )
+        self.inputs = StickInputs(
+            rejects=self.rejects,
+            gcs_sysid=cfg.gcs_sysid,
+            timeout_s=cfg.rc_override_timeout_s,
+            reversed_=cfg.reversed.as_tuple(),
+        )
+        self.streams = StreamSchedule(cfg.streams.as_dict())
+        self.mission = MissionStore(rejects=self.rejects, send_to=self.link.send_to)
+        if track is not None and track_origin is not None:
+            self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
+        self.realism = Realism(cfg.realism, self.period_s, origin)
+        self.params = ParamTable(
+            build_params(self),
+            rejects=self.rejects,
+            send_to=self.link.send_to,
+            send_all=self.link.send,
+        )
+        self.commands = CommandHandler(self)
+        self.lockstep = clock.mode == "lockstep"
+        self.lockstep_timeout_s = cfg.lockstep_timeout_s
+        self.throttle_from_rc = cfg.throttle_from_rc
+        self.pacer = None if self.lockstep else Pacer(self.period_s, clock.speedup)
+        self.stopping = False
+        self.frames_published = 0
+        self.lockstep_timeouts = 0
+        self._start_episode(seed)
+
+    # -- episode ------------------------------------------------------------
+    def _start_episode(self, seed: int) -> None:
+        self.seed = seed
+        self.realism.reset(seed, self.vehicle)
+        self.inputs.reset()
+        self.streams.reset_clock()
+        self.frame = 0
+        self.holding = self.lockstep  # lockstep holds at frame 0 until the first command
+        self.cmd_pending = False
+        self.crash_reported = False
+        self.epoch_unix_us = int(time.time() * 1e6)
+        self.next_hb_sim_s = 0.0
+        self.last_hb_wall_s = 0.0
+        if self.pacer is not None:
+            self.pacer.rebase()
+        self.state = self.realism.observe(self.vehicle.state())
+        self.publish()
+
+    def reset(self, seed: int | None = None, ic: InitialCondition | None = None) -> None:
+        """MAV_CMD_USER_1: back to the initial condition (or ``ic``), sim time 0."""
+        self.vehicle.reset(ic or self.default_ic)
+        self._start_episode(self.seed if seed is None else seed)
+        log.info("episode reset (seed %d): %s", self.seed, self.vehicle.ic.describe())
+        self.link.send(tm.statustext(M.MAV_SEVERITY_INFO, f"episode reset, seed {self.seed}"))
+
+    @property
+    def t_s(self) -> float:
+        return self.frame * self.period_s
+
+    @property
+    def system_status(self) -> int:
+        if self.vehicle.crashed is not None:
+            return M.MAV_STATE_EMERGENCY
+        return M.MAV_STATE_STANDBY if self.holding else M.MAV_STATE_ACTIVE
+
+    # -- frames -------------------------------------------------------------
+    def publish(self) -> None:
+        """Send the streams due at this frame; HEARTBEAT first, ATTITUDE last."""
+        t, s, send = self.t_s, self.state, self.link.send
+        ms = int(round(t * 1000.0))
+        if t + 1e-9 >= self.next_hb_sim_s:
+            self._heartbeat()
+            self.next_hb_sim_s = math.floor(t + 1e-9) + 1.0
+        for name in self.streams.due(t):
+            send(self._build(name, s, ms))
+        self.frames_published += 1
+
+    def republish(self) -> None:
+        """Lockstep hold or crashed: the same frame again (same stamps), all streams."""
+        s, ms, send = self.state, int(round(self.t_s * 1000.0)), self.link.send
+        for name in self.streams.active():
+            send(self._build(name, s, ms))
+
+    def _build(self, name: str, s: VehicleState, ms: int):
+        if name == "ATTITUDE":
+            return tm.attitude(s, ms)
+        if name == "GLOBAL_POSITION_INT":
+            return tm.global_position_int(s, ms)
+        if name == "LOCAL_POSITION_NED":
+            return tm.local_position_ned(s, ms)
+        if name == "RC_CHANNELS":
+            return tm.rc_channels(self.inputs.channel_pwm(self.throttle_pwm()), ms)
+        if name == "VFR_HUD":
+            return tm.vfr_hud(s)
+        if name == "SERVO_OUTPUT_RAW":
+            return tm.servo_output_raw(s, tm.servo_pwm(s), ms)
+        if name == "SYS_STATUS":
+            return tm.sys_status(self.rejects.group_totals(), self.rejects.total)
+        if name == "SYSTEM_TIME":
+            return tm.system_time(self.epoch_unix_us + ms * 1000, ms)
+        raise KeyError(name)
+
+    def _heartbeat(self) -> None:
+        self.link.send(tm.heartbeat(self.system_status))
+        self.last_hb_wall_s = time.monotonic()
+
+    def throttle_pwm(self) -> int:
+        return throttle_to_pwm(self.vehicle.throttle)
+
+    def advance(self) -> None:
+        """Apply the sticks, step one control period, publish the next frame."""
+        v = self.vehicle
+        self.inputs.expire(self.t_s)
+        if self.throttle_from_rc:
+            thr = self.inputs.throttle_pwm()
+            if thr is not None:
+                v.set_throttle((thr - 1000) / 1000.0)
+        v.step_raw(self.inputs.sticks(), self.steps_per_frame)
+        self.frame += 1
+        self.holding = False
+        self.state = self.realism.observe(v.state())
+        if v.crashed is not None and not self.crash_reported:
+            self.crash_reported = True
+            log.error("CRASH at t=%.1f s: %s; stepping stopped until reset", self.t_s, v.crashed)
+            self.link.send(tm.statustext(M.MAV_SEVERITY_EMERGENCY, f"crash: {v.crashed}"))
+            self._heartbeat()
+        self.publish()
+
+    # -- input --------------------------------------------------------------
+    def handle(self, m, peer) -> None:
+        t = m.get_type()
+        if t == "RC_CHANNELS_OVERRIDE":
+            if self.inputs.on_rc_override(m, self.t_s):
+                self.cmd_pending = True
+        elif t == "MANUAL_CONTROL":
+            if self.inputs.on_manual_control(m, self.t_s):
+                self.cmd_pending = True
+        elif t == "HEARTBEAT":
+            peer.sysids.add(m.get_srcSystem())
+        elif t in ("COMMAND_LONG", "COMMAND_INT"):
+            self.commands.on_command(m, peer)
+        elif t == "REQUEST_DATA_STREAM":
+            if m.target_system in (1, 0):
+                self.streams.request_data_stream(
+                    m.req_stream_id, m.req_message_rate, bool(m.start_stop)
+                )
+        elif self.mission.handle(m, peer) or self.params.handle(m, peer):
+            pass
+
+    # -- loop ---------------------------------------------------------------
+    def run(self) -> None:
+        """Serve until ``stopping`` is set (SIGINT / SIGTERM)."""
+        link = self.link
+        sock = [link.fileno()]
+        last_publish_wall = time.monotonic()
+        last_house_wall = last_publish_wall
+        while not self.stopping:
+            now = time.monotonic()
+            if self.lockstep:
+                wait = _HOLD_REPUBLISH_S if self.holding else self.lockstep_timeout_s
+                deadline = last_publish_wall + wait
+            else:
+                deadline = self.pacer.next_wall_s()
+            deadline = min(deadline, self.last_hb_wall_s + _HEARTBEAT_WALL_S, now + 0.05)
+            timeout = max(0.0, deadline - now)
+            ready, _, _ = select.select(sock, [], [], timeout)
+            if ready:
+                for m, peer in link.receive():
+                    self.handle(m, peer)
+            now = time.monotonic()
+            crashed = self.vehicle.crashed is not None
+            if self.lockstep:
+                if self.cmd_pending and not crashed:
+                    self.cmd_pending = False
+                    self.advance()
+                    last_publish_wall = now
+                elif now - last_publish_wall >= (
+                    _HOLD_REPUBLISH_S if (self.holding or crashed) else self.lockstep_timeout_s
+                ):
+                    if self.holding or crashed:
+                        self.republish()
+                    else:
+                        self.lockstep_timeouts += 1
+                        self.rejects.add("lockstep_timeout")
+                        log.warning(
+                            "lockstep: no stick command for %.1f s (frame %d); continuing on "
+                            "the last sticks",
+                            self.lockstep_timeout_s,
+                            self.frame,
+                        )
+                        self.advance()
+                    last_publish_wall = now
+                self.cmd_pending = False
+            elif now >= self.pacer.next_wall_s():
+                self.cmd_pending = False
+                if crashed:
+                    self.republish()
+                else:
+                    self.advance()
+                if self.pacer.advanced():
+                    log.warning("fell more than 1 s behind the %s clock; re-anchored", self.clock)
+            else:
+                self.cmd_pending = False
+            if now - self.last_hb_wall_s >= _HEARTBEAT_WALL_S:
+                self._heartbeat()
+            if now - last_house_wall >= 0.25:
+                last_house_wall = now
+                self._housekeeping()
+
+    def _housekeeping(self) -> None:
+        self.mission.poll()
+        self.link.expire_peers()
+        now = time.monotonic()
+        if now - getattr(self, "_last_report_wall", 0.0) >= self.cfg.status_interval_s:
+            grown = self.rejects.new_since_report()
+            if grown:
+                self._last_report_wall = now
+                text = ", ".join(f"{k}={v}" for k, v in sorted(grown.items()))
+                log.warning(
+                    "rejected since last report: %s (totals: %s)", text, self.rejects.summary()
+                )
+                self.link.send(tm.statustext(M.MAV_SEVERITY_WARNING, f"rejected {text}"))
+
+    def close(self) -> None:
+        self.link.close()
