@@ -1,0 +1,1 @@
+"""Synthetic pilots (the expert that makes the demonstrations)."""
