@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from common.errors import BcpilotError
+from common.jsonio import to_jsonable
 from flightmath.features import feature_spec_mismatch
 
 from .samples import COLUMNS
@@ -73,7 +74,7 @@ def save_dataset(path: str | Path, columns: dict[str, np.ndarray], meta: dict) -
         raise DatasetError(f"cannot save dataset {path}: missing columns {missing}")
     meta = dict(meta, format=DATASET_FORMAT)
     arrays = dict(columns)
-    arrays["meta"] = np.array(json.dumps(meta))
+    arrays["meta"] = np.array(json.dumps(to_jsonable(meta), allow_nan=False))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -111,18 +112,3 @@ def load_dataset(path: str | Path) -> Dataset:
     if bad:
         raise DatasetError(f"{path}: columns {bad} do not have {n} rows like 'x'")
     return Dataset(columns=arrays, meta=meta)
-
-
-def write_json_atomic(path: str | Path, obj) -> Path:
-    """JSON to ``path`` via a temp file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from common.config import to_dict
 from common.errors import BcpilotError, LinkError, LogFormatError
+from common.jsonio import write_json_atomic
 from common.mav import items_to_mission
 from common.trackfile import load_track
 from flightmath.features import feature_spec
@@ -27,7 +28,7 @@ from flightmath.mission import track_from_mission
 from flightmath.tracks import Track, TrackError
 
 from .config import DatasetConfig, load_dataset_config
-from .datafile import save_dataset, write_json_atomic
+from .datafile import save_dataset
 from .logread import VehicleLog, read_vehicle_log, require_telemetry
 from .preprocess import mirror_rows, resample_mask
 from .samples import concat_columns, segment_samples

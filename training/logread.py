@@ -13,7 +13,8 @@ episode): a new *segment* starts, and every segment is rebuilt with a fresh
 pymavlink's robust parser skips corrupt or truncated frames; they are counted:
 ``bad_frames`` are frames it returned as BAD_DATA (bad CRC, bad length),
 ``unreadable_frames`` frames its index found but could not decode (a truncated
-tail, a frame swallowed by an earlier corrupt one).
+tail, a frame swallowed by an earlier corrupt one). The counts cover the
+message types the builder reads (pymavlink's tlog reader jumps over others).
 """
 
 from __future__ import annotations
@@ -151,12 +152,14 @@ def read_vehicle_log(
             else:
                 seg.rc_time_boot_ms.append(t_ms)
                 seg.rc_pwm_us.append((msg.chan1_raw, msg.chan2_raw, msg.chan4_raw))
+        tail = _tail_bytes(conn)
     finally:
         conn.close()
     counts["messages_indexed"] = n_indexed_all
+    counts["truncated_tail_bytes"] = tail
     counts["unreadable_frames"] = max(
         0, n_indexed_wanted - counts["messages_read"] - counts["bad_frames"]
-    )
+    ) + (1 if tail > 0 else 0)
     segments = [s for s in segments if s.events or s.rc_time_boot_ms]
     return VehicleLog(
         path=path,
@@ -166,6 +169,23 @@ def read_vehicle_log(
         mission_items=complete_mission,
         counts=counts,
     )
+
+
+def _tail_bytes(conn) -> int:
+    """Bytes after the last frame pymavlink's index found: a record cut short
+    before its header was complete (the index never lists it)."""
+    offsets = getattr(conn, "offsets", None)
+    data = getattr(conn, "data_map", None)
+    if not offsets or data is None:
+        return 0
+    last = max(max(v) for v in offsets.values() if v)
+    marker, payload_len = data[last + 8], data[last + 9]
+    if marker == 0xFD:
+        signed = data[last + 10] & mavutil.mavlink.MAVLINK_IFLAG_SIGNED
+        end = last + 8 + 12 + payload_len + (13 if signed else 0)
+    else:
+        end = last + 8 + 8 + payload_len
+    return max(0, conn.data_len - end)
 
 
 def require_telemetry(log: VehicleLog, *, vehicle_system: int) -> None:

@@ -24,10 +24,9 @@ import signal
 import time
 
 from common.errors import BcpilotError, LinkError
+from common.jsonio import write_json_atomic
 from common.mav import connect, download_mission, load_signing_key, mav, wait_heartbeat
 from common.tlog import TlogWriter
-
-from .datafile import write_json_atomic
 
 log = logging.getLogger("training.record")
 HEARTBEAT_PERIOD_S = 1.0

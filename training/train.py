@@ -20,10 +20,11 @@ import torch
 
 from common.config import to_dict
 from common.errors import BcpilotError, ConfigError
+from common.jsonio import write_json_atomic
 
 from .checkpoint import policy_path_for, save_checkpoint
 from .config import TrainConfig, load_train_config
-from .datafile import Dataset, DatasetError, load_dataset, write_json_atomic
+from .datafile import Dataset, DatasetError, load_dataset
 from .fit import SplitData, fit, set_determinism, set_normalisation_from, split_dataset
 from .model import ModelArgs, PolicyNet
 
