@@ -1,0 +1,6 @@
+"""``python -m companion`` (see ``companion.cli``)."""
+
+from .cli import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())

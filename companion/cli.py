@@ -1,0 +1,258 @@
+"""``python -m companion``: fly a policy on a MAVLink vehicle by RC override."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import signal
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from common import mav as cmav
+from common.errors import BcpilotError, ConfigError
+from common.tlog import TlogWriter
+from common.trackfile import load_track
+from flightmath.mission import track_from_mission
+from flightmath.tracks import Track
+
+from .config import load_companion_config
+from .link import attach_recorder, open_link, request_rates, wait_vehicle
+from .policies import make_policy
+from .runner import EXIT_ERROR, EXIT_OK, Companion, Goal
+
+log = logging.getLogger("companion")
+
+EPILOG = """\
+connection strings (pymavlink's, one project rule):
+  udp:HOST:PORT    dial a vehicle listening on HOST:PORT (sent as udpout:), e.g. the
+                   bridge's default 127.0.0.1:14550; pymavlink alone would *listen* there
+  udp:0.0.0.0:PORT listen for a vehicle that pushes telemetry to us (sent as udpin:)
+  udpin:/udpout:/tcp:HOST:PORT/serial device: passed to pymavlink unchanged
+
+exit codes:
+  0 track/duration completed, or SIGINT/SIGTERM (channels released first)
+  1 error (config, checkpoint, link, mission) with a message
+  2 usage error
+  3 vehicle heartbeat lost for 2 s (channels 1-4 released first)
+  4 vehicle reported EMERGENCY (crash / out of envelope)
+  5 --max-sim-s reached before the requested track was complete
+
+examples:
+  python -m companion --connect udp:127.0.0.1:14550 --pilot expert --mission-from-vehicle --laps 6 --record demo.tlog
+  python -m companion --connect udp:127.0.0.1:14550 --pilot bc:runs/x/policy.npz --track configs/tracks/task2.yaml --laps 9
+"""
+
+
+class _Stop(Exception):
+    """A signal arrived before the control loop started."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="python -m companion",
+        description="The companion computer: telemetry -> the paper's 12-D state -> a policy "
+        "-> RC_CHANNELS_OVERRIDE (channels 1, 2, 4; 3 constant; 5-8 untouched), one command "
+        "per telemetry frame.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument(
+        "--connect",
+        default="udp:127.0.0.1:14550",
+        help="MAVLink connection string (default udp:127.0.0.1:14550, see below)",
+    )
+    ap.add_argument(
+        "--pilot", default="expert", help="expert | neutral | bc:PATH (exported policy .npz)"
+    )
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--track", metavar="FILE", help="track file (configs/tracks/*.yaml)")
+    src.add_argument(
+        "--mission-from-vehicle",
+        action="store_true",
+        help="download the vehicle's mission (home = seq 0 is the local origin)",
+    )
+    goal = ap.add_mutually_exclusive_group()
+    goal.add_argument("--laps", type=int, metavar="N", help="laps of a closed track (default 1)")
+    goal.add_argument("--waypoints", type=int, metavar="K", help="number of waypoints to pass")
+    goal.add_argument("--duration", type=float, metavar="S", help="vehicle seconds to fly")
+    ap.add_argument("--record", metavar="OUT.tlog", help="record every message received and sent")
+    ap.add_argument(
+        "--config", metavar="FILE", help="companion config (configs/companion/default.yaml)"
+    )
+    ap.add_argument(
+        "--seed", type=int, default=0, help="seed of the pilot's randomness (default 0)"
+    )
+    ap.add_argument(
+        "--aircraft",
+        default="f16",
+        help="aircraft whose expert practice to use (configs/companion/expert_NAME.yaml), "
+        "or a practice YAML path (default f16)",
+    )
+    ap.add_argument(
+        "--max-sim-s",
+        type=float,
+        metavar="S",
+        help="give up with exit 5 after S vehicle seconds",
+    )
+    ap.add_argument("--summary", metavar="FILE.json", help="write a machine-readable result")
+    ap.add_argument("--quiet", action="store_true", help="only warnings and the final line")
+    ap.add_argument("--log-level", choices=["DEBUG", "INFO", "WARNING", "ERROR"], default="INFO")
+    return ap
+
+
+def _goal(args, track: Track) -> Goal:
+    for name in ("laps", "waypoints"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            raise ConfigError(f"--{name} must be >= 1, got {v}")
+    if args.duration is not None and not args.duration > 0:
+        raise ConfigError(f"--duration must be > 0, got {args.duration}")
+    if args.max_sim_s is not None and not args.max_sim_s > 0:
+        raise ConfigError(f"--max-sim-s must be > 0, got {args.max_sim_s}")
+    if args.laps is not None and not track.closed and args.laps != 1:
+        raise ConfigError(f"track {track.name!r} is open: it is flown once, not {args.laps} laps")
+    if args.waypoints is not None:
+        return Goal(waypoints=args.waypoints, max_sim_s=args.max_sim_s)
+    if args.duration is not None:
+        return Goal(duration_s=args.duration, max_sim_s=args.max_sim_s)
+    laps = args.laps or 1
+    return Goal(waypoints=laps * track.n_waypoints, max_sim_s=args.max_sim_s)
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(data, fh, indent=2)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.WARNING if args.quiet else getattr(logging, args.log_level),
+        format="%(asctime)s %(name)s %(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
+    state: dict = {"companion": None, "conn": None}
+
+    def on_signal(signum, _frame):
+        name = signal.Signals(signum).name
+        comp = state["companion"]
+        if comp is not None:
+            comp.stop_requested = name
+        else:
+            raise _Stop(name)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    recorder: TlogWriter | None = None
+    record_tmp: Path | None = None
+    summary: dict = {}
+    code = EXIT_ERROR
+    try:
+        config = load_companion_config(args.config)
+        policy = make_policy(args.pilot, aircraft=args.aircraft)
+        track = load_track(args.track)[0] if args.track else None
+        conn = open_link(args.connect, config.link)
+        state["conn"] = conn
+        if args.record:
+            out = Path(args.record)
+            record_tmp = out.with_name(out.name + ".partial")
+            recorder = TlogWriter(record_tmp, overwrite=True)
+            attach_recorder(conn, recorder)
+        hb = wait_vehicle(conn, config.link)
+        log.info(
+            "vehicle %d/%d: type %d, autopilot %d, status %d",
+            hb.get_srcSystem(),
+            hb.get_srcComponent(),
+            hb.type,
+            hb.autopilot,
+            hb.system_status,
+        )
+        outcome = request_rates(
+            conn, config.link.rates_hz, ack_wait_s=config.link.command_ack_wait_s
+        )
+        log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
+        if track is None:
+            items = cmav.download_mission(conn, timeout_s=config.link.mission_timeout_s)
+            track, origin = track_from_mission(cmav.items_to_mission(items))
+            log.info(
+                "mission from vehicle: %d waypoints, %s, d = %.0f m, origin %.6f, %.6f",
+                track.n_waypoints,
+                "closed" if track.closed else "open",
+                track.leg_m,
+                origin.lat_deg,
+                origin.lon_deg,
+            )
+        goal = _goal(args, track)
+        comp = Companion(
+            conn,
+            config=config,
+            policy=policy,
+            track=track,
+            goal=goal,
+            rng=np.random.default_rng(args.seed),
+        )
+        state["companion"] = comp
+        result = comp.run()
+        code = result.exit_code
+        summary = comp.summary()
+        summary.update(connect=args.connect, seed=args.seed, aircraft=args.aircraft)
+    except _Stop as stop:
+        log.warning("%s before the flight started: releasing channels and exiting", stop)
+        _release_quietly(state["conn"])
+        code, summary = EXIT_OK, {"exit_code": EXIT_OK, "exit_reason": f"stopped by {stop}"}
+    except BcpilotError as exc:
+        log.error("%s", exc)
+        _release_quietly(state["conn"])
+        code, summary = EXIT_ERROR, {"exit_code": EXIT_ERROR, "exit_reason": str(exc)}
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        if recorder is not None:
+            recorder.close()
+            if state["companion"] is not None:
+                os.replace(record_tmp, Path(args.record))
+                summary["record"] = {"path": args.record, "records": recorder.records}
+            else:  # never replace a good recording with the log of a flight that never began
+                log.warning("no flight: the link's messages are in %s", record_tmp)
+    if args.summary:
+        _write_json_atomic(Path(args.summary), summary)
+    print(_final_line(code, summary), flush=True)
+    return code
+
+
+def _release_quietly(conn) -> None:
+    if conn is None or getattr(conn, "target_system", 0) == 0:
+        return
+    from .link import OverrideSender
+
+    try:
+        OverrideSender(conn, throttle_pwm=None).release()
+    except OSError:
+        pass
+
+
+def _final_line(code: int, s: dict) -> str:
+    parts = [f"companion: exit {code} ({s.get('exit_reason', '')})"]
+    if "waypoints_passed" in s:
+        d = s.get("d_bar_m")
+        parts.append(
+            f"{s['waypoints_passed']} waypoints, {s['laps_completed']} laps, "
+            f"d_bar {'n/a' if d is None else f'{d:.1f} m'}, {s['frames']} frames, "
+            f"{s['actions']['replaced']} replaced / {s['actions']['clipped']} clipped outputs"
+        )
+        lat = s["latency_ms"]
+        if lat["p99"] is not None:
+            parts.append(f"latency p50 {lat['p50']:.3f} ms p99 {lat['p99']:.3f} ms")
+    return "; ".join(parts)

@@ -1,0 +1,108 @@
+"""The companion's typed config (configs/companion/default.yaml).
+
+Loaded with ``common.config.load_config``: unknown keys are rejected, and
+every error names the file and the key. Units are in the field names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from common.config import from_dict, load_config
+from flightmath.estimation import EstimatorConfig
+
+#: configs/companion, next to this package.
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "companion"
+DEFAULT_CONFIG = CONFIG_DIR / "default.yaml"
+#: MAV_COMP_ID_ONBOARD_COMPUTER: the companion's own component id.
+ONBOARD_COMPUTER_COMPID = 191
+
+
+def _default_rates() -> dict:
+    return {"ATTITUDE": 10.0, "LOCAL_POSITION_NED": 10.0, "RC_CHANNELS": 10.0}
+
+
+@dataclass(frozen=True)
+class LinkConfig:
+    """Who we are on the link, what we ask the vehicle for, and when we give up."""
+
+    source_system: int = 255
+    """Our system id: the GCS id the vehicle accepts overrides from (MAV_GCS_SYSID)."""
+    source_component: int = ONBOARD_COMPUTER_COMPID
+    """Our component id (191 = MAV_COMP_ID_ONBOARD_COMPUTER)."""
+    vehicle_system: int = 1
+    """System id of the vehicle we fly."""
+    heartbeat_wait_s: float = 15.0
+    """How long to wait for the vehicle's first HEARTBEAT at start, s (wall clock)."""
+    heartbeat_loss_s: float = 2.0
+    """Vehicle HEARTBEAT silence after which channels are released and we exit 3, s."""
+    stale_attitude_s: float = 0.5
+    """ATTITUDE silence after which we stop commanding until it resumes, s."""
+    gcs_heartbeat_period_s: float = 1.0
+    """Period of our own HEARTBEAT, s."""
+    rates_hz: dict = field(default_factory=_default_rates)
+    """Messages we need and their rates, Hz (SET_MESSAGE_INTERVAL, else REQUEST_DATA_STREAM)."""
+    rate_check_after_s: float = 3.0
+    """Vehicle time after the first frame at which arrival rates are checked, s."""
+    rate_tolerance: float = 0.8
+    """Warn when a message arrives at less than this fraction of its requested rate."""
+    command_ack_wait_s: float = 1.0
+    """How long to wait for COMMAND_ACK of the rate requests, s."""
+    mission_timeout_s: float = 15.0
+    """Mission download timeout, s."""
+    signing_key_file: str | None = None
+    """MAVLink 2 signing key (32 raw bytes or 64 hex characters); null = unsigned."""
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.source_system <= 255 and 0 <= self.source_component <= 255):
+            raise ValueError(
+                f"source_system/source_component must be 1..255/0..255, got "
+                f"{self.source_system}/{self.source_component}"
+            )
+        for name in (
+            "heartbeat_wait_s",
+            "heartbeat_loss_s",
+            "stale_attitude_s",
+            "gcs_heartbeat_period_s",
+            "mission_timeout_s",
+        ):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        for name, hz in self.rates_hz.items():
+            if isinstance(hz, bool) or not isinstance(hz, (int, float)) or hz <= 0:
+                raise ValueError(f"rates_hz.{name} must be a rate > 0 Hz, got {hz!r}")
+        if "ATTITUDE" not in self.rates_hz or "LOCAL_POSITION_NED" not in self.rates_hz:
+            raise ValueError("rates_hz must include ATTITUDE and LOCAL_POSITION_NED")
+
+
+@dataclass(frozen=True)
+class CompanionConfig:
+    """Everything the companion process needs besides its command line."""
+
+    link: LinkConfig = field(default_factory=LinkConfig)
+    """MAVLink identity, rates and timeouts."""
+    throttle: float | None = None
+    """Constant throttle on channel 3, 0..1 (PWM 1000 + 1000 t); null sends 65535 so
+    the vehicle keeps its own throttle (the bridge's trimmed constant)."""
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    """Kalman filter noise model (raise the sigmas when the bridge's GPS realism is on)."""
+    progress_every_waypoints: int = 1
+    """Log every n-th waypoint pass (1 = all)."""
+
+    def __post_init__(self) -> None:
+        if self.throttle is not None and not 0.0 <= self.throttle <= 1.0:
+            raise ValueError(f"throttle must be in [0, 1] or null, got {self.throttle}")
+        if self.progress_every_waypoints < 1:
+            raise ValueError("progress_every_waypoints must be >= 1")
+
+
+def load_companion_config(path: str | Path | None = None) -> CompanionConfig:
+    """The config at ``path`` (default: configs/companion/default.yaml, or built-in defaults)."""
+    if path is None:
+        return (
+            load_config(CompanionConfig, DEFAULT_CONFIG)
+            if DEFAULT_CONFIG.exists()
+            else (from_dict(CompanionConfig, {}))
+        )
+    return load_config(CompanionConfig, path)

@@ -1,0 +1,207 @@
+"""The companion's side of the MAVLink link (all encoding by pymavlink via common.mav).
+
+Connection strings are pymavlink's, with one project rule for ``udp:``:
+pymavlink reads ``udp:HOST:PORT`` as *listen*, but a user who types
+``--connect udp:127.0.0.1:14550`` almost always has a vehicle (the bridge,
+SITL behind MAVProxy's ``--out``... ) *listening* there. So ``udp:`` with a
+concrete host means ``udpout:`` (we send first: our HEARTBEAT introduces us),
+and ``udp:`` with a wildcard host (``0.0.0.0``) means ``udpin:`` (listen for
+a vehicle that pushes telemetry to us). ``udpin:``/``udpout:`` are never
+rewritten.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from common import mav as cmav
+from common.errors import LinkError
+from common.tlog import TlogWriter
+from flightmath.sticks import OVERRIDE_IGNORE, OVERRIDE_RELEASE, PWM_MAX_US, PWM_MIN_US
+
+from .config import LinkConfig
+
+log = logging.getLogger("companion.link")
+M = cmav.mav
+
+#: Which ArduPilot stream group carries each message (MAVLINK.md "Telemetry").
+STREAM_GROUP = {
+    "ATTITUDE": M.MAV_DATA_STREAM_EXTRA1,
+    "LOCAL_POSITION_NED": M.MAV_DATA_STREAM_POSITION,
+    "GLOBAL_POSITION_INT": M.MAV_DATA_STREAM_POSITION,
+    "RC_CHANNELS": M.MAV_DATA_STREAM_RC_CHANNELS,
+    "SERVO_OUTPUT_RAW": M.MAV_DATA_STREAM_RC_CHANNELS,
+    "VFR_HUD": M.MAV_DATA_STREAM_EXTRA2,
+    "SYS_STATUS": M.MAV_DATA_STREAM_EXTENDED_STATUS,
+    "SYSTEM_TIME": M.MAV_DATA_STREAM_EXTRA3,
+}
+_WILDCARD_HOSTS = ("", "0.0.0.0", "::")
+
+
+def resolve_connection(device: str) -> str:
+    """The pymavlink connection string for a ``--connect`` value (see module docstring)."""
+    if device.startswith("udp:"):
+        host = device[4:].rsplit(":", 1)[0]
+        return ("udpin:" if host in _WILDCARD_HOSTS else "udpout:") + device[4:]
+    return device
+
+
+def open_link(device: str, cfg: LinkConfig):
+    """Open the connection as (source_system, source_component), signed if configured."""
+    resolved = resolve_connection(device)
+    if resolved != device:
+        log.info("connection %s -> %s (see `python -m companion --help`)", device, resolved)
+    key = cmav.load_signing_key(_expand(cfg.signing_key_file)) if cfg.signing_key_file else None
+    conn = cmav.connect(
+        resolved,
+        source_system=cfg.source_system,
+        source_component=cfg.source_component,
+        signing_key=key,
+    )
+    conn.target_system = cfg.vehicle_system
+    conn.target_component = cmav.VEHICLE_COMPID
+    return conn
+
+
+def _expand(path: str) -> str:
+    import os
+
+    return os.path.expanduser(path)
+
+
+def attach_recorder(conn, tlog: TlogWriter) -> None:
+    """Record every message received on ``conn`` and every message sent through it."""
+
+    def on_receive(_conn, msg) -> None:
+        if msg.get_type() != "BAD_DATA":
+            tlog.write_message(msg)
+
+    conn.message_hooks.append(on_receive)
+    conn.mav.set_send_callback(tlog.write_message)
+
+
+def send_gcs_heartbeat(conn) -> None:
+    """Our HEARTBEAT: a companion/GCS-type peer with no autopilot."""
+    conn.mav.heartbeat_send(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+
+def wait_vehicle(conn, cfg: LinkConfig):
+    """Introduce ourselves and wait for the vehicle's HEARTBEAT (LinkError on timeout)."""
+    deadline = time.monotonic() + cfg.heartbeat_wait_s
+    while True:
+        send_gcs_heartbeat(conn)
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise LinkError(
+                f"no HEARTBEAT from vehicle system {cfg.vehicle_system} within "
+                f"{cfg.heartbeat_wait_s:g} s: is the vehicle running, and is the connection "
+                "string right (udp:HOST:PORT dials a listening vehicle, udpin: listens)?"
+            )
+        try:
+            return cmav.wait_heartbeat(conn, timeout_s=min(1.0, left), system_id=cfg.vehicle_system)
+        except LinkError:
+            continue
+
+
+def request_rates(conn, rates_hz: dict, *, ack_wait_s: float) -> dict[str, str]:
+    """SET_MESSAGE_INTERVAL for each message; REQUEST_DATA_STREAM for the group of any
+    message whose request is not ACCEPTED. Returns message -> how it was requested."""
+    outcome: dict[str, str] = {}
+    pending: dict[int, str] = {}
+    for name, hz in rates_hz.items():
+        msg_id = getattr(M, f"MAVLINK_MSG_ID_{name}", None)
+        if msg_id is None:
+            raise LinkError(f"rates_hz: {name!r} is not a MAVLink message name")
+        cmav.set_message_interval(conn, msg_id, float(hz))
+        pending[msg_id] = name
+    deadline = time.monotonic() + ack_wait_s
+    while pending and time.monotonic() < deadline:
+        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.1)
+        if ack is None or ack.command != M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            continue
+        # COMMAND_ACK does not say which message id it answers: take them in order.
+        msg_id = next(iter(pending))
+        name = pending.pop(msg_id)
+        outcome[name] = "interval" if ack.result == M.MAV_RESULT_ACCEPTED else f"nack:{ack.result}"
+    groups: dict[int, float] = {}
+    for name, hz in rates_hz.items():
+        if outcome.get(name) != "interval":
+            group = STREAM_GROUP.get(name)
+            if group is None:
+                log.warning("%s: no SET_MESSAGE_INTERVAL ack and no known stream group", name)
+                outcome[name] = "unconfirmed"
+                continue
+            groups[group] = max(groups.get(group, 0.0), float(hz))
+            outcome[name] = "data-stream"
+    for group, hz in groups.items():
+        log.info("falling back to REQUEST_DATA_STREAM for stream group %d at %g Hz", group, hz)
+        conn.mav.request_data_stream_send(
+            conn.target_system, conn.target_component, group, max(1, int(round(hz))), 1
+        )
+    return outcome
+
+
+@dataclass
+class RateMonitor:
+    """Arrival rates per message type, measured in vehicle time (time_boot_ms)."""
+
+    first_ms: dict[str, int] = field(default_factory=dict)
+    last_ms: dict[str, int] = field(default_factory=dict)
+    count: dict[str, int] = field(default_factory=dict)
+
+    def saw(self, name: str, time_boot_ms: int) -> None:
+        if name not in self.first_ms:
+            self.first_ms[name] = time_boot_ms
+            self.count[name] = 0
+        if time_boot_ms != self.last_ms.get(name):  # lockstep re-publishes frame 0
+            self.count[name] += 1
+        self.last_ms[name] = time_boot_ms
+
+    def rate_hz(self, name: str) -> float:
+        if name not in self.first_ms or self.count[name] < 2:
+            return 0.0
+        span_s = (self.last_ms[name] - self.first_ms[name]) / 1000.0
+        return (self.count[name] - 1) / span_s if span_s > 0 else 0.0
+
+    def shortfalls(self, wanted_hz: dict, tolerance: float) -> list[str]:
+        """Messages arriving slower than tolerance * wanted, as readable lines."""
+        out = []
+        for name, hz in wanted_hz.items():
+            got = self.rate_hz(name)
+            if got < tolerance * hz:
+                out.append(f"{name} arrives at {got:.1f} Hz (requested {hz:g} Hz)")
+        return out
+
+
+class OverrideSender:
+    """RC_CHANNELS_OVERRIDE: ch1/2/4 from the sticks, ch3 constant, ch5-8 = 65535."""
+
+    def __init__(self, conn, *, throttle_pwm: int | None, on_sent: Callable | None = None):
+        self.conn = conn
+        self.ch3 = OVERRIDE_IGNORE if throttle_pwm is None else int(throttle_pwm)
+        self.sent = 0
+        self.released = False
+        self._on_sent = on_sent
+
+    def send(self, pwm_1_2_4: tuple[int, int, int]) -> None:
+        a, e, r = pwm_1_2_4
+        for v in (a, e, r):
+            # The last line of defence: sanitised actions can never get here out of range.
+            if not (isinstance(v, int) and PWM_MIN_US <= v <= PWM_MAX_US):
+                raise AssertionError(f"refusing to send PWM {v!r}")
+        i = OVERRIDE_IGNORE
+        c = self.conn
+        c.mav.rc_channels_override_send(
+            c.target_system, c.target_component, a, e, self.ch3, r, i, i, i, i
+        )
+        self.sent += 1
+
+    def release(self) -> None:
+        """Channels 1-4 back to the radio / neutral (value 0); 5-8 untouched."""
+        z, i = OVERRIDE_RELEASE, OVERRIDE_IGNORE
+        c = self.conn
+        c.mav.rc_channels_override_send(c.target_system, c.target_component, z, z, z, z, i, i, i, i)
+        self.released = True

@@ -1,0 +1,333 @@
+"""The control loop: one command per telemetry frame (ATTITUDE closes a frame).
+
+    recv -> (LOCAL_POSITION_NED -> pipeline) | (ATTITUDE -> pipeline -> policy ->
+            sanitise -> RC_CHANNELS_OVERRIDE) | (HEARTBEAT -> watchdog)
+
+The loop reacts to telemetry, never to wall time, so it works unchanged in the
+bridge's realtime, speedup and lockstep clocks. Wall time is used only to
+supervise the link (heartbeat loss, stale telemetry) and to send our own
+HEARTBEAT. The pipeline is fed only from message fields that are in the tlog
+(time_boot_ms, ATTITUDE, LOCAL_POSITION_NED), so a dataset rebuilt from the
+recording gets identical states.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from common import mav as cmav
+from flightmath.metrics import mean_passing_distance
+from flightmath.pipeline import StatePipeline
+from flightmath.sticks import throttle_to_pwm
+from flightmath.tracks import Track
+
+from .config import CompanionConfig
+from .link import OverrideSender, RateMonitor, send_gcs_heartbeat
+from .policies import NEUTRAL, Policy
+from .safety import ActionCounters, Watchdog, action_to_pwm, sanitize_action
+
+log = logging.getLogger("companion")
+M = cmav.mav
+
+#: Exit codes (docs/ARCHITECTURE.md "Companion exit codes").
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_HEARTBEAT_LOST, EXIT_EMERGENCY, EXIT_MAX_SIM = (
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """When the flight is complete (at most one of waypoints / duration_s is set)."""
+
+    waypoints: int | None = None
+    """Waypoint passes needed (laps x waypoints per lap, or the open track's length)."""
+    duration_s: float | None = None
+    """Vehicle time to fly, s."""
+    max_sim_s: float | None = None
+    """Give up (exit 5) after this much vehicle time, s."""
+
+    def describe(self) -> str:
+        if self.waypoints is not None:
+            return f"{self.waypoints} waypoints"
+        if self.duration_s is not None:
+            return f"{self.duration_s:g} s"
+        return "until stopped"
+
+
+@dataclass
+class Outcome:
+    """What happened, for the summary line and ``--summary`` JSON."""
+
+    exit_code: int = EXIT_OK
+    reason: str = ""
+    passes: list = field(default_factory=list)
+    frames: int = 0
+    duplicate_frames: int = 0
+    frames_without_state: int = 0
+    vehicle_resets: int = 0
+    sim_s: float = 0.0
+    latencies_s: list = field(default_factory=list)
+
+
+class Companion:
+    """Flies ``policy`` on the vehicle behind ``conn`` until ``goal``, a signal or a failure."""
+
+    def __init__(
+        self,
+        conn,
+        *,
+        config: CompanionConfig,
+        policy: Policy,
+        track: Track,
+        goal: Goal,
+        rng: np.random.Generator,
+        clock=time.monotonic,
+    ) -> None:
+        self.conn = conn
+        self.config = config
+        self.policy = policy
+        self.track = track
+        self.goal = goal
+        self.rng = rng
+        self.clock = clock
+        throttle = None if config.throttle is None else throttle_to_pwm(config.throttle)
+        self.sender = OverrideSender(conn, throttle_pwm=throttle)
+        self.counters = ActionCounters()
+        self.rates = RateMonitor()
+        self.outcome = Outcome()
+        self.stop_requested: str | None = None
+        self.rate_problems: list[str] = []
+        self._vehicle = config.link.vehicle_system
+        self._new_episode()
+
+    def _new_episode(self) -> None:
+        self.pipeline = StatePipeline(self.track, self.config.estimator)
+        self.policy.reset(self.track, rng=self.rng)
+        self._last_ms: int | None = None
+        self._first_ms: int | None = None
+        self._last_pwm: tuple[int, int, int] | None = None
+        self._rates_checked = False
+
+    # -- the loop -------------------------------------------------------------
+    def run(self) -> Outcome:
+        link = self.config.link
+        now = self.clock()
+        self.watchdog = Watchdog(
+            heartbeat_loss_s=link.heartbeat_loss_s,
+            stale_attitude_s=link.stale_attitude_s,
+            now_s=now,
+        )
+        next_hb = now
+        log.info("flying %s on %s: %s", self.policy.name, self.track.name, self.goal.describe())
+        recv, perf = self.conn.recv_match, time.perf_counter
+        while True:
+            msg = recv(blocking=True, timeout=0.02)
+            t_recv = perf()
+            now = self.clock()
+            if msg is not None and msg.get_srcSystem() == self._vehicle:
+                done = self._dispatch(msg, t_recv, now)
+                if done:
+                    return self._finish()
+            if self.stop_requested:
+                return self._end(EXIT_OK, f"stopped by {self.stop_requested}")
+            if now >= next_hb:
+                send_gcs_heartbeat(self.conn)
+                next_hb = now + link.gcs_heartbeat_period_s
+            if self.watchdog.heartbeat_lost(now):
+                log.error(
+                    "vehicle HEARTBEAT lost for %.1f s: releasing channels 1-4 and exiting",
+                    now - self.watchdog.last_heartbeat_s,
+                )
+                return self._end(EXIT_HEARTBEAT_LOST, "vehicle heartbeat lost")
+            if self.watchdog.check_stale(now):
+                log.warning(
+                    "no ATTITUDE for %.2f s: telemetry is stale, stopped commanding",
+                    self.watchdog.silence_s(now),
+                )
+
+    def _dispatch(self, msg, t_recv: float, now: float) -> bool:
+        """Handle one vehicle message; True when the flight is over (self.outcome set)."""
+        mtype = msg.get_type()
+        if mtype == "ATTITUDE":
+            return self._on_attitude(msg, t_recv, now)
+        if mtype == "LOCAL_POSITION_NED":
+            self.rates.saw(mtype, msg.time_boot_ms)
+            self.pipeline.on_local_position_ned(
+                msg.time_boot_ms, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz
+            )
+        elif mtype == "HEARTBEAT":
+            if msg.type in (M.MAV_TYPE_GCS, M.MAV_TYPE_ONBOARD_CONTROLLER):
+                return False
+            self.watchdog.heartbeat(now)
+            if msg.system_status == M.MAV_STATE_EMERGENCY:
+                log.error("vehicle reports EMERGENCY (crash or out of envelope)")
+                self._end(EXIT_EMERGENCY, "vehicle emergency")
+                return True
+        elif hasattr(msg, "time_boot_ms"):
+            self.rates.saw(mtype, msg.time_boot_ms)
+        return False
+
+    def _on_attitude(self, msg, t_recv: float, now: float) -> bool:
+        if self.watchdog.attitude(now):
+            log.warning("ATTITUDE resumed: commanding again")
+        ms = msg.time_boot_ms
+        self.rates.saw("ATTITUDE", ms)
+        if ms == self._last_ms:
+            # The same frame again (lockstep holds frame 0 until our first command):
+            # repeat the command, do not ask the policy twice.
+            self.outcome.duplicate_frames += 1
+            if self._last_pwm is not None:
+                self.sender.send(self._last_pwm)
+            return False
+        if self._last_ms is not None and ms < self._last_ms:
+            log.warning(
+                "vehicle time went back from %d to %d ms: episode reset, starting over",
+                self._last_ms,
+                ms,
+            )
+            self.outcome.vehicle_resets += 1
+            self._new_episode()
+        frame = self.pipeline.on_attitude_ms(
+            ms, msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed
+        )
+        if frame is None:
+            self.outcome.frames_without_state += 1
+            u = NEUTRAL
+        else:
+            try:
+                raw = self.policy.act(frame)
+            except Exception as exc:  # a policy bug must not take the aircraft with it
+                self.counters.replaced_exception += 1
+                log.warning("policy raised %r: neutral stick this frame", exc)
+                raw = NEUTRAL
+            u, why = sanitize_action(raw, self.counters)
+            if why:
+                log.warning("%s: replaced by neutral", why)
+        pwm = action_to_pwm(u)
+        self.sender.send(pwm)
+        self.outcome.latencies_s.append(time.perf_counter() - t_recv)
+        self._last_pwm = pwm
+        self._last_ms = ms
+        if self._first_ms is None:
+            self._first_ms = ms
+        self.outcome.frames += 1
+        self.outcome.sim_s = (ms - self._first_ms) / 1000.0
+        if frame is not None and frame.passed is not None:
+            self._progress(frame.passed)
+        return self._goal_reached()
+
+    # -- bookkeeping ------------------------------------------------------------
+    def _progress(self, p) -> None:
+        self.outcome.passes.append(p)
+        n = self.track.n_waypoints
+        if (p.k + 1) % self.config.progress_every_waypoints == 0:
+            total = f"/{self.goal.waypoints}" if self.goal.waypoints else ""
+            log.info(
+                "waypoint %d%s (index %d, lap %d) passed at %.1f m, t = %.1f s",
+                p.k + 1,
+                total,
+                p.waypoint_index,
+                p.k // n + 1,
+                p.min_distance_m,
+                p.t_s,
+            )
+
+    def _goal_reached(self) -> bool:
+        o, g = self.outcome, self.goal
+        if not self._rates_checked and o.sim_s >= self.config.link.rate_check_after_s:
+            self._rates_checked = True
+            self.rate_problems = self.rates.shortfalls(
+                self.config.link.rates_hz, self.config.link.rate_tolerance
+            )
+            for line in self.rate_problems:
+                log.warning("telemetry rate too low: %s", line)
+        if g.waypoints is not None and len(o.passes) >= g.waypoints:
+            self._end(EXIT_OK, f"completed {len(o.passes)} waypoints")
+            return True
+        if self.pipeline.sequencer.finished and g.duration_s is None:
+            self._end(EXIT_OK, f"completed the track ({len(o.passes)} waypoints)")
+            return True
+        if g.duration_s is not None and o.sim_s >= g.duration_s:
+            self._end(EXIT_OK, f"flew {o.sim_s:.1f} s")
+            return True
+        if g.max_sim_s is not None and o.sim_s >= g.max_sim_s:
+            self._end(EXIT_MAX_SIM, f"--max-sim-s {g.max_sim_s:g} reached before completion")
+            return True
+        return False
+
+    def _end(self, code: int, reason: str) -> Outcome:
+        self.outcome.exit_code, self.outcome.reason = code, reason
+        return self._finish()
+
+    def _finish(self) -> Outcome:
+        if not self.sender.released:
+            try:
+                self.sender.release()
+            except OSError as exc:  # the link itself may be gone
+                log.warning("could not release channels: %s", exc)
+        return self.outcome
+
+    # -- results ------------------------------------------------------------------
+    def summary(self) -> dict:
+        o = self.outcome
+        d = np.array([p.min_distance_m for p in o.passes])
+        lat_ms = np.asarray(o.latencies_s) * 1e3
+        n = self.track.n_waypoints
+        return {
+            "exit_code": o.exit_code,
+            "exit_reason": o.reason,
+            "pilot": self.policy.name,
+            "track": self.track.name,
+            "goal": {
+                "waypoints": self.goal.waypoints,
+                "duration_s": self.goal.duration_s,
+                "max_sim_s": self.goal.max_sim_s,
+            },
+            "waypoints_passed": len(o.passes),
+            "laps_completed": len(o.passes) // n
+            if self.track.closed
+            else int(self.pipeline.sequencer.finished),
+            "d_bar_m": mean_passing_distance(d) if d.size else None,
+            "passes": [
+                {
+                    "k": p.k,
+                    "waypoint_index": p.waypoint_index,
+                    "lap": p.k // n,
+                    "min_distance_m": round(float(p.min_distance_m), 3),
+                    "t_s": round(float(p.t_s), 3),
+                }
+                for p in o.passes
+            ],
+            "sim_s": o.sim_s,
+            "frames": o.frames,
+            "duplicate_frames": o.duplicate_frames,
+            "frames_without_state": o.frames_without_state,
+            "vehicle_resets": o.vehicle_resets,
+            "commands_sent": self.sender.sent,
+            "channels_released": self.sender.released,
+            "actions": {
+                "replaced": self.counters.replaced,
+                "replaced_non_finite": self.counters.replaced_non_finite,
+                "replaced_bad_shape": self.counters.replaced_bad_shape,
+                "replaced_exception": self.counters.replaced_exception,
+                "clipped": self.counters.clipped,
+            },
+            "stale_events": self.watchdog.stale_events if hasattr(self, "watchdog") else 0,
+            "rates_hz": {k: round(self.rates.rate_hz(k), 2) for k in sorted(self.rates.count)},
+            "rate_warnings": self.rate_problems,
+            "latency_ms": {
+                "n": int(lat_ms.size),
+                "p50": float(np.percentile(lat_ms, 50)) if lat_ms.size else None,
+                "p99": float(np.percentile(lat_ms, 99)) if lat_ms.size else None,
+                "max": float(lat_ms.max()) if lat_ms.size else None,
+            },
+        }

@@ -1,0 +1,96 @@
+"""What stands between a policy and a real vehicle (issue "Safety").
+
+- ``sanitize_action``: a non-finite, wrongly shaped or failing policy output
+  becomes neutral (counted); a finite one is clipped into [-1, 1] (counted).
+- ``Watchdog``: vehicle HEARTBEAT loss and stale ATTITUDE, on the wall clock
+  (they are about the link, not about simulated time).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flightmath.features import N_ACTIONS
+from flightmath.sticks import stick_to_pwm
+
+
+@dataclass
+class ActionCounters:
+    """How often the companion had to overrule the policy."""
+
+    replaced_non_finite: int = 0
+    """Outputs with NaN/inf, replaced by neutral."""
+    replaced_bad_shape: int = 0
+    """Outputs that were not 3 numbers, replaced by neutral."""
+    replaced_exception: int = 0
+    """Policy calls that raised, replaced by neutral."""
+    clipped: int = 0
+    """Finite outputs outside [-1, 1], clipped."""
+
+    @property
+    def replaced(self) -> int:
+        return self.replaced_non_finite + self.replaced_bad_shape + self.replaced_exception
+
+
+def sanitize_action(u: object, counters: ActionCounters) -> tuple[np.ndarray, str | None]:
+    """(u in [-1, 1]^3, None) or (neutral, reason) for a bad output."""
+    try:
+        arr = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        counters.replaced_bad_shape += 1
+        return np.zeros(N_ACTIONS), f"policy output {u!r} is not numeric"
+    if arr.shape != (N_ACTIONS,):
+        counters.replaced_bad_shape += 1
+        return np.zeros(N_ACTIONS), f"policy output has shape {arr.shape}, expected (3,)"
+    if not np.all(np.isfinite(arr)):
+        counters.replaced_non_finite += 1
+        return np.zeros(N_ACTIONS), f"policy output {arr.tolist()} is not finite"
+    if np.any(np.abs(arr) > 1.0):
+        counters.clipped += 1
+        arr = np.clip(arr, -1.0, 1.0)
+    return arr, None
+
+
+def action_to_pwm(u: np.ndarray) -> tuple[int, int, int]:
+    """Sanitised [aileron, elevator, rudder] -> PWM for channels 1, 2, 4."""
+    return stick_to_pwm(float(u[0])), stick_to_pwm(float(u[1])), stick_to_pwm(float(u[2]))
+
+
+class Watchdog:
+    """Wall-clock supervision of the vehicle's HEARTBEAT and ATTITUDE stream."""
+
+    def __init__(self, *, heartbeat_loss_s: float, stale_attitude_s: float, now_s: float) -> None:
+        self.heartbeat_loss_s = heartbeat_loss_s
+        self.stale_attitude_s = stale_attitude_s
+        self.last_heartbeat_s = now_s
+        self.last_attitude_s = now_s
+        self.stale = False
+        self.stale_events = 0
+
+    def heartbeat(self, now_s: float) -> None:
+        self.last_heartbeat_s = now_s
+
+    def attitude(self, now_s: float) -> bool:
+        """Note an ATTITUDE; True if this ends a stale period."""
+        self.last_attitude_s = now_s
+        if self.stale:
+            self.stale = False
+            return True
+        return False
+
+    def heartbeat_lost(self, now_s: float) -> bool:
+        return now_s - self.last_heartbeat_s > self.heartbeat_loss_s
+
+    def check_stale(self, now_s: float) -> bool:
+        """True exactly when telemetry has just become stale."""
+        if not self.stale and now_s - self.last_attitude_s > self.stale_attitude_s:
+            self.stale = True
+            self.stale_events += 1
+            return True
+        return False
+
+    def silence_s(self, now_s: float) -> float:
+        return now_s - self.last_attitude_s if math.isfinite(self.last_attitude_s) else math.inf

@@ -1,0 +1,21 @@
+# Default companion config (companion.config.CompanionConfig): every key with its default.
+link:
+  source_system: 255          # the GCS id the vehicle accepts RC overrides from
+  source_component: 191       # MAV_COMP_ID_ONBOARD_COMPUTER
+  vehicle_system: 1
+  heartbeat_wait_s: 15.0      # first HEARTBEAT, else exit 1
+  heartbeat_loss_s: 2.0       # then release channels 1-4 and exit 3
+  stale_attitude_s: 0.5       # then stop commanding until ATTITUDE resumes
+  gcs_heartbeat_period_s: 1.0
+  rates_hz: {ATTITUDE: 10.0, LOCAL_POSITION_NED: 10.0, RC_CHANNELS: 10.0}
+  rate_check_after_s: 3.0     # vehicle time
+  rate_tolerance: 0.8
+  command_ack_wait_s: 1.0
+  mission_timeout_s: 15.0
+  signing_key_file: null
+throttle: null                # null: channel 3 = 65535 (vehicle keeps its trimmed throttle)
+estimator:
+  position_sigma_m: 0.05      # raise to the GPS noise when the bridge's realism is on
+  velocity_sigma_m_s: 0.05
+  accel_sigma_m_s2: 30.0
+progress_every_waypoints: 1
