@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s %(name)s %(levelname)s: %(message)s",
         stream=sys.stderr,
     )
+    logging.getLogger("pymavlink").setLevel(logging.WARNING)  # its per-stream signing chatter
     try:
         return _run(args)
     except BcpilotError as exc:

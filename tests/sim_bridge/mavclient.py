@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 IGNORE = 65535
+os.environ["MAVLINK20"] = "1"  # pymavlink picks its MAVLink 1 classes otherwise
 
 
 class Client:
-    def __init__(self, port: int, *, sysid: int = 255, compid: int = 190, key: bytes | None = None):
+    def __init__(
+        self,
+        port: int,
+        *,
+        sysid: int = 255,
+        compid: int = 190,
+        key: bytes | None = None,
+        accept_any: bool = False,
+    ):
         self.conn = mavutil.mavlink_connection(
             f"udpout:127.0.0.1:{port}",
             source_system=sysid,
@@ -19,7 +29,11 @@ class Client:
             dialect="ardupilotmega",
         )
         if key is not None:
-            self.conn.setup_signing(key, sign_outgoing=True)
+            self.conn.setup_signing(
+                key,
+                sign_outgoing=True,
+                allow_unsigned_callback=(lambda *a: True) if accept_any else None,
+            )
         self.mav = self.conn.mav
         self.last_frame_ms = -1
         self.hello()
@@ -59,6 +73,18 @@ class Client:
                 return got
         raise AssertionError(f"no new frame within {timeout} s")
 
+    def drain(self) -> None:
+        """Drop everything queued; the newest ATTITUDE becomes the current frame."""
+        while True:
+            m = self.conn.recv_match(blocking=False)
+            if m is None:
+                time.sleep(0.05)
+                m = self.conn.recv_match(blocking=False)
+                if m is None:
+                    return
+            if m.get_type() == "ATTITUDE" and m.get_srcSystem() == 1:
+                self.last_frame_ms = m.time_boot_ms
+
     def override(self, ch1=1500, ch2=1500, ch3=IGNORE, ch4=1500, rest=IGNORE, target=1) -> None:
         self.mav.rc_channels_override_send(target, 1, ch1, ch2, ch3, ch4, rest, rest, rest, rest)
 
@@ -74,6 +100,12 @@ class Client:
         p = list(params) + [0.0] * (7 - len(params))
         self.mav.command_long_send(1, 1, cmd, 0, *p)
         return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout=timeout)
+
+    def request(self, mtype: str, timeout: float = 5.0):
+        """MAV_CMD_REQUEST_MESSAGE: the message now, whatever its stream rate."""
+        msg_id = getattr(M, f"MAVLINK_MSG_ID_{mtype}")
+        self.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0)
+        return self.wait(mtype, timeout=timeout)
 
     def close(self) -> None:
         self.conn.close()
