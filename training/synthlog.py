@@ -138,9 +138,9 @@ def _fly_episode(log, veh, gcs, track, origin, duration_s, v, rng, wall):
         pitch_cmd = float(np.clip(0.003 * (wp[2] - pos[2]), -0.15, 0.15))
         u = np.array(
             [
-                2.0 * (roll_cmd - roll) + 0.03 * rng.standard_normal(),
+                2.0 * (roll_cmd - roll) + 0.005 * rng.standard_normal(),
                 4.0 * (pitch_cmd - pitch) + 0.5 * (1 / max(math.cos(roll), 0.3) - 1),
-                0.1 * rng.standard_normal(),
+                0.2 * (roll_cmd - roll) + 0.005 * rng.standard_normal(),
             ]
         ).clip(-1.0, 1.0)
         ts.append(k * DT_S)

@@ -1,0 +1,234 @@
+"""Model, schedule, engines, training, checkpoints and the numpy export."""
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+from conftest import REPO
+
+from common.errors import CheckpointError
+from common.policy_file import load_policy_file
+from training.checkpoint import load_checkpoint, policy_path_for, save_checkpoint
+from training.config import OptimConfig, SplitConfig, TrainConfig, load_train_config
+from training.fit import fit, lr_at, policy_loss, set_determinism, split_dataset
+from training.model import ModelArgs, PolicyNet
+from training.train import new_model
+
+PAPER = REPO / "configs" / "train" / "paper.yaml"
+
+
+def _setup(ds, cfg):
+    set_determinism(cfg.threads)
+    split = split_dataset(ds, cfg)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    return split, gen, new_model(cfg, split, gen)
+
+
+def test_paper_config_is_the_paper():
+    cfg = load_train_config(str(PAPER))
+    assert cfg.model.hidden == (20, 20, 20, 20) and cfg.model.activation == "tanh"
+    assert cfg.model.init.startswith("xavier") and cfg.loss == "mae"
+    o = cfg.optim
+    assert (o.lr, o.lr_decay, o.beta1, o.beta2, o.eps, o.weight_decay) == (
+        0.01,
+        0.98,
+        0.9,
+        0.999,
+        1e-8,
+        0.0,
+    )
+    assert (cfg.epochs, cfg.batch_size) == (100, 16)
+    assert cfg.split == SplitConfig(mode="random", train_fraction=0.8)
+    assert cfg.noise.enabled and cfg.noise.scale == pytest.approx(1 / 20)
+    sizes = PolicyNet(ModelArgs(hidden=cfg.model.hidden)).args.sizes
+    assert sizes == [12, 20, 20, 20, 20, 3]
+
+
+def test_lr_schedule_values():
+    o = OptimConfig()
+    assert lr_at(1, o) == 0.01
+    assert lr_at(2, o) == pytest.approx(0.0098)
+    assert lr_at(11, o) == pytest.approx(0.01 * 0.98**10)
+    assert lr_at(100, o) == pytest.approx(0.01 * 0.98**99)  # ~0.00135
+
+
+def test_xavier_init_and_zero_bias():
+    net = PolicyNet(ModelArgs())
+    net.init_weights(kind="xavier_uniform", gain=1.0, generator=torch.Generator().manual_seed(0))
+    for layer in net.layers:
+        fan_out, fan_in = layer.weight.shape
+        bound = (6.0 / (fan_in + fan_out)) ** 0.5
+        assert layer.weight.abs().max() <= bound and layer.weight.abs().max() > 0.8 * bound
+        assert torch.all(layer.bias == 0)
+
+
+def test_loss_decreases_and_beats_neutral_stick(synth_dataset):
+    _, ds = synth_dataset
+    # A faster lr decay than the paper's so that 10 epochs converge on this small set.
+    cfg = TrainConfig(epochs=10, optim=OptimConfig(lr_decay=0.7))
+    split, gen, model = _setup(ds, cfg)
+    hist = fit(model, split, cfg, generator=gen, progress=False)
+    assert hist["epoch"] == list(range(11))
+    assert hist["val_loss"][-1] < 0.7 * hist["val_loss"][0]
+    assert hist["train_clean_loss"][-1] < hist["train_clean_loss"][0]
+    neutral = float(np.abs(split.u_val).mean())  # the do-nothing policy's MAE
+    assert hist["val_loss"][-1] < 0.7 * neutral
+
+
+def test_fast_engine_matches_autograd(synth_dataset):
+    """Same batches, same noise: the hand-written backward + Adam equals torch's.
+
+    Compared over one epoch (~210 Adam steps): beyond that, MAE's sign gradient
+    amplifies float32 rounding differences chaotically, as between any two
+    mathematically equal implementations.
+    """
+    _, ds = synth_dataset
+    out = {}
+    for engine in ("fast", "autograd"):
+        cfg = TrainConfig(epochs=1, engine=engine)
+        split, gen, model = _setup(ds, cfg)
+        hist = fit(model, split, cfg, generator=gen, progress=False)
+        out[engine] = (hist, [p.detach().clone() for p in model.parameters()])
+    (hf, pf), (ha, pa) = out["fast"], out["autograd"]
+    moved = sum(float((a - b).abs().max()) for a, b in zip(pf, [p.detach() for p in
+                _setup(ds, TrainConfig())[2].parameters()], strict=True))  # fmt: skip
+    assert moved > 0.1  # training did change the weights
+    for a, b in zip(pf, pa, strict=True):
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-4)
+    np.testing.assert_allclose(hf["train_loss"][1:], ha["train_loss"][1:], rtol=1e-5)
+
+
+@pytest.mark.parametrize("variant", [{"loss": "mse"}, {"output": "tanh"}, {"activation": "relu"}])
+def test_fast_engine_matches_autograd_variants(synth_dataset, variant):
+    _, ds = synth_dataset
+    loss = variant.get("loss", "mae")
+    mcfg = {k: v for k, v in variant.items() if k != "loss"}
+    params = {}
+    for engine in ("fast", "autograd"):
+        base = TrainConfig(epochs=1, engine=engine, loss=loss)
+        cfg = replace(base, model=replace(base.model, **mcfg))
+        split, gen, model = _setup(ds, cfg)
+        fit(model, split, cfg, generator=gen, progress=False)
+        params[engine] = [p.detach().clone() for p in model.parameters()]
+    for a, b in zip(params["fast"], params["autograd"], strict=True):
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-4)
+
+
+def test_same_seed_same_weights_other_seed_differs(synth_dataset):
+    _, ds = synth_dataset
+    runs = []
+    for seed in (3, 3, 4):
+        cfg = TrainConfig(epochs=2, seed=seed)
+        split, gen, model = _setup(ds, cfg)
+        fit(model, split, cfg, generator=gen, progress=False)
+        runs.append(torch.cat([p.detach().flatten() for p in model.parameters()]))
+    assert torch.equal(runs[0], runs[1])
+    assert not torch.equal(runs[0], runs[2])
+
+
+def test_freeze_all_but_last(synth_dataset):
+    _, ds = synth_dataset
+    for engine in ("fast", "autograd"):
+        cfg = TrainConfig(epochs=1, freeze_all_but_last=2, engine=engine)
+        split, gen, model = _setup(ds, cfg)
+        before = [layer.weight.detach().clone() for layer in model.layers]
+        fit(model, split, cfg, generator=gen, progress=False)
+        after = [layer.weight.detach() for layer in model.layers]
+        assert all(torch.equal(a, b) for a, b in zip(before[:3], after[:3], strict=True))
+        assert not torch.equal(before[3], after[3]) and not torch.equal(before[4], after[4])
+
+
+def test_checkpoint_round_trip_and_numpy_parity(tmp_path, synth_dataset):
+    _, ds = synth_dataset
+    cfg = TrainConfig(epochs=2)
+    split, gen, model = _setup(ds, cfg)
+    fit(model, split, cfg, generator=gen, progress=False)
+    info = {"feature_spec": ds.meta["feature_spec"], "epoch": 2, "kind": "train",
+            "normalisation": {"standardize": True}, "data": {"split": split.info}}  # fmt: skip
+    path = save_checkpoint(tmp_path / "m.pt", model, info)
+    loaded, ckpt = load_checkpoint(path)
+    x = torch.as_tensor(ds.columns["x"], dtype=torch.float32)
+    with torch.no_grad():
+        assert torch.equal(model(x), loaded(x))
+    assert ckpt["epoch"] == 2 and ckpt["model_args"] == model.args.to_dict()
+    # The export the companion flies gives the same actions in float64 numpy.
+    net, meta = load_policy_file(policy_path_for(path))
+    with torch.no_grad():
+        ref = loaded.double()(torch.as_tensor(ds.columns["x"])).numpy()
+    np.testing.assert_allclose(net(ds.columns["x"]), ref, atol=1e-9)
+    assert meta["model_args"]["hidden"] == [20, 20, 20, 20] and meta["output"] == "clip"
+    assert np.all(np.abs(net(ds.columns["x"] * 50)) <= 1.0)  # bounded even far out
+
+
+def test_mismatched_feature_spec_is_refused(tmp_path, synth_dataset):
+    _, ds = synth_dataset
+    model = PolicyNet(ModelArgs())
+    spec = dict(ds.meta["feature_spec"], names=list(reversed(ds.meta["feature_spec"]["names"])))
+    path = save_checkpoint(tmp_path / "old.pt", model, {"feature_spec": spec}, export=False)
+    with pytest.raises(CheckpointError, match="feature spec mismatch.*names"):
+        load_checkpoint(path)
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        load_checkpoint(tmp_path / "junk.pt")
+
+
+def test_policy_loss_of_bounded_output():
+    model = PolicyNet(ModelArgs(hidden=(4,)))
+    with torch.no_grad():
+        model.layers[-1].bias.fill_(5.0)  # raw output 5 -> clipped to 1
+        model.layers[-1].weight.zero_()
+    x = np.zeros((7, 12))
+    assert policy_loss(model, x, np.ones((7, 3)), "mae") == pytest.approx(0.0)
+    assert np.isnan(policy_loss(model, x[:0], np.ones((0, 3)), "mae"))
+
+
+@pytest.mark.slow
+def test_train_finetune_export_cli(tmp_path, synth_dataset):
+    data, _ = synth_dataset
+    py = [sys.executable, "-m", "training"]
+    out = tmp_path / "m.pt"
+
+    def run(*a):
+        return subprocess.run([*py, *a], cwd=REPO, capture_output=True, text=True, timeout=300)
+
+    r = run("train", str(data), "--out", str(out), "--epochs", "6", "--save-every", "0,3",
+            "--no-progress", "--split", "lap")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["m.epoch000.policy.npz", "m.epoch000.pt", "m.epoch003.policy.npz",
+                     "m.epoch003.pt", "m.history.json", "m.loss.png", "m.policy.npz", "m.pt"]  # fmt: skip
+    hist = json.loads((tmp_path / "m.history.json").read_text())
+    assert hist["epoch"] == list(range(7)) and hist["lr"][0] is None  # strict JSON: NaN -> null
+    _, c3 = load_checkpoint(tmp_path / "m.epoch003.pt")
+    assert c3["epoch"] == 3 and len(c3["history"]["epoch"]) == 4
+    assert c3["data"]["split"]["mode"] == "lap" and c3["data"]["split"]["val_laps"] >= 1
+    ft = tmp_path / "ft" / "f.pt"
+    r = run("finetune", str(out), str(data), "--out", str(ft), "--epochs", "2", "--save-every", "0",
+            "--freeze-all-but-last", "1", "--no-progress", "--no-plot")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    base, _ = load_checkpoint(out)
+    f0, c0 = load_checkpoint(ft.with_name("f.epoch000.pt"))
+    f2, c2 = load_checkpoint(ft)
+    assert all(
+        torch.equal(a, b)
+        for a, b in zip(base.state_dict().values(), f0.state_dict().values(), strict=True)
+    )
+    assert torch.equal(base.layers[0].weight, f2.layers[0].weight)  # frozen
+    assert not torch.equal(base.layers[-1].weight, f2.layers[-1].weight)
+    assert (
+        c2["kind"] == "finetune"
+        and c2["base"]["epoch"] == 6
+        and c2["train_config"]["freeze_all_but_last"] == 1
+    )
+    r = run("export", str(ft), "--out", str(tmp_path / "again.npz"))
+    assert r.returncode == 0, r.stderr
+    a, _ = load_policy_file(tmp_path / "again.npz")
+    b, _ = load_policy_file(policy_path_for(ft))
+    x = np.random.default_rng(0).normal(size=(5, 12))
+    np.testing.assert_array_equal(a(x), b(x))
+    r = run("train", str(data), "--out", str(out), "--save-every", "7,x")
+    assert r.returncode == 1 and "--save-every" in r.stderr
