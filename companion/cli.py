@@ -163,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         config = load_companion_config(args.config)
         policy = make_policy(args.pilot, aircraft=args.aircraft)
         track = load_track(args.track)[0] if args.track else None
+        goal = _goal(args, track) if track is not None else None  # fail before connecting
         conn = open_link(args.connect, config.link)
         state["conn"] = conn
         if args.record:
@@ -194,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
                 origin.lat_deg,
                 origin.lon_deg,
             )
-        goal = _goal(args, track)
+        goal = goal or _goal(args, track)
         comp = Companion(
             conn,
             config=config,

@@ -61,6 +61,7 @@ class StatePipeline:
         self.sequencer = WaypointSequencer(track)
         self.estimator = PositionEstimator(estimator)
         self._yaw = YawUnwrapper()
+        self._last_t_s: float | None = None
 
     def on_position(self, t_s: float, position_enu: np.ndarray, velocity_enu: np.ndarray) -> None:
         """A position/velocity measurement in the local ENU frame at vehicle time t_s."""
@@ -114,11 +115,16 @@ class StatePipeline:
         q_rad_s: float,
         r_rad_s: float,
     ) -> Frame | None:
-        """A frame for this attitude sample, or None until a position has arrived
-        or when the sample is not finite."""
+        """A frame for this attitude sample, or None until a position has arrived,
+        when the sample is not finite, or when it is not newer than the last frame
+        (lockstep re-publishes frame 0 until the first command; a pipeline is one
+        episode, so time going back means a new pipeline is needed)."""
         att = (roll_rad, pitch_rad, yaw_rad, p_rad_s, q_rad_s, r_rad_s)
         if not self.estimator.initialised or not all(math.isfinite(v) for v in att):
             return None
+        if self._last_t_s is not None and t_s <= self._last_t_s:
+            return None
+        self._last_t_s = t_s
         pos, vel = self.estimator.predict_to(t_s)
         rates = euler_rates_from_body_rates(roll_rad, pitch_rad, p_rad_s, q_rad_s, r_rad_s)
         t_body = rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)

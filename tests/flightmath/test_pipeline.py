@@ -70,3 +70,13 @@ def test_fly_a_lap_passes_each_waypoint_once_in_order():
     assert [p.waypoint_index for p in passes] == [0, 1, 2, 3, 4]
     assert all(p.min_distance_m < 30 for p in passes)
     assert np.all(np.abs(np.diff(yaws)) < math.pi)  # continuous across +-pi
+
+
+def test_repeated_or_older_attitude_gives_no_frame():
+    pipe = StatePipeline(TRACK)
+    pipe.on_position(0.0, np.array([0, 0, 1524.0]), np.array([0, 200.0, 0]))
+    assert pipe.on_attitude(0.0, 0, 0, 0, 0, 0, 0) is not None
+    assert pipe.on_attitude(0.0, 0, 0, 0, 0, 0, 0) is None  # lockstep's held frame 0
+    pipe.on_position(0.1, np.array([0, 20, 1524.0]), np.array([0, 200.0, 0]))
+    assert pipe.on_attitude(0.1, 0, 0, 0, 0, 0, 0) is not None
+    assert pipe.on_attitude(0.05, 0, 0, 0, 0, 0, 0) is None

@@ -1,0 +1,218 @@
+"""End to end on loopback: the real bridge process and the real companion process."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from bridge_fixture import running_bridge
+from companion_proc import REPO, read_summary, run_companion
+from pymavlink import mavutil
+
+from common import mav as cmav
+from common.policy_file import save_policy_file
+from common.trackfile import load_track
+from flightmath.features import feature_spec
+from flightmath.mission import track_from_mission
+from flightmath.pipeline import StatePipeline
+
+TASK1 = "configs/tracks/task1.yaml"
+pytestmark = pytest.mark.slow
+
+
+def _read_tlog(path):
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    out = []
+    while (m := log.recv_match()) is not None:
+        out.append(m)
+    return out
+
+
+def test_expert_one_lap_of_task1_in_lockstep(tmp_path):
+    """Every passing distance under 150 m; the tlog opens in mavlogdump.py and rebuilds
+    the same waypoint passes through the same StatePipeline."""
+    tlog, summary = tmp_path / "lap.tlog", tmp_path / "lap.json"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_proc, port):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--mission-from-vehicle",
+            "--laps", "1", "--record", str(tlog), "--summary", str(summary), "--seed", "1",
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        # The mission as downloaded gives the track file's waypoints.
+        conn = cmav.connect(f"udpout:127.0.0.1:{port}")
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+        cmav.wait_heartbeat(conn, timeout_s=10)
+        downloaded, _ = track_from_mission(cmav.items_to_mission(cmav.download_mission(conn)))
+        conn.close()
+    from_file, _ = load_track(TASK1)
+    np.testing.assert_allclose(downloaded.waypoints_enu, from_file.waypoints_enu, atol=0.05)
+    assert downloaded.closed and abs(downloaded.leg_m - from_file.leg_m) < 0.05
+
+    s = read_summary(summary)
+    assert s["exit_code"] == 0 and s["waypoints_passed"] == 5 and s["laps_completed"] == 1
+    dists = [p["min_distance_m"] for p in s["passes"]]
+    assert all(d < 150.0 for d in dists), dists
+    assert s["actions"]["replaced"] == 0 and s["channels_released"]
+    assert s["commands_sent"] >= s["frames"] > 2500
+    assert "waypoint 5/5" in r.stderr and r.stdout.startswith("companion: exit 0")
+
+    dump = subprocess.run(
+        [sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
+         "ATTITUDE,RC_CHANNELS_OVERRIDE", str(tlog)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert dump.returncode == 0
+    assert dump.stdout.count("ATTITUDE {") >= s["frames"]
+    assert dump.stdout.count("RC_CHANNELS_OVERRIDE {") == s["commands_sent"] + 1  # + release
+
+    # Rebuild from the log, as the dataset builder does (with the track the companion
+    # flew, i.e. the downloaded one): identical passes.
+    pipe, passes = StatePipeline(downloaded), []
+    for m in _read_tlog(tlog):
+        if m.get_srcSystem() != 1:
+            continue
+        if m.get_type() == "LOCAL_POSITION_NED":
+            pipe.on_local_position_ned(m.time_boot_ms, m.x, m.y, m.z, m.vx, m.vy, m.vz)
+        elif m.get_type() == "ATTITUDE":
+            f = pipe.on_attitude_ms(
+                m.time_boot_ms, m.roll, m.pitch, m.yaw, m.rollspeed, m.pitchspeed, m.yawspeed
+            )
+            if f is not None and f.passed is not None:
+                passes.append(round(f.passed.min_distance_m, 3))
+    assert passes == dists
+
+
+def test_neutral_keeps_the_link_alive_in_realtime(tmp_path):
+    summary = tmp_path / "n.json"
+    with running_bridge("--clock", "realtime", "--mission", TASK1) as (_proc, port):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "neutral", "--track", TASK1,
+            "--duration", "4", "--summary", str(summary), timeout_s=60,
+        )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = read_summary(summary)
+    assert 35 <= s["frames"] <= 45 and s["commands_sent"] >= s["frames"]
+    assert s["stale_events"] == 0 and s["rate_warnings"] == []
+    assert s["rates_hz"]["ATTITUDE"] == pytest.approx(10.0, rel=0.1)
+    assert s["waypoints_passed"] == 0 and s["exit_reason"] == "flew 4.0 s"
+
+
+def _wait_for(path: Path, text: str, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{text!r} not in {path}:\n{path.read_text() if path.exists() else ''}")
+
+
+def _start_logged(tmp_path, *args):
+    err = tmp_path / "companion.err"
+    fh = open(err, "w")  # noqa: SIM115 - closed by the caller through proc.wait
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "companion", *args],
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        stdout=subprocess.DEVNULL,
+        stderr=fh,
+    )
+    return proc, err
+
+
+def test_stale_telemetry_then_heartbeat_loss(tmp_path):
+    """Freeze the bridge: 0.5 s -> stale (stop commanding, say so), resume -> command
+    again; freeze for good -> after 2 s release channels 1-4 and exit 3."""
+    summary, tlog = tmp_path / "h.json", tmp_path / "h.tlog"
+    with running_bridge("--clock", "realtime", "--mission", TASK1) as (bridge, port):
+        proc, err = _start_logged(
+            tmp_path, "--connect", f"udp:127.0.0.1:{port}", "--pilot", "neutral", "--track", TASK1,
+            "--duration", "600", "--summary", str(summary), "--record", str(tlog),
+        )  # fmt: skip
+        try:
+            _wait_for(err, "flying neutral")
+            time.sleep(1.0)
+            os.kill(bridge.pid, signal.SIGSTOP)
+            time.sleep(1.2)
+            os.kill(bridge.pid, signal.SIGCONT)
+            _wait_for(err, "ATTITUDE resumed")
+            time.sleep(0.5)
+            os.kill(bridge.pid, signal.SIGSTOP)
+            t0 = time.monotonic()
+            rc = proc.wait(timeout=20)
+            waited = time.monotonic() - t0
+        finally:
+            os.kill(bridge.pid, signal.SIGCONT)
+            if proc.poll() is None:
+                proc.kill()
+    text = err.read_text()
+    assert rc == 3, text
+    assert 0.9 < waited < 6.0  # 2 s after the last heartbeat (they come at 1 Hz)
+    assert re.search(r"HEARTBEAT lost for 2\.\d s", text), text
+    assert "telemetry is stale, stopped commanding" in text and "HEARTBEAT lost" in text
+    s = read_summary(summary)
+    assert s["exit_code"] == 3 and s["stale_events"] == 2 and s["channels_released"]
+    overrides = [m for m in _read_tlog(tlog) if m.get_type() == "RC_CHANNELS_OVERRIDE"]
+    last = overrides[-1]
+    assert (last.chan1_raw, last.chan2_raw, last.chan3_raw, last.chan4_raw) == (0, 0, 0, 0)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_releases_channels_once_and_exits_0(tmp_path, sig):
+    summary, tlog = tmp_path / "s.json", tmp_path / "s.tlog"
+    with running_bridge("--clock", "realtime", "--mission", TASK1) as (_bridge, port):
+        proc, err = _start_logged(
+            tmp_path, "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
+            "--duration", "600", "--summary", str(summary), "--record", str(tlog),
+        )  # fmt: skip
+        _wait_for(err, "flying expert")
+        time.sleep(1.0)
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=20)
+    assert rc == 0, err.read_text()
+    s = read_summary(summary)
+    assert s["exit_reason"] == f"stopped by {sig.name}" and s["channels_released"]
+    overrides = [m for m in _read_tlog(tlog) if m.get_type() == "RC_CHANNELS_OVERRIDE"]
+    releases = [m for m in overrides if (m.chan1_raw, m.chan2_raw, m.chan4_raw) == (0, 0, 0)]
+    assert len(releases) == 1 and overrides[-1] is releases[0]
+    assert len(overrides) >= 5
+
+
+def test_diving_bc_policy_ends_in_emergency_exit_4(tmp_path):
+    """A policy file that pushes the stick fully forward: the vehicle crashes, says
+    EMERGENCY, and the companion exits 4 after releasing the channels."""
+    zero = [np.zeros((20, 12)), np.zeros((3, 20))]
+    save_policy_file(
+        tmp_path / "dive.npz",
+        weights=zero,
+        biases=[np.zeros(20), np.array([0.0, -1.0, 0.0])],
+        activation="tanh",
+        output="clip",
+        input_mean=np.zeros(12),
+        input_std=np.ones(12),
+        meta={"feature_spec": feature_spec()},
+    )
+    summary = tmp_path / "d.json"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", f"bc:{tmp_path / 'dive.npz'}",
+            "--track", TASK1, "--duration", "300", "--summary", str(summary), timeout_s=120,
+        )  # fmt: skip
+    assert r.returncode == 4, r.stderr
+    assert "EMERGENCY" in r.stderr
+    s = read_summary(summary)
+    assert s["exit_code"] == 4 and s["channels_released"] and s["sim_s"] < 120
+
+
+def test_max_sim_s_exit_5(tmp_path):
+    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "neutral", "--track", TASK1,
+            "--laps", "1", "--max-sim-s", "3", timeout_s=60,
+        )  # fmt: skip
+    assert r.returncode == 5, r.stderr
+    assert "--max-sim-s 3 reached" in r.stdout

@@ -1,0 +1,132 @@
+"""The companion's link helpers on a real loopback UDP pair (pymavlink both ends)."""
+
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from common.tlog import TlogWriter
+from companion.config import LinkConfig
+from companion.link import (
+    OverrideSender,
+    RateMonitor,
+    attach_recorder,
+    open_link,
+    request_rates,
+    resolve_connection,
+)
+
+M = mavutil.mavlink
+
+
+@pytest.mark.parametrize(
+    "given,want",
+    [
+        ("udp:127.0.0.1:14550", "udpout:127.0.0.1:14550"),
+        ("udp:0.0.0.0:14550", "udpin:0.0.0.0:14550"),
+        ("udpin:127.0.0.1:9", "udpin:127.0.0.1:9"),
+        ("udpout:10.0.0.2:9", "udpout:10.0.0.2:9"),
+        ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"),
+        ("/dev/ttyACM0", "/dev/ttyACM0"),
+    ],
+)
+def test_resolve_connection(given, want):
+    assert resolve_connection(given) == want
+
+
+@pytest.fixture()
+def pair():
+    """(vehicle side listening on a free port, companion side dialling it)."""
+    vehicle = mavutil.mavlink_connection(
+        "udpin:127.0.0.1:0", source_system=1, source_component=1, dialect="ardupilotmega"
+    )
+    port = vehicle.port.getsockname()[1]
+    comp = open_link(f"udp:127.0.0.1:{port}", LinkConfig())
+    yield vehicle, comp
+    comp.close()
+    vehicle.close()
+
+
+def _recv(conn, mtype, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        m = conn.recv_match(type=mtype, blocking=True, timeout=0.1)
+        if m is not None:
+            return m
+    raise AssertionError(f"no {mtype}")
+
+
+def test_override_channels_and_release(pair):
+    vehicle, comp = pair
+    s = OverrideSender(comp, throttle_pwm=None)
+    s.send((1600, 1400, 1550))
+    m = _recv(vehicle, "RC_CHANNELS_OVERRIDE")
+    assert (m.get_srcSystem(), m.get_srcComponent()) == (255, 191)
+    assert (m.target_system, m.target_component) == (1, 1)
+    assert (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw) == (1600, 1400, 65535, 1550)
+    assert (m.chan5_raw, m.chan6_raw, m.chan7_raw, m.chan8_raw) == (65535,) * 4
+    s2 = OverrideSender(comp, throttle_pwm=1350)
+    s2.send((1500, 1500, 1500))
+    assert _recv(vehicle, "RC_CHANNELS_OVERRIDE").chan3_raw == 1350
+    s.release()
+    m = _recv(vehicle, "RC_CHANNELS_OVERRIDE")
+    assert (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw, m.chan8_raw) == (0, 0, 0, 0, 65535)
+    with pytest.raises(AssertionError, match="refusing"):
+        s.send((999, 1500, 1500))
+
+
+def test_rate_requests_fall_back_to_data_streams_without_acks(pair):
+    vehicle, comp = pair
+    out = request_rates(comp, {"ATTITUDE": 10.0, "LOCAL_POSITION_NED": 10.0}, ack_wait_s=0.3)
+    assert out == {"ATTITUDE": "data-stream", "LOCAL_POSITION_NED": "data-stream"}
+    got = []
+    deadline = time.monotonic() + 2.0
+    while (
+        time.monotonic() < deadline
+        and len([m for m in got if m.get_type() == "REQUEST_DATA_STREAM"]) < 2
+    ):
+        m = vehicle.recv_match(blocking=True, timeout=0.1)
+        if m is not None:
+            got.append(m)
+    intervals = [m for m in got if m.get_type() == "COMMAND_LONG"]
+    assert {int(m.param1) for m in intervals} == {
+        M.MAVLINK_MSG_ID_ATTITUDE,
+        M.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    }
+    assert all(
+        m.command == M.MAV_CMD_SET_MESSAGE_INTERVAL and m.param2 == 100000 for m in intervals
+    )
+    streams = {
+        (m.req_stream_id, m.req_message_rate) for m in got if m.get_type() == "REQUEST_DATA_STREAM"
+    }
+    assert streams == {(M.MAV_DATA_STREAM_EXTRA1, 10), (M.MAV_DATA_STREAM_POSITION, 10)}
+
+
+def test_recorder_keeps_sent_and_received(pair, tmp_path):
+    vehicle, comp = pair
+    tlog = TlogWriter(tmp_path / "x.tlog")
+    attach_recorder(comp, tlog)
+    OverrideSender(comp, throttle_pwm=None).send((1500, 1500, 1500))
+    _recv(vehicle, "RC_CHANNELS_OVERRIDE")
+    vehicle.mav.attitude_send(1234, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
+    _recv(comp, "ATTITUDE")
+    tlog.close()
+    log = mavutil.mavlink_connection(str(tmp_path / "x.tlog"), dialect="ardupilotmega")
+    types = []
+    while (m := log.recv_match()) is not None:
+        types.append(m.get_type())
+    assert types == ["RC_CHANNELS_OVERRIDE", "ATTITUDE"]
+
+
+def test_rate_monitor_in_vehicle_time():
+    r = RateMonitor()
+    for ms in (0, 0, 0, 100, 200, 300, 400):  # frame 0 repeated (lockstep hold)
+        r.saw("ATTITUDE", ms)
+    for ms in (0, 200, 400):
+        r.saw("LOCAL_POSITION_NED", ms)
+    assert r.rate_hz("ATTITUDE") == pytest.approx(10.0)
+    short = r.shortfalls({"ATTITUDE": 10.0, "LOCAL_POSITION_NED": 10.0, "RC_CHANNELS": 10.0}, 0.8)
+    assert short == [
+        "LOCAL_POSITION_NED arrives at 5.0 Hz (requested 10 Hz)",
+        "RC_CHANNELS arrives at 0.0 Hz (requested 10 Hz)",
+    ]
