@@ -56,7 +56,7 @@ def test_bc_matches_torch_sequential(tmp_path):
     policy = make_policy(f"bc:{tmp_path / 'p.npz'}")
     assert isinstance(policy, BCPolicy) and isinstance(policy, Policy)
     layers = []
-    for i, (w, b) in enumerate(zip(ws, bs, strict=True)):
+    for w, b in zip(ws, bs, strict=True):
         lin = torch.nn.Linear(w.shape[1], w.shape[0]).double()
         with torch.no_grad():
             lin.weight.copy_(torch.from_numpy(w))
