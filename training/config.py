@@ -56,8 +56,9 @@ class DatasetConfig:
     last one at or before t_k. 1 is right for the bridge (docs/ARCHITECTURE.md)."""
     max_label_gap_s: float = 0.25
     """Drop a sample whose label is further than this from its frame, s."""
-    reset_backjump_s: float = 1.0
-    """time_boot_ms going back by more than this starts a new segment (episode reset), s."""
+    reset_backjump_s: float = 0.0
+    """ATTITUDE time_boot_ms going back by more than this starts a new segment (an episode
+    reset, as the companion sees it); a smaller step back is dropped as out of order, s."""
     pwm_valid_us: tuple[int, int] = (800, 2200)
     """RC_CHANNELS values outside this range (0, 65535 = unused) make a label invalid, us."""
     estimator: EstimatorConfig = EstimatorConfig()

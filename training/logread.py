@@ -5,10 +5,12 @@ LOCAL_POSITION_NED, ATTITUDE and RC_CHANNELS, in arrival order, and the
 mission (MISSION_COUNT / MISSION_ITEM_INT seq 0..N-1) as it was downloaded by
 the recorder or the companion while logging.
 
-The vehicle clock is ``time_boot_ms`` (simulation time on the bridge). When it
-goes back by more than ``reset_backjump_s`` the vehicle was reset (a new
-episode): a new *segment* starts, and every segment is rebuilt with a fresh
-``StatePipeline``.
+The vehicle clock is ``time_boot_ms`` (simulation time on the bridge). When the
+ATTITUDE stream's time goes back (by more than ``reset_backjump_s``; default 0)
+the vehicle was reset (a new episode): a new *segment* starts there, and each
+segment is rebuilt with a fresh ``StatePipeline``. This is exactly the
+companion's rule (it starts a new episode on that ATTITUDE), so the position
+sample that precedes it goes to the old pipeline, as it did live.
 
 pymavlink's robust parser skips corrupt or truncated frames; they are counted:
 ``bad_frames`` are frames it returned as BAD_DATA (bad CRC, bad length),
@@ -74,7 +76,7 @@ def read_vehicle_log(
     *,
     vehicle_system: int = 1,
     vehicle_component: int = 1,
-    reset_backjump_s: float = 1.0,
+    reset_backjump_s: float = 0.0,
 ) -> VehicleLog:
     """Collect the vehicle's telemetry and mission from a tlog (see module docstring)."""
     path = Path(path)
@@ -101,7 +103,7 @@ def read_vehicle_log(
     backjump_ms = reset_backjump_s * 1000.0
     segments = [Segment()]
     seg = segments[0]
-    clock_ms = None  # latest vehicle time seen in this segment
+    last_att_ms = None  # the vehicle clock, as the companion tracks it
     items: dict[int, object] = {}
     mission_count = None
     complete_mission = None
@@ -131,16 +133,15 @@ def read_vehicle_log(
                         complete_mission = [items[i] for i in range(mission_count)]
                 continue
             t_ms = msg.time_boot_ms
-            if clock_ms is not None and t_ms < clock_ms:
-                if clock_ms - t_ms > backjump_ms:
-                    seg = Segment()
-                    segments.append(seg)
-                    clock_ms = None
-                elif mtype == "ATTITUDE":
-                    counts["out_of_order"] += 1
-                    continue
-            if clock_ms is None or t_ms > clock_ms:
-                clock_ms = t_ms
+            if mtype == "ATTITUDE":
+                if last_att_ms is not None and t_ms < last_att_ms:
+                    if last_att_ms - t_ms > backjump_ms:
+                        seg = Segment()
+                        segments.append(seg)
+                    else:
+                        counts["out_of_order"] += 1
+                        continue
+                last_att_ms = t_ms
             counts[mtype] += 1
             if mtype == "ATTITUDE":
                 seg.events.append(

@@ -4,7 +4,7 @@ vehicle_system: 1            # MAVLink system id of the vehicle
 vehicle_component: 1         # MAV_COMP_ID_AUTOPILOT1
 label_lag_frames: 1          # label of x_k = first RC_CHANNELS with time_boot_ms > t_k (docs/ARCHITECTURE.md)
 max_label_gap_s: 0.25        # drop a sample whose label is further away than this, s
-reset_backjump_s: 1.0        # time_boot_ms going back more than this = vehicle reset (new segment), s
+reset_backjump_s: 0.0        # ATTITUDE time going back more than this = vehicle reset (new segment), s
 pwm_valid_us: [800, 2200]    # RC values outside (0, 65535 = unused) invalidate a label
 estimator:                   # must match the companion's position filter (flightmath.estimation)
   position_sigma_m: 0.05

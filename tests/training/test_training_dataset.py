@@ -26,6 +26,10 @@ from training.synthlog import write_synthetic_log
 RAW_ONLY = DatasetConfig(mirror=MirrorConfig(enabled=False), resample=ResampleConfig(enabled=False))
 
 
+def src_counts(ds):
+    return ds.meta["sources"][0]["counts"]
+
+
 def test_shapes_and_metadata(synth_dataset, synth_log):
     path, ds = synth_dataset
     _, flight = synth_log
@@ -35,8 +39,10 @@ def test_shapes_and_metadata(synth_dataset, synth_log):
     for k in ("position_enu_m", "velocity_enu_m_s", "attitude_rad", "euler_rates_rad_s"):
         assert c[k].shape == (n, 3)
     raw = ~c["mirrored"]
-    # Every frame but the last of each episode has a label (the next RC_CHANNELS).
-    assert raw.sum() == sum(len(t) - 1 for t in flight.t_s)
+    # Every frame but the last of each episode has a label (the next RC_CHANNELS); after
+    # a reset the first frame has no position yet (as in the companion's pipeline).
+    assert raw.sum() == sum(len(t) - 1 for t in flight.t_s) - (len(flight.t_s) - 1)
+    assert src_counts(ds)["no_frame"] == len(flight.t_s) - 1
     m = ds.meta
     assert m["feature_spec"] == feature_spec()
     src = m["sources"][0]
@@ -60,7 +66,7 @@ def test_labels_are_next_rc_report(synth_log, task1):
     for seg, (t, sticks) in enumerate(zip(flight.t_s, flight.sticks, strict=True)):
         m = cols["segment_id"] == seg
         k = np.round(cols["t_s"][m] * 10).astype(int)
-        assert np.array_equal(k, np.arange(len(t) - 1))
+        assert np.array_equal(k, np.arange(1 if seg else 0, len(t) - 1))
         expect = np.round(sticks[k] * 500) / 500  # PWM resolution: 1 us = 1/500
         np.testing.assert_allclose(cols["u"][m], expect, atol=1e-12)
         np.testing.assert_allclose(cols["label_t_s"][m], cols["t_s"][m] + 0.1, atol=1e-9)
