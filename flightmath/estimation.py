@@ -57,6 +57,7 @@ class PositionEstimator:
             [self.config.position_sigma_m**2] * 3 + [self.config.velocity_sigma_m_s**2] * 3
         )
         self._t_s: float | None = None
+        self._model_dt_s: float | None = None  # F and Q are rebuilt only when dt changes
 
     @property
     def initialised(self) -> bool:
@@ -80,8 +81,10 @@ class PositionEstimator:
         if dt < 0:
             return
         if dt > 0:
-            self._kf.F = _transition(dt)
-            self._kf.Q = _process_noise(dt, self.config.accel_sigma_m_s2)
+            if dt != self._model_dt_s:
+                self._kf.F = _transition(dt)
+                self._kf.Q = _process_noise(dt, self.config.accel_sigma_m_s2)
+                self._model_dt_s = dt
             self._kf.predict()
         self._kf.update(z.reshape(6, 1))
         self._t_s = t_s

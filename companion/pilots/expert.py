@@ -158,7 +158,8 @@ class ExpertPilot:
         self.config = config
         self._track: Track | None = None
         self._rng = np.random.default_rng(0)
-        self._seen: deque[Frame] = deque(maxlen=64)
+        # Enough frames for the longest delay at 10 Hz telemetry, with margin.
+        self._seen: deque[Frame] = deque(maxlen=int(config.human.reaction_delay_s[1] / 0.1) + 4)
         self._stick = np.zeros(3)
         self._tremor = np.zeros(3)
         self._t_last: float | None = None
