@@ -42,11 +42,23 @@ INFERENCE_TARGET_US = 20.0
 
 
 def make_policy_file(path: Path, seed: int = 0) -> Path:
-    """A random network of the paper's shape, small weights so it flies gently."""
+    """A network of the paper's shape (12-20-20-20-20-3, tanh) that flies: random weights
+    everywhere except one path that acts as a wings-leveller (aileron = -3 roll_n - 0.3
+    roll_rate) and pitch holder (elevator = -5 (pitch_n - 0.006) - 0.5 pitch_rate), in tanh's
+    linear range, so 10,000 frames end neither in a spiral nor a
+    crash. The compute per call is that of any network of this shape."""
     rng = np.random.default_rng(seed)
     ws = [rng.normal(0, 0.3, (o, i)) for i, o in zip(SIZES[:-1], SIZES[1:], strict=True)]
-    ws[-1] *= 0.05
     bs = [np.zeros(o) for o in SIZES[1:]]
+    ws[0][0:2, :] = 0.0
+    ws[0][0, 1], ws[0][0, 2] = 1.0, 0.1  # unit 0: roll_n, roll_rate
+    ws[0][1, 0], ws[0][1, 3], bs[0][1] = 1.0, 0.1, -0.006  # unit 1: pitch_n - 1.1 deg, pitch rate
+    for w in ws[1:-1]:
+        w[0:2, :] = 0.0
+        w[:, 0:2] = 0.0
+        w[0, 0] = w[1, 1] = 1.0
+    ws[-1][:] = 0.0
+    ws[-1][0, 0], ws[-1][1, 1] = -3.0, -5.0
     save_policy_file(
         path,
         weights=ws,
@@ -55,7 +67,7 @@ def make_policy_file(path: Path, seed: int = 0) -> Path:
         output="clip",
         input_mean=np.zeros(12),
         input_std=np.ones(12),
-        meta={"feature_spec": feature_spec(), "note": "bench: random weights"},
+        meta={"feature_spec": feature_spec(), "note": "bench: random weights + wings leveller"},
     )
     return path
 
