@@ -12,11 +12,13 @@ segment is rebuilt with a fresh ``StatePipeline``. This is exactly the
 companion's rule (it starts a new episode on that ATTITUDE), so the position
 sample that precedes it goes to the old pipeline, as it did live.
 
-pymavlink's robust parser skips corrupt or truncated frames; they are counted:
-``bad_frames`` are frames it returned as BAD_DATA (bad CRC, bad length),
-``unreadable_frames`` frames its index found but could not decode (a truncated
-tail, a frame swallowed by an earlier corrupt one). The counts cover the
-message types the builder reads (pymavlink's tlog reader jumps over others).
+Reading: pymavlink's tlog reader (``mavutil.mavlink_connection``) indexes the
+file by message type; the frames of the types above are decoded by pymavlink's
+``MAVLink.decode`` (CRC checked) in file order. Corrupt or truncated frames are
+skipped and counted: ``bad_frames`` fail to decode (bad CRC, bad length),
+``unreadable_frames`` are cut off by the end of the file (a crash while
+writing). The counts cover the types the builder reads; the index skips over
+bytes that do not start a frame.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from pymavlink import mavutil
 
 from common.errors import LogFormatError
@@ -89,16 +92,11 @@ def read_vehicle_log(
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    # pymavlink's tlog reader jumps straight to the wanted types (and always
-    # decodes HEARTBEAT and PARAM_VALUE), so ask for those too to count them.
-    wanted = set(TELEMETRY_TYPES) | set(MISSION_TYPES) | {"HEARTBEAT", "PARAM_VALUE", "BAD_DATA"}
-    indexed = getattr(conn, "counts", None)
-    id_of = getattr(conn, "name_to_id", {})
-    n_indexed_all = int(getattr(conn, "_count", 0))
-    n_indexed_wanted = sum(indexed.get(id_of[t], 0) for t in wanted if t in id_of) if indexed else 0
-
+    wanted = TELEMETRY_TYPES + MISSION_TYPES
     counts = dict.fromkeys(
-        ("messages_read", "bad_frames", "other_source", "out_of_order") + TELEMETRY_TYPES, 0
+        ("messages_read", "bad_frames", "unreadable_frames", "other_source", "out_of_order")
+        + TELEMETRY_TYPES,
+        0,
     )
     backjump_ms = reset_backjump_s * 1000.0
     segments = [Segment()]
@@ -108,21 +106,16 @@ def read_vehicle_log(
     mission_count = None
     complete_mission = None
     src = (vehicle_system, vehicle_component)
-    recv = conn.recv_match
+    reader = _indexed_messages if hasattr(conn, "offsets") else _parsed_messages
     try:
-        while True:
-            msg = recv(type=wanted)
-            if msg is None:
-                break
-            mtype = msg.get_type()
-            if mtype == "BAD_DATA":
-                counts["bad_frames"] += 1
+        for msg in reader(conn, wanted):
+            if msg is BAD or msg is TRUNCATED:
+                counts["bad_frames" if msg is BAD else "unreadable_frames"] += 1
                 continue
+            mtype = msg.get_type()
             counts["messages_read"] += 1
             if (msg.get_srcSystem(), msg.get_srcComponent()) != src:
                 counts["other_source"] += 1
-                continue
-            if mtype == "HEARTBEAT" or mtype == "PARAM_VALUE":
                 continue
             if mtype in MISSION_TYPES:
                 if mtype == "MISSION_COUNT":
@@ -154,13 +147,11 @@ def read_vehicle_log(
                 seg.rc_time_boot_ms.append(t_ms)
                 seg.rc_pwm_us.append((msg.chan1_raw, msg.chan2_raw, msg.chan4_raw))
         tail = _tail_bytes(conn)
+        counts["messages_indexed"] = int(getattr(conn, "_count", counts["messages_read"]))
     finally:
         conn.close()
-    counts["messages_indexed"] = n_indexed_all
     counts["truncated_tail_bytes"] = tail
-    counts["unreadable_frames"] = max(
-        0, n_indexed_wanted - counts["messages_read"] - counts["bad_frames"]
-    ) + (1 if tail > 0 else 0)
+    counts["unreadable_frames"] += 1 if tail > 0 else 0
     segments = [s for s in segments if s.events or s.rc_time_boot_ms]
     return VehicleLog(
         path=path,
@@ -170,6 +161,45 @@ def read_vehicle_log(
         mission_items=complete_mission,
         counts=counts,
     )
+
+
+BAD, TRUNCATED = object(), object()  # markers for frames that did not decode
+
+
+def _indexed_messages(conn, types: tuple[str, ...]):
+    """The frames of ``types`` in file order, decoded by pymavlink (``MAVLink.decode``,
+    CRC checked) at the offsets its tlog index found; ``BAD`` for a frame that does
+    not decode, ``TRUNCATED`` for one cut off by the end of the file.
+
+    The same frames ``recv_match(type=...)`` returns, without mavfile's
+    per-message bookkeeping (about 3x faster)."""
+    ids = [conn.name_to_id[t] for t in types if t in conn.name_to_id]
+    if not ids:
+        return
+    offsets = np.sort(np.concatenate([np.asarray(conn.offsets[i], dtype=np.int64) for i in ids]))
+    data, size, decode = conn.data_map, conn.data_len, conn.mav.decode
+    signed = mavutil.mavlink.MAVLINK_IFLAG_SIGNED
+    for ofs in offsets.tolist():
+        start = ofs + 8  # after the record's timestamp
+        payload_len = data[start + 1]
+        if data[start] == 0xFD:  # MAVLink 2: 10-byte header, CRC, optional signature
+            end = start + 12 + payload_len + (13 if data[start + 2] & signed else 0)
+        else:  # MAVLink 1: 6-byte header, CRC
+            end = start + 8 + payload_len
+        if end > size:
+            yield TRUNCATED
+            continue
+        try:
+            yield decode(bytearray(data[start:end]))
+        except mavutil.mavlink.MAVError:  # the dialect module pymavlink decodes with
+            yield BAD
+
+
+def _parsed_messages(conn, types: tuple[str, ...]):
+    """Fallback for readers without an index: pymavlink's recv_match."""
+    wanted = set(types) | {"BAD_DATA"}
+    while (msg := conn.recv_match(type=wanted)) is not None:
+        yield BAD if msg.get_type() == "BAD_DATA" else msg
 
 
 def _tail_bytes(conn) -> int:
