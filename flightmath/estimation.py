@@ -28,6 +28,13 @@ class EstimatorConfig:
     """Expected standard deviation of a velocity measurement, m/s."""
     accel_sigma_m_s2: float = 30.0
     """Process noise: unmodelled acceleration, m/s^2 (a fighter pulls ~9 g)."""
+    measurement_delay_s: float = 0.0
+    """Known age of a position fix when it is reported, s (a GPS's latency): the fix is
+    fused at its reported time minus this, then predicted forward to the attitude."""
+    skip_repeated: bool = True
+    """Ignore a measurement identical to the previous one (a sample-and-hold GPS that is
+    slower than the telemetry re-reports its last fix; fusing it again as new would pull
+    the estimate back)."""
 
 
 def _transition(dt_s: float) -> np.ndarray:
@@ -58,6 +65,7 @@ class PositionEstimator:
         )
         self._t_s: float | None = None
         self._model_dt_s: float | None = None  # F and Q are rebuilt only when dt changes
+        self._last_z: np.ndarray | None = None
 
     @property
     def initialised(self) -> bool:
@@ -72,6 +80,14 @@ class PositionEstimator:
         z = np.concatenate([np.asarray(position_enu, float), np.asarray(velocity_enu, float)])
         if not np.all(np.isfinite(z)):
             return
+        if (
+            self.config.skip_repeated
+            and self._last_z is not None
+            and np.array_equal(z, self._last_z)
+        ):
+            return
+        self._last_z = z
+        t_s = t_s - self.config.measurement_delay_s
         if self._t_s is None:
             self._kf.x = z.reshape(6, 1).copy()
             self._kf.P = self._kf.R.copy()

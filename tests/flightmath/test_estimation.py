@@ -56,3 +56,23 @@ def test_out_of_order_and_non_finite_samples_are_ignored():
 def test_predict_before_any_measurement_is_an_error():
     with pytest.raises(RuntimeError):
         PositionEstimator().predict_to(0.0)
+
+
+def test_held_fix_is_not_fused_twice_and_latency_is_compensated():
+    """A 5 Hz GPS reported at 10 Hz (sample-and-hold) 0.2 s late: skipping repeats and
+    shifting fixes by the known delay keeps the estimate on the true track."""
+    t = np.arange(0, 30, 0.1)
+    pos, vel = _turning_track(t)
+
+    def run(cfg):
+        est, err = PositionEstimator(cfg), []
+        for i, ti in enumerate(t):
+            j = max(0, (i - 2) // 2 * 2)  # newest 5 Hz fix at least 0.2 s old
+            est.update(ti, pos[j], vel[j])
+            ep, _ = est.predict_to(ti)
+            err.append(np.linalg.norm(ep - pos[i]))
+        return np.mean(err[20:])
+
+    naive = run(EstimatorConfig(skip_repeated=False))
+    aware = run(EstimatorConfig(measurement_delay_s=0.2))
+    assert aware < 1.0 < naive  # metres: ~50 m of lag when the delay is ignored
