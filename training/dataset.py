@@ -107,8 +107,11 @@ def build_dataset(
             ss = segment_samples(seg, track, cfg, log_id=log_id, segment_id=seg_id)
             parts.append(ss.columns)
             for k, v in ss.counts.items():
-                counts[k] = counts.get(k, 0) + v
+                counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v
         counts["segments"] = len(vlog.segments)
+        if counts.get("gaps_over_1s"):
+            log.warning("%s: %d gaps of more than 1 s between frames (longest %.1f s): "
+                        "telemetry was lost", path, counts["gaps_over_1s"], counts["max_gap_s"])  # fmt: skip
         if vlog.counts["bad_frames"] or vlog.counts["unreadable_frames"]:
             log.warning("%s: skipped %d corrupt and %d unreadable frames", path,
                         vlog.counts["bad_frames"], vlog.counts["unreadable_frames"])  # fmt: skip

@@ -21,6 +21,7 @@ import argparse
 import collections
 import logging
 import signal
+import socket
 import time
 
 from common.errors import BcpilotError, LinkError
@@ -115,6 +116,7 @@ def _record(args: argparse.Namespace, stop: dict) -> int:
         writer.close()
         log.error("%s", exc)
         return 1
+    _enlarge_receive_buffer(conn)
     rec = Recorder(conn, writer)
     try:
         hb = _wait_vehicle(rec, args, stop)
@@ -157,6 +159,16 @@ def _record(args: argparse.Namespace, stop: dict) -> int:
     if args.summary:
         write_json_atomic(args.summary, summary)
     return 0
+
+
+def _enlarge_receive_buffer(conn, size_bytes: int = 4 << 20) -> None:
+    """A lockstep bridge streams thousands of messages per second: give the UDP socket
+    room for a few seconds of them, so a briefly starved recorder loses nothing."""
+    sock = getattr(conn, "port", None)
+    if isinstance(sock, socket.socket) and sock.type == socket.SOCK_DGRAM:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size_bytes)
+        got = sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+        log.debug("UDP receive buffer %d bytes (asked %d)", got, size_bytes)
 
 
 def _wait_vehicle(rec: Recorder, args: argparse.Namespace, stop: dict):

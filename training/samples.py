@@ -45,8 +45,8 @@ class SegmentSamples:
     columns: dict[str, np.ndarray]
     """COLUMNS for each labelled frame."""
     counts: dict[str, int]
-    """frames, duplicate_frames, no_frame (before the first position),
-    no_label, invalid_label, samples."""
+    """frames, gaps_over_1s / max_gap_s (lost telemetry between frames), duplicate_frames,
+    no_frame (before the first position), no_label, invalid_label, samples."""
 
 
 def empty_columns(n: int = 0) -> dict[str, np.ndarray]:
@@ -120,8 +120,11 @@ def segment_samples(
         cols["label_t_s"][row] = rc_ms[idx_c[i]] / 1000.0
     cols["log_id"][:] = log_id
     cols["segment_id"][:] = segment_id
+    gaps_ms = np.diff(frame_ms)
     counts = {
         "frames": len(frames),
+        "gaps_over_1s": int(np.count_nonzero(gaps_ms > 1000)),
+        "max_gap_s": float(gaps_ms.max() / 1000.0) if len(gaps_ms) else 0.0,
         "duplicate_frames": duplicates,
         "no_frame": no_frame,
         "no_label": int(np.count_nonzero(~labelled)),
