@@ -13,6 +13,7 @@ recording gets identical states.
 
 from __future__ import annotations
 
+import gc
 import logging
 import time
 from dataclasses import dataclass, field
@@ -127,6 +128,10 @@ class Companion:
             now_s=now,
         )
         next_hb = now
+        # Everything built so far (modules, config, policy) lives for the whole flight:
+        # move it out of the collector's view so a full collection mid-flight stays short.
+        gc.collect()
+        gc.freeze()
         log.info("flying %s on %s: %s", self.policy.name, self.track.name, self.goal.describe())
         recv, perf = self.conn.recv_match, time.perf_counter
         while True:
