@@ -26,6 +26,7 @@ log = logging.getLogger("sim_bridge.link")
 UNSIGNED_OK = frozenset({mavlink2.MAVLINK_MSG_ID_HEARTBEAT, mavlink2.MAVLINK_MSG_ID_RADIO_STATUS})
 #: MAVLink 2 signing timestamps count 10 us units since 2015-01-01.
 _SIGNING_EPOCH_S = 1420070400
+_MAX_DATAGRAM = 1400
 
 
 def signing_timestamp() -> int:
@@ -76,6 +77,7 @@ class Link:
         self._refresh_targets()
         self.rx_datagrams = 0
         self.tx_messages = 0
+        self._batch: list[bytes] | None = None
 
     # -- receiving ------------------------------------------------------------
     def fileno(self) -> int:
@@ -173,13 +175,41 @@ class Link:
 
     # -- sending --------------------------------------------------------------
     def send(self, msg) -> None:
-        """Pack once (sequence number, signature) and send to every peer."""
+        """Pack once (sequence number, signature) and send to every peer.
+
+        Between ``begin_batch`` and ``flush`` the packed frames are collected and
+        go out as one datagram per peer (as ArduPilot's UDP link sends whatever
+        its buffer holds): one syscall per frame instead of one per message.
+        """
         buf = msg.pack(self.sender)
         self.tx_messages += 1
+        if self._batch is not None:
+            self._batch.append(buf)
+            return
+        self._sendall(buf)
+
+    def begin_batch(self) -> None:
+        self._batch = []
+
+    def flush(self) -> None:
+        batch, self._batch = self._batch, None
+        if not batch:
+            return
+        chunk: list[bytes] = []
+        size = 0
+        for buf in batch:  # keep datagrams under a typical MTU
+            if size + len(buf) > _MAX_DATAGRAM and chunk:
+                self._sendall(b"".join(chunk))
+                chunk, size = [], 0
+            chunk.append(buf)
+            size += len(buf)
+        self._sendall(b"".join(chunk))
+
+    def _sendall(self, data: bytes) -> None:
         sendto = self.sock.sendto
         for addr in self._targets:
             try:
-                sendto(buf, addr)
+                sendto(data, addr)
             except OSError as exc:  # full buffer or unreachable peer: drop, keep going
                 log.debug("sendto %s: %s", addr, exc)
 

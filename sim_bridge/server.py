@@ -154,18 +154,22 @@ class Bridge:
         """Send the streams due at this frame; HEARTBEAT first, ATTITUDE last."""
         t, s, send = self.t_s, self.state, self.link.send
         ms = int(round(t * 1000.0))
+        self.link.begin_batch()
         if t + 1e-9 >= self.next_hb_sim_s:
             self._heartbeat()
             self.next_hb_sim_s = math.floor(t + 1e-9) + 1.0
         for name in self.streams.due(t):
             send(self._build(name, s, ms))
+        self.link.flush()
         self.frames_published += 1
 
     def republish(self) -> None:
         """Lockstep hold or crashed: the same frame again (same stamps), all streams."""
         s, ms, send = self.state, int(round(self.t_s * 1000.0)), self.link.send
+        self.link.begin_batch()
         for name in self.streams.active():
             send(self._build(name, s, ms))
+        self.link.flush()
 
     def _build(self, name: str, s: VehicleState, ms: int):
         if name == "ATTITUDE":

@@ -1,0 +1,129 @@
+"""Benchmark: the lockstep MAVLink loop vs raw in-process JSBSim (issue 2 "Benchmark").
+
+Both step the same aircraft at the same FDM rate (120 Hz, 0.1 s frames):
+  raw       -- sim_bridge.vehicle.Vehicle stepping in this process, no I/O;
+  lockstep  -- ``python -m sim_bridge --clock lockstep`` on loopback with a
+               client that answers every ATTITUDE with an RC_CHANNELS_OVERRIDE
+               (pymavlink on both sides), i.e. the full MAVLink round trip.
+Prints simulated seconds per wall second for both and their ratio
+(target: lockstep >= 0.7 x raw). Usage: python bench/bench_bridge.py [--sim-s 120]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import socket
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(REPO), str(REPO / "tests")]
+os.environ["MAVLINK20"] = "1"
+
+from bridge_fixture import start_bridge, stop_bridge  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as M  # noqa: E402
+
+from sim_bridge.aircraft import load_aircraft  # noqa: E402
+from sim_bridge.vehicle import Vehicle  # noqa: E402
+
+
+def wings_level(roll_rad: float, pitch_rad: float) -> tuple[float, float]:
+    """A trivial pilot so long runs never spiral into the ground (same on both sides)."""
+    return max(-0.3, min(0.3, -1.0 * roll_rad)), max(-0.3, min(0.3, -0.5 * pitch_rad))
+
+
+def raw_rate(aircraft: str, sim_s: float, period_s: float = 0.1) -> float:
+    v = Vehicle(load_aircraft(aircraft))
+    n = int(round(sim_s / period_s))
+    steps = v.steps_for(period_s)
+    get = v._get
+    roll, pitch = get["attitude/phi-rad"], get["attitude/theta-rad"]
+    t0 = time.perf_counter()
+    for _ in range(n):
+        a, e = wings_level(roll(), pitch())
+        v.step_raw((a, e, 0.0), steps)
+    wall = time.perf_counter() - t0
+    if v.crashed:
+        raise RuntimeError(f"raw run crashed: {v.crashed}")
+    return n * period_s / wall
+
+
+def lockstep_rate(aircraft: str, sim_s: float, period_s: float = 0.1) -> tuple[float, dict]:
+    proc, port = start_bridge(
+        "--clock", "lockstep", "--aircraft", aircraft, "--log-level", "WARNING"
+    )
+    try:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.connect(("127.0.0.1", port))
+        sock.settimeout(5.0)
+        mav = M.MAVLink(None, srcSystem=255, srcComponent=190)
+        sock.send(mav.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(mav))
+        n = int(round(sim_s / period_s))
+        answered, last_ms, t0 = 0, -1, None
+        msgs = 0
+        while answered < n:
+            data = sock.recv(65535)
+            for m in mav.parse_buffer(data) or ():
+                msgs += 1
+                if m.get_msgId() == M.MAVLINK_MSG_ID_ATTITUDE and m.time_boot_ms != last_ms:
+                    last_ms = m.time_boot_ms
+                    a, e = wings_level(m.roll, m.pitch)
+                    ov = mav.rc_channels_override_encode(
+                        1, 1, int(1500 + 500 * a), int(1500 + 500 * e), 65535, 1500,
+                        65535, 65535, 65535, 65535,
+                    )  # fmt: skip
+                    sock.send(ov.pack(mav))
+                    if t0 is None:
+                        t0 = time.perf_counter()  # the clock starts at the first answered frame
+                    answered += 1
+        wall = time.perf_counter() - t0
+        sim = last_ms / 1000.0
+        return sim / wall, {"frames": answered, "messages": msgs, "sim_s": sim, "wall_s": wall}
+    finally:
+        stop_bridge(proc)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sim-s", type=float, default=120.0, help="simulated seconds per measurement")
+    ap.add_argument("--aircraft", default="f16")
+    ap.add_argument("--repeat", type=int, default=3, help="alternate raw/lockstep this many times")
+    ap.add_argument("--json", help="also write the results here")
+    args = ap.parse_args()
+    raws, locks = [], []
+    for _ in range(args.repeat):
+        raws.append(raw_rate(args.aircraft, args.sim_s))
+        r, info = lockstep_rate(args.aircraft, args.sim_s)
+        locks.append(r)
+    raw, lock = max(raws), max(locks)
+    out = {
+        "aircraft": args.aircraft,
+        "fdm_rate_hz": 120,
+        "frame_s": 0.1,
+        "raw_sim_s_per_wall_s": raw,
+        "lockstep_sim_s_per_wall_s": lock,
+        "ratio": lock / raw,
+        "target_ratio": 0.7,
+        "lockstep_frame_wall_us": 0.1 / lock * 1e6,
+        "raw_frame_wall_us": 0.1 / raw * 1e6,
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
+        "runs": {"raw": raws, "lockstep": locks},
+    }
+    print(
+        f"raw JSBSim ({args.aircraft}, 120 Hz):  {raw:8.1f} sim s / wall s  ({out['raw_frame_wall_us']:.0f} us per 0.1 s frame)"
+    )
+    print(
+        f"lockstep MAVLink loop:        {lock:8.1f} sim s / wall s  ({out['lockstep_frame_wall_us']:.0f} us per frame)"
+    )
+    print(f"ratio lockstep / raw:         {lock / raw:8.2f}   (target >= 0.70)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
