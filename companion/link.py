@@ -107,35 +107,33 @@ def wait_vehicle(conn, cfg: LinkConfig):
 
 
 def request_rates(conn, rates_hz: dict, *, ack_wait_s: float) -> dict[str, str]:
-    """SET_MESSAGE_INTERVAL for each message; REQUEST_DATA_STREAM for the group of any
-    message whose request is not ACCEPTED. Returns message -> how it was requested."""
+    """SET_MESSAGE_INTERVAL for each message, one at a time (COMMAND_ACK does not say
+    which message it answers); REQUEST_DATA_STREAM for the group of any message whose
+    request is not ACCEPTED in time. Returns message -> how it was requested."""
     outcome: dict[str, str] = {}
-    pending: dict[int, str] = {}
     for name, hz in rates_hz.items():
         msg_id = getattr(M, f"MAVLINK_MSG_ID_{name}", None)
         if msg_id is None:
             raise LinkError(f"rates_hz: {name!r} is not a MAVLink message name")
         cmav.set_message_interval(conn, msg_id, float(hz))
-        pending[msg_id] = name
-    deadline = time.monotonic() + ack_wait_s
-    while pending and time.monotonic() < deadline:
-        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.1)
-        if ack is None or ack.command != M.MAV_CMD_SET_MESSAGE_INTERVAL:
-            continue
-        # COMMAND_ACK does not say which message id it answers: take them in order.
-        msg_id = next(iter(pending))
-        name = pending.pop(msg_id)
-        outcome[name] = "interval" if ack.result == M.MAV_RESULT_ACCEPTED else f"nack:{ack.result}"
+        deadline = time.monotonic() + ack_wait_s
+        while time.monotonic() < deadline:
+            ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.05)
+            if ack is not None and ack.command == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+                ok = ack.result == M.MAV_RESULT_ACCEPTED
+                outcome[name] = "interval" if ok else f"refused (MAV_RESULT {ack.result})"
+                break
     groups: dict[int, float] = {}
     for name, hz in rates_hz.items():
-        if outcome.get(name) != "interval":
-            group = STREAM_GROUP.get(name)
-            if group is None:
-                log.warning("%s: no SET_MESSAGE_INTERVAL ack and no known stream group", name)
-                outcome[name] = "unconfirmed"
-                continue
-            groups[group] = max(groups.get(group, 0.0), float(hz))
-            outcome[name] = "data-stream"
+        if outcome.get(name) == "interval":
+            continue
+        group = STREAM_GROUP.get(name)
+        if group is None:
+            log.warning("%s: SET_MESSAGE_INTERVAL not accepted and no known stream group", name)
+            outcome[name] = "unconfirmed"
+            continue
+        groups[group] = max(groups.get(group, 0.0), float(hz))
+        outcome[name] = "data-stream"
     for group, hz in groups.items():
         log.info("falling back to REQUEST_DATA_STREAM for stream group %d at %g Hz", group, hz)
         conn.mav.request_data_stream_send(

@@ -130,3 +130,34 @@ def test_rate_monitor_in_vehicle_time():
         "LOCAL_POSITION_NED arrives at 5.0 Hz (requested 10 Hz)",
         "RC_CHANNELS arrives at 0.0 Hz (requested 10 Hz)",
     ]
+
+
+def test_rate_requests_use_acks_and_fall_back_only_where_refused(pair):
+    import threading
+
+    vehicle, comp = pair
+    stop = threading.Event()
+    streams = []
+
+    def answer():
+        while not stop.is_set():
+            m = vehicle.recv_match(blocking=True, timeout=0.05)
+            if m is None:
+                continue
+            if m.get_type() == "COMMAND_LONG":
+                ok = int(m.param1) == M.MAVLINK_MSG_ID_ATTITUDE
+                res = M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_UNSUPPORTED
+                vehicle.mav.command_ack_send(m.command, res)
+            elif m.get_type() == "REQUEST_DATA_STREAM":
+                streams.append(m.req_stream_id)
+
+    th = threading.Thread(target=answer, daemon=True)
+    th.start()
+    try:
+        out = request_rates(comp, {"ATTITUDE": 10.0, "LOCAL_POSITION_NED": 5.0}, ack_wait_s=2.0)
+        time.sleep(0.3)
+    finally:
+        stop.set()
+        th.join()
+    assert out == {"ATTITUDE": "interval", "LOCAL_POSITION_NED": "data-stream"}
+    assert streams == [M.MAV_DATA_STREAM_POSITION]
