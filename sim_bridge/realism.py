@@ -60,9 +60,8 @@ class Realism:
         """Steady wind on the FDM (SIM_WIND_SPD / SIM_WIND_DIR may change it live)."""
         frm = math.radians(self.wind_from_deg)
         # the wind blows *from* wind_from_deg: its velocity points the other way
-        spd = self.wind_speed_m_s / FT_M
-        vehicle.set_property("atmosphere/wind-north-fps", -spd * math.cos(frm))
-        vehicle.set_property("atmosphere/wind-east-fps", -spd * math.sin(frm))
+        spd = self.wind_speed_m_s
+        vehicle.set_wind(-spd * math.cos(frm), -spd * math.sin(frm))
 
     def observe(self, s: VehicleState) -> VehicleState:
         """The reported state for the frame whose true state is ``s``."""

@@ -115,9 +115,10 @@ class Bridge:
         self._start_episode(seed)
 
     # -- episode ------------------------------------------------------------
-    def _start_episode(self, seed: int) -> None:
+    def _start_episode(self, seed: int, ic: InitialCondition | None = None) -> None:
         self.seed = seed
-        self.realism.reset(seed, self.vehicle)
+        self.vehicle.reset(ic)
+        self.realism.reset(seed, self.vehicle)  # noise seed, wind, turbulence
         self.inputs.reset()
         self.streams.reset_clock()
         self.frame = 0
@@ -134,8 +135,7 @@ class Bridge:
 
     def reset(self, seed: int | None = None, ic: InitialCondition | None = None) -> None:
         """MAV_CMD_USER_1: back to the initial condition (or ``ic``), sim time 0."""
-        self.vehicle.reset(ic or self.default_ic)
-        self._start_episode(self.seed if seed is None else seed)
+        self._start_episode(self.seed if seed is None else seed, ic or self.default_ic)
         log.info("episode reset (seed %d): %s", self.seed, self.vehicle.ic.describe())
         self.link.send(tm.statustext(M.MAV_SEVERITY_INFO, f"episode reset, seed {self.seed}"))
 

@@ -178,6 +178,7 @@ class Vehicle:
         self.u = (0.0, 0.0, 0.0)
         self.crashed: str | None = None
         self.throttle = 0.0
+        self.wind_ne_m_s = (0.0, 0.0)
         self._t0_s = 0.0
         self.reset(self.ic)
 
@@ -224,6 +225,9 @@ class Vehicle:
         self.u = (0.0, 0.0, 0.0)
         self.crashed = None
         self._set_sticks(self.u)
+        # the trim is done in still air (JSBSim cannot fully trim in a crosswind at a
+        # fixed heading); a set wind then acts from t = 0, like a gust front
+        self.set_wind(*self.wind_ne_m_s)
         return self.state()
 
     # -- stepping -----------------------------------------------------------
@@ -259,6 +263,12 @@ class Vehicle:
         """Constant throttle 0..1 (clamped)."""
         self.throttle = min(1.0, max(0.0, float(throttle)))
         self._node["fcs/throttle-cmd-norm"].set_double_value(self.throttle)
+
+    def set_wind(self, north_m_s: float, east_m_s: float) -> None:
+        """Steady wind velocity (towards north, east), m/s: now and after every reset."""
+        self.wind_ne_m_s = (float(north_m_s), float(east_m_s))
+        self.fdm["atmosphere/wind-north-fps"] = north_m_s / FT_M
+        self.fdm["atmosphere/wind-east-fps"] = east_m_s / FT_M
 
     def set_property(self, name: str, value: float) -> None:
         """Set any JSBSim property (realism: wind, turbulence)."""
