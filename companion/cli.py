@@ -12,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 from common import mav as cmav
 from common.errors import BcpilotError, ConfigError
@@ -203,9 +204,11 @@ def main(argv: list[str] | None = None) -> int:
             track=track,
             goal=goal,
             rng=np.random.default_rng(args.seed),
+            progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp
-        result = comp.run()
+        with logging_redirect_tqdm():
+            result = comp.run()
         code = result.exit_code
         summary = comp.summary()
         summary.update(connect=args.connect, seed=args.seed, aircraft=args.aircraft)

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from common import mav as cmav
 from flightmath.metrics import mean_passing_distance
@@ -92,6 +93,7 @@ class Companion:
         goal: Goal,
         rng: np.random.Generator,
         clock=time.monotonic,
+        progress_bar: bool = False,
     ) -> None:
         self.conn = conn
         self.config = config
@@ -108,6 +110,9 @@ class Companion:
         self.stop_requested: str | None = None
         self.rate_problems: list[str] = []
         self._vehicle = config.link.vehicle_system
+        self._bar = tqdm(
+            total=goal.waypoints, unit="wp", desc="waypoints", disable=not progress_bar, leave=False
+        )
         self._new_episode()
 
     def _new_episode(self) -> None:
@@ -233,6 +238,7 @@ class Companion:
     # -- bookkeeping ------------------------------------------------------------
     def _progress(self, p) -> None:
         self.outcome.passes.append(p)
+        self._bar.update(1)
         n = self.track.n_waypoints
         if (p.k + 1) % self.config.progress_every_waypoints == 0:
             total = f"/{self.goal.waypoints}" if self.goal.waypoints else ""
@@ -274,6 +280,7 @@ class Companion:
         return self._finish()
 
     def _finish(self) -> Outcome:
+        self._bar.close()
         if not self.sender.released:
             try:
                 self.sender.release()
