@@ -9,6 +9,7 @@ transfer experiment, SPEC.md section 7)::
     stick_gain: {aileron: 1.0, elevator: 1.0, rudder: 1.0}
     added_mass_kg: 0.0
     fuel_fraction: 1.0
+    fuel_freeze: true
     properties: {}
 
 The stick -> ``fcs/*-cmd-norm`` signs are measured on the real models (see
@@ -85,6 +86,10 @@ class AircraftConfig:
     """Extra mass on the model's first point mass (the pilot station), kg; may be negative."""
     fuel_fraction: float = 1.0
     """Fraction of each tank's loaded fuel kept at start (0..1): a mass modifier."""
+    fuel_freeze: bool = True
+    """Do not burn fuel (JSBSim propulsion/fuel_freeze): constant mass, and long runs
+    never flame out (the F-16 empties its tanks after about 2,400 s at trim throttle,
+    the F-15 after about 2,100 s -- shorter than 9 laps of task 1)."""
     throttle: float | None = None
     """Constant throttle 0..1; null keeps the value the trim found."""
     properties: dict = field(default_factory=dict)

@@ -190,6 +190,7 @@ class Vehicle:
         a, f, ic = self.aircraft, self.fdm, self.ic
         for k, v in a.properties.items():
             f[k] = float(v)
+        f["propulsion/fuel_freeze"] = 1.0 if a.fuel_freeze else 0.0
         for i, lbs in enumerate(self._fuel0):
             f[f"propulsion/tank[{i}]/contents-lbs"] = lbs * a.fuel_fraction
         if self._mass0_lbs is not None:

@@ -8,5 +8,6 @@ stick_gain: {aileron: 1.0, elevator: 1.0, rudder: 1.0}
 axis_sign: {aileron: 1, elevator: -1, rudder: -1}
 added_mass_kg: 0.0
 fuel_fraction: 1.0
+fuel_freeze: true     # constant mass; the tanks would run dry before 9 laps of task 1
 throttle: null
 properties: {}

@@ -6,5 +6,6 @@ description: F-16 with reduced control effectiveness and extra mass (modifier ex
 stick_gain: {aileron: 0.5, elevator: 0.7, rudder: 1.0}
 added_mass_kg: 1500.0
 fuel_fraction: 1.0
+fuel_freeze: true     # constant mass; the tanks would run dry before 9 laps of task 1
 throttle: null
 properties: {}

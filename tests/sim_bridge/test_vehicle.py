@@ -130,3 +130,12 @@ def test_bad_configs_fail_clearly(tmp_path):
 def test_impossible_trim_names_the_condition():
     with pytest.raises(VehicleError, match="trim failed.*100 KCAS"):
         Vehicle(load_aircraft("f16"), InitialCondition(airspeed_kcas=100.0, alt_m=19000.0))
+
+
+def test_fuel_freeze_keeps_the_mass():
+    frozen = Vehicle(load_aircraft("f16"))
+    burning = Vehicle(replace(load_aircraft("f16"), fuel_freeze=False))
+    for v in (frozen, burning):
+        _hold(v, [0, 0, 0], 20.0)
+    assert frozen.fdm["propulsion/total-fuel-lbs"] == 3000.0
+    assert burning.fdm["propulsion/total-fuel-lbs"] < 2990.0
