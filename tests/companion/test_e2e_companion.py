@@ -87,6 +87,22 @@ def test_expert_one_lap_of_task1_in_lockstep(tmp_path):
     assert passes == dists
 
 
+def test_same_flags_fly_in_speedup(tmp_path):
+    """No flag changes between clock modes: the companion reacts to frames, not wall time."""
+    summary = tmp_path / "x.json"
+    with running_bridge("--clock", "speedup:20", "--mission", TASK1) as (_proc, port):
+        t0 = time.monotonic()
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
+            "--duration", "30", "--summary", str(summary), timeout_s=60,
+        )  # fmt: skip
+        wall_s = time.monotonic() - t0
+    assert r.returncode == 0, r.stderr
+    s = read_summary(summary)
+    assert 290 <= s["frames"] <= 310 and s["stale_events"] == 0
+    assert wall_s < 20  # 30 s of flight at 20x, plus start-up
+
+
 def test_neutral_keeps_the_link_alive_in_realtime(tmp_path):
     summary = tmp_path / "n.json"
     with running_bridge("--clock", "realtime", "--mission", TASK1) as (_proc, port):
