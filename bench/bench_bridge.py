@@ -52,9 +52,11 @@ def raw_rate(aircraft: str, sim_s: float, period_s: float = 0.1) -> float:
     return n * period_s / wall
 
 
-def lockstep_rate(aircraft: str, sim_s: float, period_s: float = 0.1) -> tuple[float, dict]:
+def lockstep_rate(
+    aircraft: str, sim_s: float, period_s: float = 0.1, extra: tuple[str, ...] = ()
+) -> tuple[float, dict]:
     proc, port = start_bridge(
-        "--clock", "lockstep", "--aircraft", aircraft, "--log-level", "WARNING"
+        "--clock", "lockstep", "--aircraft", aircraft, "--log-level", "WARNING", *extra
     )
     try:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -87,9 +89,94 @@ def lockstep_rate(aircraft: str, sim_s: float, period_s: float = 0.1) -> tuple[f
         stop_bridge(proc)
 
 
+def breakdown_us(aircraft: str, n: int = 2000) -> dict[str, float]:
+    """Per-frame costs of the pieces, in process: where the lockstep frame time goes."""
+    from sim_bridge import telemetry as tm
+    from sim_bridge.counters import Rejects
+    from sim_bridge.inputs import StickInputs
+
+    v = Vehicle(load_aircraft(aircraft))
+    tx = M.MAVLink(None, srcSystem=1, srcComponent=1)
+    gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    inputs = StickInputs(rejects=Rejects())
+    out: dict[str, float] = {}
+
+    def timed(name, fn):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            r = fn()
+        out[name] = (time.perf_counter() - t0) / n * 1e6
+        return r
+
+    timed("fdm_12_steps", lambda: v.step_raw((0.0, 0.0, 0.0), 12))
+    s = timed("state_snapshot", v.state)
+
+    def frame_bytes():
+        ms = 100
+        return b"".join(
+            m.pack(tx)
+            for m in (
+                tm.global_position_int(s, ms),
+                tm.local_position_ned(s, ms),
+                tm.rc_channels(inputs.channel_pwm(1350), ms),
+                tm.attitude(s, ms),
+            )
+        )
+
+    data = timed("build_and_pack_frame_4_msgs", frame_bytes)
+    rx = M.MAVLink(None)
+    timed("client_parse_frame_4_msgs", lambda: rx.parse_buffer(data))
+    ov = gcs.rc_channels_override_encode(1, 1, 1500, 1500, 65535, 1500, 65535, 65535, 65535, 65535)
+    ovb = timed("client_pack_override", lambda: ov.pack(gcs))
+    brx = M.MAVLink(None)
+    brx.robust_parsing = True
+    msg = timed("bridge_parse_override", lambda: brx.parse_buffer(ovb)[0])
+    timed("bridge_apply_override", lambda: inputs.on_rc_override(msg, 0.0))
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    timed("send_recv_one_datagram_same_process", lambda: (a.send(data), b.recv(2048)))
+    return out
+
+
+_ECHO = """
+import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(("127.0.0.1", 0))
+print(s.getsockname()[1], flush=True)
+while True:
+    d, a = s.recvfrom(4096)
+    if d == b"quit":
+        break
+    s.sendto(d, a)
+"""
+
+
+def udp_round_trip_us(n: int = 5000) -> float:
+    """Median loopback UDP ping-pong between two Python processes: the floor of any
+    lockstep frame (the bridge and its pilot wake each other twice per frame)."""
+    import statistics
+    import subprocess
+
+    echo = subprocess.Popen([sys.executable, "-c", _ECHO], stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(echo.stdout.readline())
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.settimeout(5.0)
+        payload = bytes(280)  # about one telemetry frame
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            s.sendto(payload, ("127.0.0.1", port))
+            s.recvfrom(4096)
+            times.append(time.perf_counter() - t0)
+        s.sendto(b"quit", ("127.0.0.1", port))
+        return statistics.median(times) * 1e6
+    finally:
+        echo.wait(5)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sim-s", type=float, default=120.0, help="simulated seconds per measurement")
+    ap.add_argument("--sim-s", type=float, default=300.0, help="simulated seconds per measurement")
     ap.add_argument("--aircraft", default="f16")
     ap.add_argument("--repeat", type=int, default=3, help="alternate raw/lockstep this many times")
     ap.add_argument("--json", help="also write the results here")
@@ -100,6 +187,8 @@ def main() -> int:
         r, info = lockstep_rate(args.aircraft, args.sim_s)
         locks.append(r)
     raw, lock = max(raws), max(locks)
+    parts = breakdown_us(args.aircraft)
+    parts["udp_round_trip_two_processes_median"] = udp_round_trip_us()
     out = {
         "aircraft": args.aircraft,
         "fdm_rate_hz": 120,
@@ -112,6 +201,7 @@ def main() -> int:
         "raw_frame_wall_us": 0.1 / raw * 1e6,
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
         "runs": {"raw": raws, "lockstep": locks},
+        "breakdown_us": parts,
     }
     print(
         f"raw JSBSim ({args.aircraft}, 120 Hz):  {raw:8.1f} sim s / wall s  ({out['raw_frame_wall_us']:.0f} us per 0.1 s frame)"
@@ -120,6 +210,9 @@ def main() -> int:
         f"lockstep MAVLink loop:        {lock:8.1f} sim s / wall s  ({out['lockstep_frame_wall_us']:.0f} us per frame)"
     )
     print(f"ratio lockstep / raw:         {lock / raw:8.2f}   (target >= 0.70)")
+    print("per-frame pieces, in process (us):")
+    for k, val in parts.items():
+        print(f"  {k:38s} {val:7.1f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
     return 0
