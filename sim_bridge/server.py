@@ -112,6 +112,7 @@ class Bridge:
         self.stopping = False
         self.frames_published = 0
         self.lockstep_timeouts = 0
+        self._last_timeout_log_wall = -1e9
         self._start_episode(seed)
 
     # -- episode ------------------------------------------------------------
@@ -272,12 +273,15 @@ class Bridge:
                     else:
                         self.lockstep_timeouts += 1
                         self.rejects.add("lockstep_timeout")
-                        log.warning(
-                            "lockstep: no stick command for %.1f s (frame %d); continuing on "
-                            "the last sticks",
-                            self.lockstep_timeout_s,
-                            self.frame,
-                        )
+                        if now - self._last_timeout_log_wall >= 10.0:
+                            self._last_timeout_log_wall = now
+                            log.warning(
+                                "lockstep: no stick command for %.1f s (frame %d, %d timeouts "
+                                "so far); continuing on the last sticks",
+                                self.lockstep_timeout_s,
+                                self.frame,
+                                self.lockstep_timeouts,
+                            )
                         self.advance()
                     last_publish_wall = now
                 self.cmd_pending = False

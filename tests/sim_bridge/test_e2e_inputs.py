@@ -110,3 +110,22 @@ def test_out_of_range_pwm_is_clamped_and_counted(lockstep):
     st = c.request("SYS_STATUS")
     assert st.errors_count3 >= 2
     c.close()
+
+
+def test_mavlink1_override_is_understood(lockstep):
+    """The vehicle speaks MAVLink 2 and understands MAVLink 1."""
+    import socket
+
+    from pymavlink.dialects.v10 import ardupilotmega as M1
+
+    c = Client(lockstep)
+    c.frame()
+    v1 = M1.MAVLink(None, srcSystem=255, srcComponent=190)
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    frame = v1.rc_channels_override_encode(1, 1, 1650, 1500, 65535, 1500, 0, 0, 0, 0).pack(v1)
+    assert frame[0] == 0xFE
+    s.sendto(frame, ("127.0.0.1", lockstep))
+    f = c.frame()
+    assert f["RC_CHANNELS"].chan1_raw == 1650
+    s.close()
+    c.close()
