@@ -19,8 +19,8 @@ max_vs_m_s: 20.0
 k_vs: 0.5
 max_vertical_accel_m_s2: 10.0
 elevator_per_g: 0.067
-k_trim: 0.0001
-max_trim: 0.2
+k_trim: 0.00003   # slower trim than on the F-16: with fuel frozen at full the F-15 bleeds speed in turns and a faster trim winds up (departed on seed 1)
+max_trim: 0.1
 rudder_per_aileron: 0.0
 turn_lead_s: 2.5
 min_lead_s: 0.3

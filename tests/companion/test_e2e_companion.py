@@ -87,6 +87,28 @@ def test_expert_one_lap_of_task1_in_lockstep(tmp_path):
     assert passes == dists
 
 
+@pytest.mark.parametrize(
+    "aircraft,track",
+    [("f15", "configs/tracks/task1.yaml"), ("f16", "configs/tracks/task2.yaml"),
+     ("f16", "configs/tracks/task3.yaml")],
+)  # fmt: skip
+def test_expert_flies_the_other_tasks_and_the_second_aircraft(tmp_path, aircraft, track):
+    summary = tmp_path / "o.json"
+    with running_bridge("--clock", "lockstep", "--aircraft", aircraft, "--mission", track) as (
+        _proc,
+        port,
+    ):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--aircraft", aircraft,
+            "--track", track, "--summary", str(summary),
+        )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = read_summary(summary)
+    n = load_track(track)[0].n_waypoints
+    assert s["waypoints_passed"] == n
+    assert all(p["min_distance_m"] < 150.0 for p in s["passes"]), s["passes"]
+
+
 def test_same_flags_fly_in_speedup(tmp_path):
     """No flag changes between clock modes: the companion reacts to frames, not wall time."""
     summary = tmp_path / "x.json"
