@@ -75,7 +75,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--config", metavar="FILE", help="bridge config YAML (see configs/bridge/default.yaml)"
     )
     ap.add_argument(
-        "--seed", type=int, default=0, help="seed of realism noise and turbulence (default 0)"
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of realism noise, turbulence and initial-condition jitter (default 0)",
     )
     ap.add_argument(
         "--out",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .jitter import InitialJitter
 from .vehicle import Envelope, InitialCondition
 
 
@@ -125,6 +126,8 @@ class BridgeConfig:
     """Initial condition; with --mission, position and heading come from the track."""
     initial_from_mission: bool = True
     """With --mission, start at the track's start point heading for its first waypoint."""
+    initial_jitter: InitialJitter = field(default_factory=InitialJitter)
+    """Seeded start perturbation (std devs; all 0 = start exactly on the initial condition)."""
     envelope: Envelope = field(default_factory=Envelope)
     """Crash / out-of-envelope limits."""
     fdm_rate_hz: float = 120.0

@@ -29,6 +29,7 @@ from .commands import CommandHandler
 from .config import BridgeConfig
 from .counters import Rejects
 from .inputs import StickInputs
+from .jitter import jitter_initial
 from .link import Link
 from .mission import MissionStore
 from .params import ParamTable
@@ -118,7 +119,9 @@ class Bridge:
     # -- episode ------------------------------------------------------------
     def _start_episode(self, seed: int, ic: InitialCondition | None = None) -> None:
         self.seed = seed
-        self.vehicle.reset(ic)
+        self.vehicle.reset(
+            jitter_initial(ic or self.default_ic, self.cfg.initial_jitter, seed, self.origin)
+        )
         self.realism.reset(seed, self.vehicle)  # noise seed, wind, turbulence
         self.inputs.reset()
         self.streams.reset_clock()

@@ -38,6 +38,8 @@ from .samples import segment_samples
 
 log = logging.getLogger("training.eval")
 
+#: Bridge config of evaluation flights: seeded initial-condition jitter, so runs differ by seed.
+EVAL_BRIDGE_CONFIG = "configs/bridge/eval.yaml"
 TASKS = {
     "task1": "configs/tracks/task1.yaml",
     "task2": "configs/tracks/task2.yaml",
@@ -214,7 +216,7 @@ def evaluation_specs(
     waypoints: int | None = None,
     max_sim_s: float | None = None,
     prefix: str = "run",
-    bridge_config: str | None = None,
+    bridge_config: str | None = EVAL_BRIDGE_CONFIG,
     companion_config: str | None = None,
 ) -> list[EpisodeSpec]:
     """``runs`` specs differing only by seed (seed0, seed0+1, ...)."""
@@ -295,7 +297,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--expert-data", default=None, help="dataset .npz whose raw rows are tau* (eq. 13)"
     )
-    p.add_argument("--bridge-config", default=None, help="extra bridge config (e.g. realism)")
+    p.add_argument(
+        "--bridge-config",
+        default=EVAL_BRIDGE_CONFIG,
+        help=f"bridge config of the flights (default {EVAL_BRIDGE_CONFIG}: seeded start jitter)",
+    )
     p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
     p.add_argument("--max-sim-s", type=float, default=None, help="sim-time limit per run, s")
 
