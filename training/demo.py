@@ -249,7 +249,11 @@ def run(args: argparse.Namespace) -> int:
     for stage in stages:
         log.info("=== stage %s ===", stage)
         t0 = time.monotonic()
-        STAGE_FUNCS[stage](cfg, rd)
+        try:
+            STAGE_FUNCS[stage](cfg, rd)
+        except BcpilotError as exc:
+            log.error("stage %s failed: %s", stage, exc)
+            return 1
         timings[stage] = time.monotonic() - t0
         write_json_atomic(rd.timings, timings)
         print(f"[demo] stage {stage:<9} {timings[stage]:7.1f} s", file=sys.stderr)

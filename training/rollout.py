@@ -47,7 +47,8 @@ class EpisodeSpec:
     pilot: str
     """Companion pilot: ``expert``, ``neutral`` or ``bc:POLICY.npz``."""
     track: str
-    """Track file (configs/tracks/*.yaml); the bridge stores it as its mission."""
+    """Track file (configs/tracks/*.yaml); the bridge stores it as its mission and the
+    companion downloads it from the vehicle, so every tlog carries its own waypoints."""
     aircraft: str = "f16"
     """Aircraft config name (configs/aircraft/NAME.yaml)."""
     seed: int = 0
@@ -138,7 +139,7 @@ def fly_episode(spec: EpisodeSpec) -> dict:
             _python(), "-m", "companion",
             "--connect", f"udpout:127.0.0.1:{port}",
             "--pilot", spec.pilot,
-            "--track", spec.track,
+            "--mission-from-vehicle",
             "--aircraft", spec.aircraft,
             "--seed", str(spec.seed),
             "--record", str(tlog),
