@@ -10,8 +10,8 @@ person rather than a perfect controller:
   little before reaching it (a lead time it estimates afresh, with jitter, at
   each waypoint);
 - it turns by rolling to a bank angle, pulling as the bank builds
-  (roll-then-pull), and rolling out as the heading comes round, which with the
-  delay overshoots a little and is corrected;
+  (roll-then-pull), and rolling out as the heading comes round -- a little late,
+  so the heading overshoots and is corrected;
 - it holds the track's altitude (1524 m on the tasks) with the elevator.
 
 The control law is a pilot's rule of thumb, not an optimal controller:
@@ -64,6 +64,9 @@ class HumanConfig:
     """Correlation time of the tremor (Ornstein-Uhlenbeck), s."""
     lead_jitter: float = 0.15
     """Relative spread of the turn lead time the pilot judges at each waypoint (1 sigma)."""
+    rollout_late_s: float = 0.6
+    """How much later than needed the pilot rolls out of a turn, s: it keeps the bank it
+    wanted this long ago while the wanted bank shrinks, so the heading overshoots."""
     aim_error_m: float = 30.0
     """Error of the pilot's judgement of where a waypoint is, m (1 sigma per horizontal
     axis, drawn afresh for each waypoint): nobody flies exactly over a point."""
@@ -76,6 +79,8 @@ class HumanConfig:
             raise ValueError("hand_lag_s must be >= 0 and tremor_tau_s > 0")
         if any(s < 0 for s in self.tremor) or not 0 <= self.lead_jitter < 1:
             raise ValueError("tremor must be >= 0 and lead_jitter in [0, 1)")
+        if self.rollout_late_s < 0:
+            raise ValueError(f"rollout_late_s must be >= 0, got {self.rollout_late_s}")
         if self.aim_error_m < 0:
             raise ValueError(f"aim_error_m must be >= 0, got {self.aim_error_m}")
 
@@ -94,6 +99,8 @@ class ExpertConfig:
     """Turn rate wanted per rad of course error to the target, 1/s."""
     n_pronav: float = 3.0
     """Turn rate wanted per rad/s of line-of-sight rotation (proportional navigation)."""
+    rollout_lead_deg: float = 4.0
+    """Course error at which the pilot leaves its turn bank and rolls out, degrees."""
     k_bank: float = 0.5
     """Aileron per rad of bank error (stick units / rad)."""
     k_roll_damp: float = 0.05
@@ -169,6 +176,7 @@ class ExpertPilot:
         self._aim: dict[int, np.ndarray] = {}
         self._trim = 0.0
         self._t_decided: float | None = None
+        self._bank_wanted: deque[tuple[float, float]] = deque()
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._track = track
@@ -182,6 +190,7 @@ class ExpertPilot:
         self._aim = {}
         self._trim = 0.0
         self._t_decided = None
+        self._bank_wanted.clear()
 
     # -- the loop: perceive (delayed), decide, move the hand -------------------
     def act(self, frame: Frame) -> np.ndarray:
@@ -223,8 +232,11 @@ class ExpertPilot:
         los_rate = (r_e * vel[1] - r_n * vel[0]) / max(r_e * r_e + r_n * r_n, 1e4)
         turn_rate = c.k_course * err + c.n_pronav * los_rate
         max_bank = math.radians(c.max_bank_deg)
-        bank = math.atan(turn_rate * ground_speed / G_M_S2)
-        bank_wanted = min(max_bank, max(-max_bank, bank))
+        if abs(err) > math.radians(c.rollout_lead_deg):
+            bank = math.copysign(max_bank, err)
+        else:
+            bank = math.atan(turn_rate * ground_speed / G_M_S2)
+        bank_wanted = self._late_rollout(f.t_s, min(max_bank, max(-max_bank, bank)))
         aileron = c.k_bank * (bank_wanted - roll) - c.k_roll_damp * roll_rate
 
         alt_wanted = c.altitude_m if c.altitude_m is not None else float(wp[2])
@@ -241,6 +253,18 @@ class ExpertPilot:
         elevator = c.elevator_per_g * extra_g + self._trim
         rudder = c.rudder_per_aileron * aileron
         return np.clip(np.array([aileron, elevator, rudder]), -c.max_stick, c.max_stick)
+
+    def _late_rollout(self, t_s: float, bank: float) -> float:
+        """While the wanted bank shrinks, keep the one wanted ``rollout_late_s`` ago."""
+        late = self.config.human.rollout_late_s
+        hist = self._bank_wanted
+        hist.append((t_s, bank))
+        while len(hist) > 1 and hist[1][0] <= t_s - late:
+            hist.popleft()
+        _, old = hist[0]
+        if old * bank >= 0 and abs(old) > abs(bank):
+            return old
+        return bank
 
     def _aim_offset(self, k: int) -> np.ndarray:
         """Where the pilot thinks waypoint k is, relative to where it is (fixed per waypoint)."""

@@ -8,10 +8,12 @@ human:
   tremor: [0.015, 0.008, 0.005]
   tremor_tau_s: 0.4
   lead_jitter: 0.15
+  rollout_late_s: 0.6
   aim_error_m: 30.0
 max_bank_deg: 60.0
 k_course: 0.1
 n_pronav: 3.0
+rollout_lead_deg: 6.0     # rolls out 2.3x slower than the F-16: starts earlier
 k_bank: 1.15
 k_roll_damp: 0.12
 k_alt: 0.1

@@ -8,10 +8,12 @@ human:
   tremor: [0.015, 0.008, 0.005]
   tremor_tau_s: 0.4
   lead_jitter: 0.15
+  rollout_late_s: 0.6
   aim_error_m: 30.0
 max_bank_deg: 60.0
 k_course: 0.1
 n_pronav: 3.0
+rollout_lead_deg: 4.0
 k_bank: 0.5
 k_roll_damp: 0.05
 k_alt: 0.1

@@ -103,3 +103,30 @@ def test_practice_files_load():
 def test_act_before_reset_is_an_error():
     with pytest.raises(RuntimeError, match="reset"):
         ExpertPilot(load_expert_config("f16")).act(_straight_frames(1)[0])
+
+
+NORTH = Track("north", np.array([[0.0, 10000.0, ALT]]), closed=False, leg_m=10000.0)
+
+
+def _banked_frame(course_err_deg, roll_deg, t_s=0.0):
+    """At the origin, banked, with the waypoint (10 km north) course_err_deg to the right."""
+    a = -math.radians(course_err_deg)  # course, from north
+    pipe = StatePipeline(NORTH)
+    pipe.on_position(t_s, np.array([0, 0, ALT]), 250.0 * np.array([math.sin(a), math.cos(a), 0]))
+    return pipe.on_attitude(t_s, math.radians(roll_deg), 0.0, a, 0.0, 0.0, 0.0)
+
+
+def test_holds_the_turn_bank_then_rolls_out_near_the_heading_and_late():
+    cfg = load_expert_config("f16")
+    quiet = dataclasses.replace(cfg.human, tremor=(0.0, 0.0, 0.0), aim_error_m=0.0)
+    p = ExpertPilot(dataclasses.replace(cfg, human=quiet))
+    bank = cfg.max_bank_deg
+    p.reset(NORTH, rng=np.random.default_rng(0))
+    assert abs(p.decide(_banked_frame(30.0, bank))[0]) < 0.02  # 30 deg to go: hold the bank
+    p.reset(NORTH, rng=np.random.default_rng(0))
+    assert p.decide(_banked_frame(1.0, bank))[0] < -0.3  # 1 deg to go: roll out
+    # Having wanted the full bank 0.3 s ago, the pilot is still holding it (rolls out late).
+    p.reset(NORTH, rng=np.random.default_rng(0))
+    p.decide(_banked_frame(30.0, bank, t_s=-0.3))
+    assert abs(p.decide(_banked_frame(1.0, bank))[0]) < 0.02
+    assert p.decide(_banked_frame(1.0, bank, t_s=0.7))[0] < -0.3  # ...but not for ever
