@@ -34,6 +34,8 @@ from .safety import ActionCounters, Watchdog, action_to_pwm, sanitize_action
 
 log = logging.getLogger("companion")
 M = cmav.mav
+#: A repeated frame is answered at most this often (s, wall): keeps overrides alive (3 s timeout).
+KEEPALIVE_S = 1.0
 
 #: Exit codes (docs/ARCHITECTURE.md "Companion exit codes").
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_HEARTBEAT_LOST, EXIT_EMERGENCY, EXIT_MAX_SIM = (
@@ -121,6 +123,7 @@ class Companion:
         self._last_ms: int | None = None
         self._first_ms: int | None = None
         self._last_pwm: tuple[int, int, int] | None = None
+        self._last_send_s = -float("inf")
         self._rates_checked = False
 
     # -- the loop -------------------------------------------------------------
@@ -192,11 +195,14 @@ class Companion:
         ms = msg.time_boot_ms
         self.rates.saw("ATTITUDE", ms)
         if ms == self._last_ms:
-            # The same frame again (lockstep holds frame 0 until our first command):
-            # repeat the command, do not ask the policy twice.
+            # The same frame again (lockstep re-publishes frame 0 until our first command).
+            # Never answer it at once: a lockstep bridge advances one frame per accepted
+            # command, so an answered repeat would put it a frame ahead of us. Re-send the
+            # last command only as a keepalive, well inside the override timeout.
             self.outcome.duplicate_frames += 1
-            if self._last_pwm is not None:
+            if self._last_pwm is not None and now - self._last_send_s >= KEEPALIVE_S:
                 self.sender.send(self._last_pwm)
+                self._last_send_s = now
             return False
         if self._last_ms is not None and ms < self._last_ms:
             log.warning(
@@ -224,6 +230,7 @@ class Companion:
                 log.warning("%s: replaced by neutral", why)
         pwm = action_to_pwm(u)
         self.sender.send(pwm)
+        self._last_send_s = now
         self.outcome.latencies_s.append(time.perf_counter() - t_recv)
         self._last_pwm = pwm
         self._last_ms = ms
