@@ -14,8 +14,6 @@ runtime's, naming the difference.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +21,7 @@ import numpy as np
 from flightmath.features import feature_spec_mismatch
 from flightmath.mlp import NumpyMLP
 
+from .atomic import atomic_write
 from .errors import CheckpointError
 
 POLICY_FORMAT = "bcpilot-policy-v1"
@@ -49,15 +48,8 @@ def save_policy_file(
     arrays["input_mean"] = np.asarray(input_mean)
     arrays["input_std"] = np.asarray(input_std)
     arrays["meta"] = np.array(json.dumps(meta))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as fh:
+        np.savez(fh, **arrays)
     return path
 
 

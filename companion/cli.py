@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import signal
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +14,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from common import mav as cmav
 from common.errors import BcpilotError, ConfigError
+from common.jsonio import write_json_atomic
 from common.tlog import TlogWriter
 from common.trackfile import load_track
 from flightmath.mission import track_from_mission
@@ -126,15 +125,7 @@ def _goal(args, track: Track) -> Goal:
 
 
 def _write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_json_atomic(path, data)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,9 +15,8 @@ import logging
 import os
 import signal
 import sys
-import tempfile
-from pathlib import Path
 
+from common.atomic import atomic_write
 from common.config import load_config
 from common.errors import BcpilotError
 from common.mav import load_signing_key
@@ -99,11 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _write_port_file(path: str, port: int) -> None:
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=".port-")
-    with os.fdopen(fd, "w") as f:
+    with atomic_write(path, "w") as f:
         f.write(f"{port}\n")
-    os.replace(tmp, p)
 
 
 def main(argv: list[str] | None = None) -> int:

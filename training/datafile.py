@@ -31,13 +31,12 @@ Written atomically (temp file + rename); a crash never leaves a partial file.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from common.atomic import atomic_write
 from common.errors import BcpilotError
 from common.jsonio import to_jsonable
 from flightmath.features import feature_spec_mismatch
@@ -75,15 +74,8 @@ def save_dataset(path: str | Path, columns: dict[str, np.ndarray], meta: dict) -
     meta = dict(meta, format=DATASET_FORMAT)
     arrays = dict(columns)
     arrays["meta"] = np.array(json.dumps(to_jsonable(meta), allow_nan=False))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as fh:
+        np.savez_compressed(fh, **arrays)
     return path
 
 

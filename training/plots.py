@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from common.atomic import atomic_write  # noqa: E402
 from flightmath.frames import unwrap_yaw  # noqa: E402
 from flightmath.tracks import Track  # noqa: E402
 
@@ -24,11 +25,11 @@ EXPERT_STYLE = {"color": "tab:orange", "lw": 1.2, "ls": "--"}
 
 
 def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_write(path) as fh:
+            fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return path
 
 

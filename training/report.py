@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.atomic import atomic_write
 from common.jsonio import read_json
 from common.trackfile import load_track
 
@@ -210,9 +211,8 @@ def write_report(rd, cfg) -> Path:
     if timings:
         L += ["## Stage timings (wall clock, this machine)", "", "| stage | s |", "|---|---|"]
         L += [f"| {k} | {v:.1f} |" for k, v in timings.items()] + [""]
-    tmp = rd.report.with_name(".REPORT.md.tmp")
-    tmp.write_text("\n".join(L) + "\n")
-    tmp.replace(rd.report)
+    with atomic_write(rd.report, "w") as fh:
+        fh.write("\n".join(L) + "\n")
     return rd.report
 
 

@@ -5,10 +5,10 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, TASK1
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from common.errors import LogFormatError
@@ -22,6 +22,9 @@ from training.datafile import DatasetError, load_dataset
 from training.dataset import build_dataset
 from training.logread import read_vehicle_log
 from training.synthlog import write_synthetic_log
+
+REPO = Path(__file__).resolve().parents[2]
+TASK1 = REPO / "configs" / "tracks" / "task1.yaml"
 
 RAW_ONLY = DatasetConfig(mirror=MirrorConfig(enabled=False), resample=ResampleConfig(enabled=False))
 

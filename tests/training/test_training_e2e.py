@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 import torch
 from bridge_fixture import start_bridge, stop_bridge
-from conftest import REPO, TASK1
 from pymavlink import mavutil
 
 from common.policy_file import load_policy_file
@@ -27,6 +26,9 @@ from training.datafile import Dataset, load_dataset
 from training.dataset import build_dataset
 from training.fit import fit, set_determinism, split_dataset
 from training.train import new_model
+
+REPO = Path(__file__).resolve().parents[2]
+TASK1 = REPO / "configs" / "tracks" / "task1.yaml"
 
 pytestmark = pytest.mark.slow
 PY = sys.executable

@@ -4,11 +4,11 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
-from conftest import REPO
 
 from common.errors import CheckpointError
 from common.policy_file import load_policy_file
@@ -17,6 +17,8 @@ from training.config import OptimConfig, SplitConfig, TrainConfig, load_train_co
 from training.fit import fit, lr_at, policy_loss, set_determinism, split_dataset
 from training.model import ModelArgs, PolicyNet
 from training.train import new_model
+
+REPO = Path(__file__).resolve().parents[2]
 
 PAPER = REPO / "configs" / "train" / "paper.yaml"
 
