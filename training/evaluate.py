@@ -23,6 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from pymavlink import mavutil
 from tqdm import tqdm
 
 from common.errors import BcpilotError
@@ -38,6 +39,10 @@ from .samples import segment_samples
 
 log = logging.getLogger("training.eval")
 
+#: A flight that strays this far from the waypoints' altitude has departed controlled
+#: flight, even if the waypoint rule (eq. 10: "behind the body x-axis") still counts
+#: passes -- a diving aircraft has every waypoint behind it.
+DEPARTURE_ALT_BAND_M = 600.0
 #: Bridge config of evaluation flights: seeded initial-condition jitter, so runs differ by seed.
 EVAL_BRIDGE_CONFIG = "configs/bridge/eval.yaml"
 TASKS = {
@@ -88,6 +93,16 @@ def flight_trajectory(tlog: str | Path, track: Track) -> dict[str, np.ndarray]:
     return parts[-1]
 
 
+def vehicle_alerts(tlog: str | Path, max_severity: int = 4) -> list[str]:
+    """The vehicle's STATUSTEXT messages at WARNING or worse (e.g. why it crashed)."""
+    conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    out = []
+    while (m := conn.recv_match(type="STATUSTEXT")) is not None:
+        if m.get_srcSystem() == 1 and m.severity <= max_severity:
+            out.append(m.text)
+    return out
+
+
 def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> dict:
     """Metrics of one rollout record (see ``rollout.fly_episode``)."""
     summary = record.get("summary") or {}
@@ -109,7 +124,12 @@ def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> di
         "tlog": record["tlog"],
     }
     if not out["completed"]:
-        out["failure"] = summary.get("exit_message") or record["exit_reason"]
+        alerts = []
+        if record.get("tlog") and Path(record["tlog"]).is_file():
+            alerts = [a for a in vehicle_alerts(record["tlog"]) if not a.startswith("rejected")]
+        sim_s = summary.get("sim_s")
+        when = f" at t = {sim_s:.1f} s" if isinstance(sim_s, (int, float)) else ""
+        out["failure"] = (alerts[-1] if alerts else record["exit_reason"]) + when
     try:
         traj = flight_trajectory(record["tlog"], track)
     except BcpilotError as exc:
@@ -120,6 +140,16 @@ def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> di
     if len(pos):
         out["alt_min_m"] = float(pos[:, 2].min())
         out["alt_max_m"] = float(pos[:, 2].max())
+        band = np.abs(pos[:, 2] - track.waypoints_enu[:, 2].mean())
+        if band.max() > DEPARTURE_ALT_BAND_M:
+            i = int(np.argmax(band > DEPARTURE_ALT_BAND_M))
+            out["departure"] = (
+                f"left the altitude band (more than {DEPARTURE_ALT_BAND_M:.0f} m from the "
+                f"waypoints' altitude) at t = {traj['t_s'][i] - traj['t_s'][0]:.1f} s"
+            )
+            if out["completed"]:
+                out["completed"] = False
+                out["failure"] = out["departure"]
     if expert_xyz_m is not None and len(pos):
         out["d_tau_m"] = trajectory_deviation(pos, expert_xyz_m)
     return out
@@ -253,7 +283,8 @@ def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> Non
         alt = f"{r.get('alt_min_m', float('nan')):.0f}-{r.get('alt_max_m', float('nan')):.0f}"
         print(
             f"{r['name']:>8} {r['seed']:>6} {r['waypoints_passed']:>4} {r['laps']:>4} "
-            f"{r['d_bar_m']:>9.1f} {r.get('d_tau_m', float('nan')):>9.1f} {alt:>13}  {r['exit_reason']}",
+            f"{_num(r['d_bar_m']):>9.1f} {_num(r.get('d_tau_m')):>9.1f} {alt:>13}  "
+            f"{r['exit_reason'] if r['completed'] else r.get('failure', r['exit_reason'])}",
             file=file,
         )
     line = (
@@ -263,6 +294,10 @@ def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> Non
     if "d_tau_m" in agg:
         line += f", d_tau* = {agg['d_tau_m']:.1f} m"
     print(line, file=file)
+
+
+def _num(v) -> float:
+    return float("nan") if v is None else float(v)
 
 
 def expert_positions(dataset: str | Path | None, task: str) -> np.ndarray | None:

@@ -1,0 +1,70 @@
+"""training.evaluate: scoring one flight and aggregating runs (eq. 12, bootstrap spread)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.errors import BcpilotError
+from training.evaluate import aggregate, evaluation_specs, pilot_arg, task_path
+
+
+def _run(name, dists, completed=True, tau=None):
+    r = {
+        "name": name,
+        "seed": 0,
+        "completed": completed,
+        "exit_reason": "completed" if completed else "vehicle emergency",
+        "waypoints_passed": len(dists),
+        "laps": len(dists) // 5,
+        "passing_distances_m": list(dists),
+        "d_bar_m": float(np.mean(dists)) if dists else float("nan"),
+        "alt_min_m": 1500.0,
+        "alt_max_m": 1550.0,
+    }
+    if not completed:
+        r["failure"] = "crash: altitude below floor"
+    if tau is not None:
+        r["d_tau_m"] = tau
+    return r
+
+
+def test_aggregate_pools_all_passes():
+    runs = [
+        _run("a", [10, 20, 30, 40, 50], tau=100.0),
+        _run("b", [100.0], completed=False, tau=300.0),
+    ]
+    agg = aggregate(runs, seed=1)
+    assert agg["d_bar_m"] == pytest.approx(np.mean([10, 20, 30, 40, 50, 100]))
+    assert agg["runs"] == 2 and agg["completed_runs"] == 1
+    assert agg["waypoints_passed"] == 6
+    assert agg["d_tau_m"] == pytest.approx(200.0)
+    assert agg["failures"] == [{"name": "b", "seed": 0, "reason": "crash: altitude below floor"}]
+    assert 0 < agg["d_bar_bootstrap_std_m"] < 40
+    # the spread is reproducible from its seed
+    assert aggregate(runs, seed=1)["d_bar_bootstrap_std_m"] == agg["d_bar_bootstrap_std_m"]
+
+
+def test_aggregate_of_runs_that_passed_nothing():
+    agg = aggregate([_run("a", [], completed=False)], seed=0)
+    assert np.isnan(agg["d_bar_m"]) and agg["waypoints_passed"] == 0
+
+
+def test_specs_differ_only_by_seed():
+    specs = evaluation_specs(
+        pilot="expert", task="task1", out_dir="/tmp/x", runs=3, seed0=1000, laps=2
+    )
+    assert [s.seed for s in specs] == [1000, 1001, 1002]
+    assert len({s.name for s in specs}) == 3
+    assert {(s.pilot, s.track, s.laps, s.max_sim_s) for s in specs} == {
+        (specs[0].pilot, specs[0].track, 2, specs[0].max_sim_s)
+    }
+    assert specs[0].max_sim_s > 2 * 75_000 / 300  # room for two laps at ~280 m/s
+
+
+def test_bad_task_and_model_are_named(tmp_path):
+    with pytest.raises(BcpilotError, match="unknown task 'task9'"):
+        task_path("task9")
+    with pytest.raises(BcpilotError, match="no policy file"):
+        pilot_arg(str(tmp_path / "model.pt"))
+    assert pilot_arg("expert") == "expert"
