@@ -1,29 +1,32 @@
 """The synthetic, human-like expert pilot (SPEC.md sections 4 and 8).
 
 It stands in for the paper's human demonstrations, so it must fly like a
-person rather than a perfect controller:
+person rather than a perfect controller -- and, like the paper's human, what
+it does must be learnable by a memoryless policy from the 12-D state x_t
+(eq. 11). So the pilot *decides from x_t only* (``companion.pilots.perception``:
+roll, pitch, their rates, and the bearing / elevation of waypoints i and i+1
+off the horizon, with the distance to i), and is human in how it acts on it:
 
-- it perceives the same ``Frame`` the companion builds from telemetry, but
-  acts on what it saw a reaction delay ago (0.2-0.3 s, drawn per decision);
-- its hand moves the stick with a first-order lag and a correlated tremor;
-- it aims at the current waypoint, and starts its turn for the next one a
-  little before reaching it (a lead time it estimates afresh, with jitter, at
-  each waypoint);
-- it turns by rolling to a bank angle, pulling as the bank builds
-  (roll-then-pull), and rolling out as the heading comes round -- a little late,
-  so the heading overshoots and is corrected;
-- it holds the track's altitude (1524 m on the tasks) with the elevator.
+- it acts on what it saw a reaction delay ago (0.2-0.3 s, drawn per decision);
+- its hand moves the stick with a first-order lag and a zero-mean tremor;
+- it turns by rolling in hard towards a bank set by the bearing of the
+  waypoint (a big, deliberate aileron input), neutralising as the bank
+  builds, pulling as the bank builds (roll-then-pull), and rolling out as the
+  bearing comes round; the reaction delay makes it overshoot and correct;
+- it starts the turn for waypoint i+1 before reaching i: at a distance it
+  judges afresh at each waypoint (with jitter), bigger for bigger turns;
+- it holds the waypoints' altitude by putting the nose at a pitch attitude
+  on the horizon, raised or lowered by the elevation of the waypoint (it aims
+  at the waypoint in 3-D; no hidden trim integrator).
 
-The control law is a pilot's rule of thumb, not an optimal controller:
+The control law (the pilot's rule of thumb, all inputs from x_t):
 
-    course error   e = wrap(bearing to target - course over ground)
-    turn rate      w* = k_course e + n_pronav lambda_dot   (lambda: line of sight)
-    bank wanted    phi* = clip(atan(w* V / g), +-max_bank)
-    aileron        da = k_bank (phi* - phi) - k_roll_damp phi_dot
-    vertical       vs* = clip(k_alt (h* - h), +-max_vs);  a* = k_vs (vs* - vs)
-    elevator       de = elevator_per_g ((1 + a*/g)/cos(phi) - 1) + trim
-    trim           d(trim)/dt = k_trim (h* - h)      (the pilot trims out a steady error)
-    rudder         dr = rudder_per_aileron da
+    target     i, or i+1 once ||Delta'_i|| < lead (lead ~ turn angle, jitter)
+    bank       phi* = max_bank tanh(bearing / bank_bearing)
+    aileron    da = k_bank (phi* - phi) - k_roll_damp phi_dot
+    pitch      theta* = pitch_trim + clip(pitch_per_elevation elevation, +-max_pitch_offset)
+    elevator   de = pull_per_g (1/cos(phi) - 1) + k_pitch (theta* - theta) - k_pitch_damp theta_dot
+    rudder     dr = rudder_per_aileron da
 
 "Practice" for a new aircraft is a YAML file of these gains
 (``configs/companion/expert_<aircraft>.yaml``). Every random draw comes from
@@ -41,48 +44,45 @@ import numpy as np
 
 from common.config import load_config
 from common.errors import ConfigError
-from flightmath.frames import wrap_pi
 from flightmath.pipeline import Frame
 from flightmath.tracks import Track
 
+from .perception import Perceived, perceive
+
 #: configs/companion, next to this package.
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "companion"
-G_M_S2 = 9.80665
+FULL_TURN_RAD = math.radians(72.0)
 
 
 @dataclass(frozen=True)
 class HumanConfig:
-    """How the pilot is human: delay, hand and attention."""
+    """How the pilot is human: delay, hand and judgement."""
 
     reaction_delay_s: tuple[float, float] = (0.2, 0.3)
     """Range of the perception-to-action delay, s (drawn uniformly per decision)."""
     hand_lag_s: float = 0.1
     """Time constant of the hand moving the stick towards the wanted value, s."""
     tremor: tuple[float, float, float] = (0.015, 0.008, 0.005)
-    """Standard deviation of the stick tremor per axis (aileron, elevator, rudder), stick units."""
-    tremor_tau_s: float = 0.4
-    """Correlation time of the tremor (Ornstein-Uhlenbeck), s."""
+    """Standard deviation of the zero-mean stick tremor per axis (aileron, elevator,
+    rudder), stick units."""
+    tremor_tau_s: float = 0.0
+    """Correlation time of the tremor (Ornstein-Uhlenbeck), s; 0 = independent per frame."""
     lead_jitter: float = 0.15
-    """Relative spread of the turn lead time the pilot judges at each waypoint (1 sigma)."""
-    rollout_late_s: float = 0.6
-    """How much later than needed the pilot rolls out of a turn, s: it keeps the bank it
-    wanted this long ago while the wanted bank shrinks, so the heading overshoots."""
-    aim_error_m: float = 30.0
-    """Error of the pilot's judgement of where a waypoint is, m (1 sigma per horizontal
-    axis, drawn afresh for each waypoint): nobody flies exactly over a point."""
+    """Relative spread of the turn lead the pilot judges at each waypoint (1 sigma)."""
+    jerk_rate_hz: float = 0.0
+    """How often the hand jerks the stick (a heavy-handed, sloppy input lasting one
+    frame), per second of flight; each frame independently (Poisson)."""
+    jerk_size: tuple[float, float, float] = (0.3, 0.1, 0.0)
+    """Size of a jerk per axis (random sign, uniform in [1/2, 1] of this), stick units."""
 
     def __post_init__(self) -> None:
         lo, hi = self.reaction_delay_s
         if not 0.0 <= lo <= hi <= 2.0:
             raise ValueError(f"reaction_delay_s must satisfy 0 <= lo <= hi <= 2, got {lo}, {hi}")
-        if self.hand_lag_s < 0 or self.tremor_tau_s <= 0:
-            raise ValueError("hand_lag_s must be >= 0 and tremor_tau_s > 0")
+        if self.hand_lag_s < 0 or self.tremor_tau_s < 0:
+            raise ValueError("hand_lag_s and tremor_tau_s must be >= 0")
         if any(s < 0 for s in self.tremor) or not 0 <= self.lead_jitter < 1:
             raise ValueError("tremor must be >= 0 and lead_jitter in [0, 1)")
-        if self.rollout_late_s < 0:
-            raise ValueError(f"rollout_late_s must be >= 0, got {self.rollout_late_s}")
-        if self.aim_error_m < 0:
-            raise ValueError(f"aim_error_m must be >= 0, got {self.aim_error_m}")
 
 
 @dataclass(frozen=True)
@@ -92,41 +92,33 @@ class ExpertConfig:
     aircraft: str
     """Aircraft these gains were practised on (informational)."""
     human: HumanConfig = field(default_factory=HumanConfig)
-    """Reaction delay, hand lag, tremor."""
+    """Reaction delay, hand lag, tremor, judgement of the turn lead."""
     max_bank_deg: float = 60.0
     """Largest bank the pilot uses in a turn, degrees."""
-    k_course: float = 0.1
-    """Turn rate wanted per rad of course error to the target, 1/s."""
-    n_pronav: float = 3.0
-    """Turn rate wanted per rad/s of line-of-sight rotation (proportional navigation)."""
-    rollout_lead_deg: float = 4.0
-    """Course error at which the pilot leaves its turn bank and rolls out, degrees."""
+    bank_bearing_deg: float = 10.0
+    """Bearing scale of the wanted bank: phi* = max_bank tanh(bearing / this), degrees."""
     k_bank: float = 0.5
     """Aileron per rad of bank error (stick units / rad)."""
     k_roll_damp: float = 0.05
     """Aileron against the roll rate (stick units per rad/s)."""
-    k_alt: float = 0.1
-    """Vertical speed wanted per metre of altitude error, 1/s."""
-    max_vs_m_s: float = 20.0
-    """Largest vertical speed the pilot asks for to regain altitude, m/s."""
-    k_vs: float = 0.5
-    """Vertical acceleration wanted per m/s of vertical-speed error, 1/s."""
-    max_vertical_accel_m_s2: float = 10.0
-    """Clip on that vertical acceleration, m/s^2."""
-    elevator_per_g: float = 0.08
-    """Elevator needed per g of extra load factor (stick units / g)."""
-    k_trim: float = 1e-4
-    """Elevator trim rate per metre of altitude error, stick units / (m s)."""
-    max_trim: float = 0.2
-    """Largest elevator trim, stick units."""
+    pull_per_g: float = 0.08
+    """Elevator the pilot adds per g of the load factor a level turn needs (stick units / g)."""
+    pitch_trim_deg: float = 2.0
+    """Pitch attitude the pilot holds for level flight, degrees."""
+    pitch_per_elevation: float = 3.0
+    """Pitch wanted per rad of elevation of the waypoint above the horizon (aim at it)."""
+    max_pitch_offset_deg: float = 5.0
+    """Largest pitch the pilot adds or takes off to regain the waypoint's altitude, degrees."""
+    k_pitch: float = 1.0
+    """Elevator per rad of pitch error (stick units / rad)."""
+    k_pitch_damp: float = 0.2
+    """Elevator against the pitch rate (stick units per rad/s)."""
     rudder_per_aileron: float = 0.0
     """Rudder mixed with aileron for coordination (stick units per unit aileron)."""
-    turn_lead_s: float = 1.5
-    """Time to go at which a 72-degree turn is started; scaled by the turn's size, s."""
-    min_lead_s: float = 0.3
-    """Lead used even for the smallest turns, s."""
-    altitude_m: float | None = None
-    """Altitude to hold, m MSL; null = the current waypoint's altitude."""
+    turn_lead_m: float = 700.0
+    """Distance to go at which a 72-degree turn is started; scaled by the turn's size, m."""
+    min_lead_m: float = 100.0
+    """Lead used even for the smallest turns, m."""
     max_stick: float = 1.0
     """Largest stick deflection the pilot uses, stick units."""
 
@@ -135,11 +127,13 @@ class ExpertConfig:
             raise ValueError(f"max_bank_deg must be in [5, 85], got {self.max_bank_deg}")
         if not 0.0 < self.max_stick <= 1.0:
             raise ValueError(f"max_stick must be in (0, 1], got {self.max_stick}")
-        for name in ("k_course", "k_bank", "k_alt", "k_vs", "elevator_per_g", "max_vs_m_s"):
+        for name in ("bank_bearing_deg", "k_bank", "k_pitch"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.turn_lead_s < 0 or self.min_lead_s < 0:
-            raise ValueError("turn_lead_s and min_lead_s must be >= 0")
+        for name in ("k_roll_damp", "k_pitch_damp", "pull_per_g", "pitch_per_elevation",
+                     "max_pitch_offset_deg", "turn_lead_m", "min_lead_m"):  # fmt: skip
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
 
 
 def load_expert_config(name_or_path: str | Path) -> ExpertConfig:
@@ -171,12 +165,8 @@ class ExpertPilot:
         self._tremor = np.zeros(3)
         self._t_last: float | None = None
         self._lead_for_k = -1
-        self._lead_s = 0.0
+        self._lead_scale = 1.0
         self._turning_for_k = -1
-        self._aim: dict[int, np.ndarray] = {}
-        self._trim = 0.0
-        self._t_decided: float | None = None
-        self._bank_wanted: deque[tuple[float, float]] = deque()
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._track = track
@@ -186,11 +176,8 @@ class ExpertPilot:
         self._tremor = np.zeros(3)
         self._t_last = None
         self._lead_for_k = -1
+        self._lead_scale = 1.0
         self._turning_for_k = -1
-        self._aim = {}
-        self._trim = 0.0
-        self._t_decided = None
-        self._bank_wanted.clear()
 
     # -- the loop: perceive (delayed), decide, move the hand -------------------
     def act(self, frame: Frame) -> np.ndarray:
@@ -205,102 +192,73 @@ class ExpertPilot:
         self._t_last = frame.t_s
         alpha = 1.0 if h.hand_lag_s == 0 else 1.0 - math.exp(-dt / h.hand_lag_s)
         self._stick = self._stick + alpha * (wanted - self._stick)
-        # Ornstein-Uhlenbeck tremor with stationary std h.tremor.
-        rho = math.exp(-dt / h.tremor_tau_s)
         sigma = np.asarray(h.tremor)
-        self._tremor = rho * self._tremor + sigma * math.sqrt(1 - rho * rho) * self._rng.normal(
-            size=3
-        )
-        return np.clip(self._stick + self._tremor, -1.0, 1.0)
+        if h.tremor_tau_s == 0:
+            self._tremor = sigma * self._rng.normal(size=3)
+        else:  # Ornstein-Uhlenbeck with stationary std sigma
+            rho = math.exp(-dt / h.tremor_tau_s)
+            noise = self._rng.normal(size=3)
+            self._tremor = rho * self._tremor + sigma * math.sqrt(1 - rho * rho) * noise
+        jerk = np.zeros(3)
+        if h.jerk_rate_hz > 0 and self._rng.random() < h.jerk_rate_hz * dt:
+            size = np.asarray(h.jerk_size) * self._rng.uniform(0.5, 1.0, size=3)
+            jerk = size * self._rng.choice([-1.0, 1.0], size=3)
+        return np.clip(self._stick + self._tremor + jerk, -1.0, 1.0)
 
     def decide(self, f: Frame) -> np.ndarray:
         """The stick the pilot wants for what it perceives (no delay, hand or tremor)."""
         c = self.config
-        track = self._track
-        assert track is not None
-        roll, _pitch, _yaw = f.attitude_rad
-        roll_rate = float(f.euler_rates_rad_s[0])
-        pos, vel = f.position_enu, f.velocity_enu
-        ground_speed = max(1.0, math.hypot(vel[0], vel[1]))
-        course = math.atan2(vel[0], vel[1])
-
-        k = f.waypoint_k
-        target = self._target_index(f, k, course, ground_speed)
-        wp = track.waypoint(target) + self._aim_offset(target)
-        r_e, r_n = wp[0] - pos[0], wp[1] - pos[1]
-        err = float(wrap_pi(math.atan2(r_e, r_n) - course))
-        los_rate = (r_e * vel[1] - r_n * vel[0]) / max(r_e * r_e + r_n * r_n, 1e4)
-        turn_rate = c.k_course * err + c.n_pronav * los_rate
-        max_bank = math.radians(c.max_bank_deg)
-        if abs(err) > math.radians(c.rollout_lead_deg):
-            bank = math.copysign(max_bank, err)
+        s = perceive(f.x)
+        if self._turning_to_next(f.waypoint_k, s):
+            bearing, elevation = s.bearing_next_rad, s.elevation_next_rad
         else:
-            bank = math.atan(turn_rate * ground_speed / G_M_S2)
-        bank_wanted = self._late_rollout(f.t_s, min(max_bank, max(-max_bank, bank)))
-        aileron = c.k_bank * (bank_wanted - roll) - c.k_roll_damp * roll_rate
+            bearing, elevation = s.bearing_i_rad, s.elevation_i_rad
+        max_bank = math.radians(c.max_bank_deg)
+        bank_wanted = max_bank * math.tanh(bearing / math.radians(c.bank_bearing_deg))
+        aileron = c.k_bank * (bank_wanted - s.roll_rad) - c.k_roll_damp * s.roll_rate_rad_s
 
-        alt_wanted = c.altitude_m if c.altitude_m is not None else float(wp[2])
-        vs_wanted = min(c.max_vs_m_s, max(-c.max_vs_m_s, c.k_alt * (alt_wanted - pos[2])))
-        a_lim = c.max_vertical_accel_m_s2
-        accel = min(a_lim, max(-a_lim, c.k_vs * (vs_wanted - vel[2])))
-        cos_roll = max(0.35, math.cos(roll))  # past ~70 deg bank, do not pull harder
-        extra_g = (1.0 + accel / G_M_S2) / cos_roll - 1.0
-        dt = 0.0 if self._t_decided is None else max(0.0, f.t_s - self._t_decided)
-        self._t_decided = f.t_s
-        self._trim = min(
-            c.max_trim, max(-c.max_trim, self._trim + c.k_trim * (alt_wanted - pos[2]) * dt)
+        offset = math.radians(c.max_pitch_offset_deg)
+        pitch_wanted = math.radians(c.pitch_trim_deg) + min(
+            offset, max(-offset, c.pitch_per_elevation * elevation)
         )
-        elevator = c.elevator_per_g * extra_g + self._trim
+        cos_roll = max(0.35, math.cos(s.roll_rad))  # past ~70 deg bank, do not pull harder
+        elevator = (
+            c.pull_per_g * (1.0 / cos_roll - 1.0)
+            + c.k_pitch * (pitch_wanted - s.pitch_rad)
+            - c.k_pitch_damp * s.pitch_rate_rad_s
+        )
         rudder = c.rudder_per_aileron * aileron
         return np.clip(np.array([aileron, elevator, rudder]), -c.max_stick, c.max_stick)
 
-    def _late_rollout(self, t_s: float, bank: float) -> float:
-        """While the wanted bank shrinks, keep the one wanted ``rollout_late_s`` ago."""
-        late = self.config.human.rollout_late_s
-        hist = self._bank_wanted
-        hist.append((t_s, bank))
-        while len(hist) > 1 and hist[1][0] <= t_s - late:
-            hist.popleft()
-        _, old = hist[0]
-        if old * bank >= 0 and abs(old) > abs(bank):
-            return old
-        return bank
-
-    def _aim_offset(self, k: int) -> np.ndarray:
-        """Where the pilot thinks waypoint k is, relative to where it is (fixed per waypoint)."""
-        if k not in self._aim:
-            sigma = self.config.human.aim_error_m
-            self._aim = {j: v for j, v in self._aim.items() if j >= k - 1}
-            self._aim[k] = np.array([*(sigma * self._rng.standard_normal(2)), 0.0])
-        return self._aim[k]
-
-    def _target_index(self, f: Frame, k: int, course: float, ground_speed: float) -> int:
-        """Waypoint the pilot is flying to: the current one, or the next once the turn began."""
+    def _turning_to_next(self, k: int, s: Perceived) -> bool:
+        """Has the pilot begun its turn for waypoint k+1? (It commits once it has.)"""
         track = self._track
         assert track is not None
         if not track.closed and k >= track.n_waypoints - 1:
-            return k  # the last waypoint of an open track: nothing to turn for
+            return False  # the last waypoint of an open track: nothing to turn for
         if self._turning_for_k == k:
-            return k + 1
-        if self._lead_for_k != k:
-            # Judge the lead for this waypoint once: bigger turns start earlier.
-            leg_in = track.waypoint(k) - (track.waypoint(k - 1) if k else track.start_enu)
-            leg_out = track.waypoint(k + 1) - track.waypoint(k)
-            turn = abs(
-                float(
-                    wrap_pi(math.atan2(leg_out[0], leg_out[1]) - math.atan2(leg_in[0], leg_in[1]))
-                )
-            )
-            c = self.config
-            nominal = max(c.min_lead_s, c.turn_lead_s * turn / math.radians(72.0))
-            jitter = 1.0 + c.human.lead_jitter * float(self._rng.standard_normal())
-            self._lead_s = nominal * max(0.3, jitter)
+            return True
+        if self._lead_for_k != k:  # judge this waypoint's lead once
+            jitter = 1.0 + self.config.human.lead_jitter * float(self._rng.standard_normal())
+            self._lead_scale = max(0.3, jitter)
             self._lead_for_k = k
-        wp = track.waypoint(k)
-        along_m = (wp[0] - f.position_enu[0]) * math.sin(course) + (
-            wp[1] - f.position_enu[1]
-        ) * math.cos(course)
-        if along_m / ground_speed < self._lead_s:
+        c = self.config
+        # The turn ahead, as seen: the angle between the lines of sight to i and i+1.
+        wi, wn = (
+            f_unit(s.bearing_i_rad, s.elevation_i_rad),
+            f_unit(s.bearing_next_rad, s.elevation_next_rad),
+        )
+        turn = math.acos(max(-1.0, min(1.0, float(wi @ wn))))
+        lead_m = self._lead_scale * max(c.min_lead_m, c.turn_lead_m * turn / FULL_TURN_RAD)
+        if s.dist_i_n * track.leg_m < lead_m:
             self._turning_for_k = k
-            return k + 1
-        return k
+            return True
+        return False
+
+
+def f_unit(bearing_rad: float, elevation_rad: float) -> np.ndarray:
+    """Unit vector (heading frame) at a bearing and elevation."""
+    ce = math.cos(elevation_rad)
+    return np.array(
+        [ce * math.cos(bearing_rad), ce * math.sin(bearing_rad), -math.sin(elevation_rad)]
+    )

@@ -1,4 +1,5 @@
-"""The synthetic expert: reproducible, human-like (delay, roll-then-pull), bounded."""
+"""The synthetic expert: reproducible, human-like (delay, roll-then-pull), bounded, and
+deciding from the state x_t only (so that a memoryless policy can clone it)."""
 
 import dataclasses
 import math
@@ -9,6 +10,7 @@ import pytest
 from common.config import from_dict
 from common.errors import ConfigError
 from companion.pilots.expert import ExpertConfig, ExpertPilot, HumanConfig, load_expert_config
+from companion.pilots.perception import bearing_elevation, heading_frame, perceive
 from flightmath.pipeline import StatePipeline
 from flightmath.tracks import Track
 
@@ -53,7 +55,7 @@ def test_same_seed_same_sticks_different_seed_different():
 
 def test_reaction_delay_before_the_first_move():
     """A target that appears suddenly is acted on 0.2-0.3 s later, not at once."""
-    p = _pilot(tremor=(0.0, 0.0, 0.0), aim_error_m=0.0)
+    p = _pilot(tremor=(0.0, 0.0, 0.0))
     # Step: wings level heading at the waypoint, then at t = 1 s the world jumps so
     # that the waypoint is 45 deg right. A delayed pilot keeps the old stick for >= 0.2 s.
     p.reset(TRACK, rng=np.random.default_rng(0))
@@ -68,7 +70,7 @@ def test_reaction_delay_before_the_first_move():
 
 def test_roll_then_pull():
     """Turn entry: the aileron moves first; the pull grows as the bank builds."""
-    p = _pilot(tremor=(0.0, 0.0, 0.0), aim_error_m=0.0, reaction_delay_s=(0.0, 0.0))
+    p = _pilot(tremor=(0.0, 0.0, 0.0), reaction_delay_s=(0.0, 0.0))
     p.reset(TRACK, rng=np.random.default_rng(0))
     level = p.decide(_straight_frames(1)[0])
     p.reset(TRACK, rng=np.random.default_rng(0))
@@ -116,17 +118,52 @@ def _banked_frame(course_err_deg, roll_deg, t_s=0.0):
     return pipe.on_attitude(t_s, math.radians(roll_deg), 0.0, a, 0.0, 0.0, 0.0)
 
 
-def test_holds_the_turn_bank_then_rolls_out_near_the_heading_and_late():
+def test_holds_the_turn_bank_then_rolls_out_near_the_heading():
     cfg = load_expert_config("f16")
-    quiet = dataclasses.replace(cfg.human, tremor=(0.0, 0.0, 0.0), aim_error_m=0.0)
-    p = ExpertPilot(dataclasses.replace(cfg, human=quiet))
+    p = ExpertPilot(cfg)
     bank = cfg.max_bank_deg
     p.reset(NORTH, rng=np.random.default_rng(0))
-    assert abs(p.decide(_banked_frame(30.0, bank))[0]) < 0.02  # 30 deg to go: hold the bank
+    assert abs(p.decide(_banked_frame(30.0, bank))[0]) < 0.05  # 30 deg to go: hold the bank
     p.reset(NORTH, rng=np.random.default_rng(0))
     assert p.decide(_banked_frame(1.0, bank))[0] < -0.3  # 1 deg to go: roll out
-    # Having wanted the full bank 0.3 s ago, the pilot is still holding it (rolls out late).
     p.reset(NORTH, rng=np.random.default_rng(0))
-    p.decide(_banked_frame(30.0, bank, t_s=-0.3))
-    assert abs(p.decide(_banked_frame(1.0, bank))[0]) < 0.02
-    assert p.decide(_banked_frame(1.0, bank, t_s=0.7))[0] < -0.3  # ...but not for ever
+    assert p.decide(_banked_frame(-20.0, 0.0))[0] < -0.5  # wings level, 20 deg left: roll in hard
+
+
+def test_decides_from_the_state_vector_only():
+    """Two frames with the same x_t (and waypoint index) get the same stick, whatever else
+    the frame carries: nothing the clone cannot see enters the decision."""
+    cfg = load_expert_config("f16")
+    f = _banked_frame(12.0, 20.0)
+    other = dataclasses.replace(
+        f, position_enu=f.position_enu + 500.0, velocity_enu=-f.velocity_enu, t_s=99.0
+    )
+    a, b = ExpertPilot(cfg), ExpertPilot(cfg)
+    a.reset(NORTH, rng=np.random.default_rng(0))
+    b.reset(NORTH, rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(a.decide(f), b.decide(other))
+
+
+def test_perception_reads_bearing_and_elevation_off_the_horizon():
+    # Level, waypoint 30 deg right and 5 deg up, in the body frame.
+    b, e = math.radians(30.0), math.radians(5.0)
+    v_level = np.array([math.cos(e) * math.cos(b), math.cos(e) * math.sin(b), -math.sin(e)])
+    assert np.allclose(bearing_elevation(v_level, 0.0, 0.0), (b, e))
+    # The same direction seen from an aircraft rolled 40 deg and pitched 10 deg up:
+    # rotate into the body frame with T_phi T_theta, the perception undoes it.
+    roll, pitch = math.radians(40.0), math.radians(10.0)
+    cf, sf, ct, st = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    t_phi = np.array([[1, 0, 0], [0, cf, sf], [0, -sf, cf]])
+    t_theta = np.array([[ct, 0, -st], [0, 1, 0], [st, 0, ct]])
+    v_body = t_phi @ t_theta @ v_level
+    np.testing.assert_allclose(heading_frame(v_body, roll, pitch), v_level, atol=1e-12)
+    assert np.allclose(bearing_elevation(v_body, roll, pitch), (b, e))
+
+
+def test_perceive_matches_the_pipeline_geometry():
+    """From a real frame: waypoint 10 km north, flying 20 deg left of it, banked 30 deg."""
+    s = perceive(_banked_frame(20.0, 30.0).x)
+    assert s.roll_rad == pytest.approx(math.radians(30.0), abs=1e-9)
+    assert s.bearing_i_rad == pytest.approx(math.radians(20.0), abs=1e-6)
+    assert s.elevation_i_rad == pytest.approx(0.0, abs=1e-6)
+    assert s.dist_i_n == pytest.approx(1.0, abs=1e-9)
