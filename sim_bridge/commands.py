@@ -38,6 +38,7 @@ class CommandHandler:
     def __init__(self, bridge) -> None:
         self.b = bridge
         self._after: list = []
+        self._then: list = []
 
     def on_command(self, m, peer) -> None:
         if m.target_system not in (1, 0):
@@ -60,8 +61,14 @@ class CommandHandler:
             log.info("unsupported command %d from system %d", cmd, m.get_srcSystem())
             result = M.MAV_RESULT_UNSUPPORTED
         else:
-            self._after = []
-            result = fn(p, peer)
+            self._after, self._then = [], []
+            try:
+                result = fn(p, peer)
+            except (ValueError, OverflowError, TypeError) as exc:  # e.g. int(NaN)
+                log.warning("command %d from system %d refused: %s", cmd, m.get_srcSystem(), exc)
+                self.b.rejects.add("command_bad_value")
+                result = M.MAV_RESULT_DENIED
+                self._after, self._then = [], []
         self.b.link.send_to(
             M.MAVLink_command_ack_message(
                 cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()
@@ -70,7 +77,9 @@ class CommandHandler:
         )
         for reply in self._after:  # the ACK first, then what was asked for
             self.b.link.send_to(reply, peer)
-        self._after = []
+        for action in self._then:  # e.g. the reset episode's first frame, after its ACK
+            action()
+        self._after, self._then = [], []
 
     def _set_interval(self, p, peer) -> int:
         if not self.b.streams.set_interval_us(int(p[0]), p[1]):
@@ -129,10 +138,11 @@ class CommandHandler:
             log.warning("reset refused: %s", exc)
             b.rejects.add("command_bad_value")
             return M.MAV_RESULT_DENIED
+        self._then.append(b.publish)  # frame 0 of the new episode goes out after the ACK
         try:
-            b.reset(seed, ic)
+            b.reset(seed, ic, publish=False)
         except BcpilotError as exc:  # e.g. the new condition does not trim
             log.error("reset failed: %s; back to the default condition", exc)
-            b.reset(seed, b.default_ic)
+            b.reset(seed, b.default_ic, publish=False)
             return M.MAV_RESULT_FAILED
         return M.MAV_RESULT_ACCEPTED

@@ -13,6 +13,7 @@ does not fly them. Protocol timers are wall-clock (they belong to the link).
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -204,9 +205,11 @@ class MissionStore:
 
     @staticmethod
     def _valid(m) -> bool:
-        vals = (m.param1, m.param2, m.param3, m.param4, m.z)
-        if any(v != v for v in vals):  # NaN
+        vals = (m.param1, m.param2, m.param3, m.param4, m.z, float(m.x), float(m.y))
+        if not all(math.isfinite(v) for v in vals):  # NaN / inf anywhere
             return False
+        if m.get_type() != "MISSION_ITEM_INT" and max(abs(m.x), abs(m.y)) * 1e7 >= 2**31:
+            return False  # would not fit the int32 degE7 form it is stored in
         if m.command == M.MAV_CMD_NAV_WAYPOINT and _is_global(m.frame):
             lat, lon = (m.x, m.y) if m.get_type() == "MISSION_ITEM_INT" else (m.x * 1e7, m.y * 1e7)
             return abs(lat) <= 90e7 and abs(lon) <= 180e7

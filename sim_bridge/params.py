@@ -81,10 +81,15 @@ class ParamTable:
             self.rejects.add("param_bad_value")
             log.warning("PARAM_SET %s = %g rejected (range %g..%g)", name, v, p.lo, p.hi)
         else:
-            p.set(round(v) if p.integer else v)
-            log.info("parameter %s set to %g", name, v)
-            self.send_all(self._value(i))  # ArduPilot announces a change to every GCS
-            return
+            try:
+                p.set(round(v) if p.integer else v)
+            except ValueError as exc:  # the setter's own validity rule
+                self.rejects.add("param_bad_value")
+                log.warning("PARAM_SET %s = %g rejected: %s", name, v, exc)
+            else:
+                log.info("parameter %s set to %g", name, v)
+                self.send_all(self._value(i))  # ArduPilot announces a change to every GCS
+                return
         self.send_to(self._value(i), peer)
 
     def _value(self, i: int):

@@ -41,10 +41,15 @@ def build_params(b) -> list[Param]:
         b.realism.wind_from_deg = v
         b.realism.apply_wind(b.vehicle)
 
+    def set_override_time(v: float) -> None:
+        if not (v == -1 or 0 < v <= 120):
+            raise ValueError("RC_OVERRIDE_TIME must be -1 (never) or in (0, 120] s")
+        inp.timeout_s = v
+
     params = [
         Param("SYSID_THISMAV", lambda: 1.0, integer=True),
         Param("MAV_GCS_SYSID", lambda: inp.gcs_sysid, lambda v: setattr(inp, "gcs_sysid", int(v)), 1, 255, True),
-        Param("RC_OVERRIDE_TIME", lambda: inp.timeout_s, lambda v: setattr(inp, "timeout_s", v), -1, 120),
+        Param("RC_OVERRIDE_TIME", lambda: inp.timeout_s, set_override_time, -1, 120),
     ]  # fmt: skip
     for i in range(4):
         params.append(

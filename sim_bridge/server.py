@@ -117,7 +117,9 @@ class Bridge:
         self._start_episode(seed)
 
     # -- episode ------------------------------------------------------------
-    def _start_episode(self, seed: int, ic: InitialCondition | None = None) -> None:
+    def _start_episode(
+        self, seed: int, ic: InitialCondition | None = None, *, publish: bool = True
+    ) -> None:
         self.seed = seed
         self.vehicle.reset(
             jitter_initial(ic or self.default_ic, self.cfg.initial_jitter, seed, self.origin)
@@ -135,11 +137,16 @@ class Bridge:
         if self.pacer is not None:
             self.pacer.rebase()
         self.state = self.realism.observe(self.vehicle.state())
-        self.publish()
+        if publish:
+            self.publish()
 
-    def reset(self, seed: int | None = None, ic: InitialCondition | None = None) -> None:
+    def reset(
+        self, seed: int | None = None, ic: InitialCondition | None = None, *, publish: bool = True
+    ) -> None:
         """MAV_CMD_USER_1: back to the initial condition (or ``ic``), sim time 0."""
-        self._start_episode(self.seed if seed is None else seed, ic or self.default_ic)
+        self._start_episode(
+            self.seed if seed is None else seed, ic or self.default_ic, publish=publish
+        )
         log.info("episode reset (seed %d): %s", self.seed, self.vehicle.ic.describe())
         self.link.send(tm.statustext(M.MAV_SEVERITY_INFO, f"episode reset, seed {self.seed}"))
 

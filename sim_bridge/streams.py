@@ -9,6 +9,8 @@ earlier per-message intervals, as on real vehicles.
 
 from __future__ import annotations
 
+import math
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 M = mavlink2
@@ -55,7 +57,7 @@ class StreamSchedule:
     def set_interval_us(self, msg_id: int, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: 0 default, -1 stop, > 0 interval; False if unknown."""
         name = NAME_OF_ID.get(int(msg_id))
-        if name is None or interval_us < -1:
+        if name is None or not math.isfinite(interval_us) or interval_us < -1:
             return False
         if interval_us == 0:
             self.rate_hz[name] = self.defaults[name]

@@ -41,17 +41,17 @@ def attitude(s: VehicleState, ms: int):
 
 def global_position_int(s: VehicleState, ms: int):
     ve, vn, vu = s.vel_enu_m_s
-    alt_mm = int(round(s.alt_m * 1000.0))
+    alt_mm = _i32(s.alt_m * 1000.0)
     return M.MAVLink_global_position_int_message(
         ms,
-        int(round(s.lat_deg * 1e7)),
-        int(round(s.lon_deg * 1e7)),
+        _i32(s.lat_deg * 1e7),
+        _i32(s.lon_deg * 1e7),
         alt_mm,
         alt_mm,  # home is at 0 m MSL
         _i16(vn * 100.0),
         _i16(ve * 100.0),
         _i16(-vu * 100.0),
-        int(round(_hdg_deg(s) * 100.0)) % 36000,
+        _i32(_hdg_deg(s) * 100.0) % 36000,
     )
 
 
@@ -81,8 +81,8 @@ def vfr_hud(s: VehicleState):
     return M.MAVLink_vfr_hud_message(
         s.airspeed_m_s,
         math.hypot(ve, vn),
-        int(round(_hdg_deg(s))) % 360,
-        int(round(s.throttle * 100.0)),
+        _i32(_hdg_deg(s)) % 360,
+        _i32(s.throttle * 100.0),
         s.alt_m,
         vu,
     )
@@ -112,6 +112,14 @@ def heartbeat(system_status: int):
 
 def statustext(severity: int, text: str):
     return M.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace"), 0, 0)
+
+
+def _i32(v: float) -> int:
+    """Rounded and clamped to int32; 0 for a non-finite value (a NaN state after a
+    numerical crash must still produce valid frames: the crash is reported, not fatal)."""
+    if not math.isfinite(v):
+        return 0
+    return max(-(2**31), min(2**31 - 1, int(round(v))))
 
 
 def _i16(v: float) -> int:
