@@ -14,6 +14,7 @@ runtime's, naming the difference.
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,7 @@ def load_policy_file(path: str | Path) -> tuple[NumpyMLP, dict]:
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise CheckpointError(f"{path}: not a readable policy file: {exc}") from exc
     try:
         meta = json.loads(str(arrays.pop("meta")))

@@ -18,7 +18,7 @@ from common.jsonio import write_json_atomic
 from common.tlog import TlogWriter
 from common.trackfile import load_track
 from flightmath.mission import track_from_mission
-from flightmath.tracks import Track
+from flightmath.tracks import Track, TrackError
 
 from .config import load_companion_config
 from .link import attach_recorder, open_link, request_rates, wait_vehicle
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         log.warning("%s before the flight started: releasing channels and exiting", stop)
         _release_quietly(state["conn"])
         code, summary = EXIT_OK, {"exit_code": EXIT_OK, "exit_reason": f"stopped by {stop}"}
-    except BcpilotError as exc:
+    except (BcpilotError, TrackError) as exc:  # TrackError: an unusable vehicle mission
         log.error("%s", exc)
         _release_quietly(state["conn"])
         code, summary = EXIT_ERROR, {"exit_code": EXIT_ERROR, "exit_reason": str(exc)}

@@ -31,6 +31,7 @@ Written atomically (temp file + rename); a crash never leaves a partial file.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,7 +86,7 @@ def load_dataset(path: str | Path) -> Dataset:
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DatasetError(f"{path}: not a readable dataset file: {exc}") from exc
     try:
         meta = json.loads(str(arrays.pop("meta")))

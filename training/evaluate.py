@@ -97,9 +97,12 @@ def vehicle_alerts(tlog: str | Path, max_severity: int = 4) -> list[str]:
     """The vehicle's STATUSTEXT messages at WARNING or worse (e.g. why it crashed)."""
     conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     out = []
-    while (m := conn.recv_match(type="STATUSTEXT")) is not None:
-        if m.get_srcSystem() == 1 and m.severity <= max_severity:
-            out.append(m.text)
+    try:
+        while (m := conn.recv_match(type="STATUSTEXT")) is not None:
+            if m.get_srcSystem() == 1 and m.severity <= max_severity:
+                out.append(m.text)
+    finally:
+        conn.close()
     return out
 
 
@@ -342,6 +345,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    try:
+        return _run(args)
+    except BcpilotError as exc:
+        log.error("%s", exc)
+        return 1
+
+
+def _run(args: argparse.Namespace) -> int:
     track_file = task_path(args.task)
     laps, wps = args.laps, args.waypoints
     track, _ = load_track(track_file)

@@ -23,7 +23,9 @@ from common import mav as mavio
 from common.errors import LinkError
 from flightmath.frames import rotation_global_to_body
 from flightmath.geo import enu_from_ned
-from flightmath.sticks import OVERRIDE_IGNORE, stick_to_pwm, throttle_to_pwm
+from flightmath.sticks import OVERRIDE_IGNORE, stick_to_pwm
+
+from .rollout import stop_process
 
 G_M_S2 = 9.80665
 USER_RESET = 31010  # MAV_CMD_USER_1: episode reset (docs/ARCHITECTURE.md)
@@ -33,10 +35,10 @@ def _start_bridge(aircraft: str, track: str, workdir: Path) -> tuple[subprocess.
     workdir.mkdir(parents=True, exist_ok=True)
     port_file = workdir / f"fdm_{aircraft}.port"
     port_file.unlink(missing_ok=True)
-    log = open(workdir / f"fdm_{aircraft}.bridge.log", "wb")  # noqa: SIM115 - lives with the process
     cmd = [sys.executable, "-m", "sim_bridge", "--aircraft", aircraft, "--listen", "127.0.0.1:0",
            "--port-file", str(port_file), "--clock", "lockstep", "--mission", track]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
+    with open(workdir / f"fdm_{aircraft}.bridge.log", "wb") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         if proc.poll() is not None:
@@ -44,11 +46,11 @@ def _start_bridge(aircraft: str, track: str, workdir: Path) -> tuple[subprocess.
         if port_file.exists() and port_file.read_text().strip().isdigit():
             return proc, int(port_file.read_text())
         time.sleep(0.02)
-    proc.kill()
-    raise LinkError(f"bridge for {aircraft} did not start")
+    stop_process(proc)
+    raise LinkError(f"bridge for {aircraft} did not start within 60 s")
 
 
-def _fly_step(conn, u_step: np.ndarray, *, lead_s: float, hold_s: float, throttle: float) -> dict:
+def _fly_step(conn, u_step: np.ndarray, *, lead_s: float, hold_s: float) -> dict:
     """Answer frames with the stick schedule; return per-frame time, attitude, rates, velocity."""
     n_lead, n_hold = round(lead_s * 10), round(hold_s * 10)
     rows = []
@@ -72,7 +74,7 @@ def _fly_step(conn, u_step: np.ndarray, *, lead_s: float, hold_s: float, throttl
         u = u_step if len(rows) > n_lead else np.zeros(3)
         conn.mav.rc_channels_override_send(
             mavio.VEHICLE_SYSID, mavio.VEHICLE_COMPID,
-            stick_to_pwm(u[0]), stick_to_pwm(u[1]), throttle_to_pwm(throttle), stick_to_pwm(u[2]),
+            stick_to_pwm(u[0]), stick_to_pwm(u[1]), OVERRIDE_IGNORE, stick_to_pwm(u[2]),
             OVERRIDE_IGNORE, OVERRIDE_IGNORE, OVERRIDE_IGNORE, OVERRIDE_IGNORE,
         )  # fmt: skip
     a = np.array(rows, dtype=float)
@@ -117,24 +119,21 @@ def step_responses(
     elevator: float = 0.3,
     lead_s: float = 1.0,
     hold_s: float = 2.0,
-    throttle: float = 0.8,
 ) -> dict:
     """Peak roll rate (aileron step) and peak load factor (elevator step) of one aircraft."""
     proc, port = _start_bridge(aircraft, track, workdir)
+    conn = None
     try:
         conn = mavio.connect(f"udpout:127.0.0.1:{port}", source_component=191)
         conn.mav.heartbeat_send(6, 8, 0, 0, 0)  # GCS heartbeat so the bridge streams to us
         mavio.wait_heartbeat(conn, timeout_s=10)
-        roll = _fly_step(
-            conn, np.array([aileron, 0, 0]), lead_s=lead_s, hold_s=hold_s, throttle=throttle
-        )
+        roll = _fly_step(conn, np.array([aileron, 0, 0]), lead_s=lead_s, hold_s=hold_s)
         _reset(conn)
-        pitch = _fly_step(
-            conn, np.array([0, elevator, 0]), lead_s=lead_s, hold_s=hold_s, throttle=throttle
-        )
+        pitch = _fly_step(conn, np.array([0, elevator, 0]), lead_s=lead_s, hold_s=hold_s)
     finally:
-        proc.terminate()
-        proc.wait(timeout=10)
+        if conn is not None:
+            conn.close()
+        stop_process(proc)
     k0 = roll["n_lead"]
     n = _load_factor(pitch)
     return {

@@ -94,7 +94,7 @@ def _tail(path: Path, n: int = 15) -> str:
         return ""
 
 
-def _stop(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
+def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)
         try:
@@ -158,10 +158,11 @@ def fly_episode(spec: EpisodeSpec) -> dict:
             try:
                 code = comp.wait(timeout=spec.wall_timeout_s)
             except subprocess.TimeoutExpired:
-                _stop(comp)
                 code = -1
+            finally:
+                stop_process(comp)  # no-op once it has exited; never leave one running
     finally:
-        bridge_code = _stop(bridge)
+        bridge_code = stop_process(bridge)
         port_file.unlink(missing_ok=True)
     wall_s = time.monotonic() - t0
 

@@ -77,3 +77,25 @@ def test_tlog_is_readable_without_close(tmp_path):
         n += 1
     assert n == 10
     os.close(w._fd)
+
+
+def test_truncated_policy_file_is_a_clear_error(tmp_path):
+    from common.errors import CheckpointError
+    from common.policy_file import load_policy_file, save_policy_file
+    from flightmath.features import feature_spec
+
+    rng = np.random.default_rng(0)
+    p = save_policy_file(
+        tmp_path / "p.npz",
+        weights=[rng.standard_normal((3, 12))],
+        biases=[np.zeros(3)],
+        activation="tanh",
+        output="clip",
+        input_mean=np.zeros(12),
+        input_std=np.ones(12),
+        meta={"feature_spec": feature_spec()},
+    )
+    load_policy_file(p)
+    p.write_bytes(p.read_bytes()[:200])  # a copy cut short
+    with pytest.raises(CheckpointError, match="not a readable policy file"):
+        load_policy_file(p)
