@@ -13,15 +13,17 @@ off the horizon, with the distance to i), and is human in how it acts on it:
   waypoint (a big, deliberate aileron input), neutralising as the bank
   builds, pulling as the bank builds (roll-then-pull), and rolling out as the
   bearing comes round; the reaction delay makes it overshoot and correct;
-- it starts the turn for waypoint i+1 before reaching i: at a distance it
-  judges afresh at each waypoint (with jitter), bigger for bigger turns;
+- it starts the turn for waypoint i+1 before reaching i: its aim slides from i
+  to i+1 as i comes close, over a distance it judges afresh at each waypoint
+  (with jitter); a bigger turn ahead therefore starts harder;
 - it holds the waypoints' altitude by putting the nose at a pitch attitude
   on the horizon, raised or lowered by the elevation of the waypoint (it aims
   at the waypoint in 3-D; no hidden trim integrator).
 
 The control law (the pilot's rule of thumb, all inputs from x_t):
 
-    target     i, or i+1 once ||Delta'_i|| < lead (lead ~ turn angle, jitter)
+    aim        w = exp(-||Delta'_i|| / lead): bearing = (1-w) bearing_i + w bearing_i+1
+               (and the same for the elevation); lead judged per waypoint, with jitter
     bank       phi* = max_bank tanh(bearing / bank_bearing)
     aileron    da = k_bank (phi* - phi) - k_roll_damp phi_dot
     pitch      theta* = pitch_trim + clip(pitch_per_elevation elevation, +-max_pitch_offset)
@@ -51,7 +53,6 @@ from .perception import Perceived, perceive
 
 #: configs/companion, next to this package.
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "companion"
-FULL_TURN_RAD = math.radians(72.0)
 
 
 @dataclass(frozen=True)
@@ -60,20 +61,15 @@ class HumanConfig:
 
     reaction_delay_s: tuple[float, float] = (0.2, 0.3)
     """Range of the perception-to-action delay, s (drawn uniformly per decision)."""
-    hand_lag_s: float = 0.1
+    hand_lag_s: float = 0.05
     """Time constant of the hand moving the stick towards the wanted value, s."""
-    tremor: tuple[float, float, float] = (0.015, 0.008, 0.005)
+    tremor: tuple[float, float, float] = (0.06, 0.03, 0.005)
     """Standard deviation of the zero-mean stick tremor per axis (aileron, elevator,
     rudder), stick units."""
     tremor_tau_s: float = 0.0
     """Correlation time of the tremor (Ornstein-Uhlenbeck), s; 0 = independent per frame."""
     lead_jitter: float = 0.15
     """Relative spread of the turn lead the pilot judges at each waypoint (1 sigma)."""
-    jerk_rate_hz: float = 0.0
-    """How often the hand jerks the stick (a heavy-handed, sloppy input lasting one
-    frame), per second of flight; each frame independently (Poisson)."""
-    jerk_size: tuple[float, float, float] = (0.3, 0.1, 0.0)
-    """Size of a jerk per axis (random sign, uniform in [1/2, 1] of this), stick units."""
 
     def __post_init__(self) -> None:
         lo, hi = self.reaction_delay_s
@@ -97,28 +93,27 @@ class ExpertConfig:
     """Largest bank the pilot uses in a turn, degrees."""
     bank_bearing_deg: float = 10.0
     """Bearing scale of the wanted bank: phi* = max_bank tanh(bearing / this), degrees."""
-    k_bank: float = 0.5
+    k_bank: float = 1.0
     """Aileron per rad of bank error (stick units / rad)."""
-    k_roll_damp: float = 0.05
+    k_roll_damp: float = 0.32
     """Aileron against the roll rate (stick units per rad/s)."""
     pull_per_g: float = 0.08
     """Elevator the pilot adds per g of the load factor a level turn needs (stick units / g)."""
-    pitch_trim_deg: float = 2.0
+    pitch_trim_deg: float = 0.0
     """Pitch attitude the pilot holds for level flight, degrees."""
     pitch_per_elevation: float = 3.0
     """Pitch wanted per rad of elevation of the waypoint above the horizon (aim at it)."""
     max_pitch_offset_deg: float = 5.0
     """Largest pitch the pilot adds or takes off to regain the waypoint's altitude, degrees."""
-    k_pitch: float = 1.0
+    k_pitch: float = 2.0
     """Elevator per rad of pitch error (stick units / rad)."""
-    k_pitch_damp: float = 0.2
+    k_pitch_damp: float = 0.5
     """Elevator against the pitch rate (stick units per rad/s)."""
     rudder_per_aileron: float = 0.0
     """Rudder mixed with aileron for coordination (stick units per unit aileron)."""
-    turn_lead_m: float = 700.0
-    """Distance to go at which a 72-degree turn is started; scaled by the turn's size, m."""
-    min_lead_m: float = 100.0
-    """Lead used even for the smallest turns, m."""
+    turn_lead_m: float = 280.0
+    """Distance scale over which the pilot's aim moves from waypoint i to i+1: the aim is
+    the bearing of i and of i+1 weighted exp(-||Delta'_i|| / lead) (e^-1 at lead), m."""
     max_stick: float = 1.0
     """Largest stick deflection the pilot uses, stick units."""
 
@@ -131,7 +126,7 @@ class ExpertConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("k_roll_damp", "k_pitch_damp", "pull_per_g", "pitch_per_elevation",
-                     "max_pitch_offset_deg", "turn_lead_m", "min_lead_m"):  # fmt: skip
+                     "max_pitch_offset_deg", "turn_lead_m"):  # fmt: skip
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
 
@@ -166,7 +161,6 @@ class ExpertPilot:
         self._t_last: float | None = None
         self._lead_for_k = -1
         self._lead_scale = 1.0
-        self._turning_for_k = -1
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._track = track
@@ -177,7 +171,6 @@ class ExpertPilot:
         self._t_last = None
         self._lead_for_k = -1
         self._lead_scale = 1.0
-        self._turning_for_k = -1
 
     # -- the loop: perceive (delayed), decide, move the hand -------------------
     def act(self, frame: Frame) -> np.ndarray:
@@ -199,20 +192,15 @@ class ExpertPilot:
             rho = math.exp(-dt / h.tremor_tau_s)
             noise = self._rng.normal(size=3)
             self._tremor = rho * self._tremor + sigma * math.sqrt(1 - rho * rho) * noise
-        jerk = np.zeros(3)
-        if h.jerk_rate_hz > 0 and self._rng.random() < h.jerk_rate_hz * dt:
-            size = np.asarray(h.jerk_size) * self._rng.uniform(0.5, 1.0, size=3)
-            jerk = size * self._rng.choice([-1.0, 1.0], size=3)
-        return np.clip(self._stick + self._tremor + jerk, -1.0, 1.0)
+        return np.clip(self._stick + self._tremor, -1.0, 1.0)
 
     def decide(self, f: Frame) -> np.ndarray:
         """The stick the pilot wants for what it perceives (no delay, hand or tremor)."""
         c = self.config
         s = perceive(f.x)
-        if self._turning_to_next(f.waypoint_k, s):
-            bearing, elevation = s.bearing_next_rad, s.elevation_next_rad
-        else:
-            bearing, elevation = s.bearing_i_rad, s.elevation_i_rad
+        w = self._next_weight(f.waypoint_k, s)
+        bearing = (1.0 - w) * s.bearing_i_rad + w * s.bearing_next_rad
+        elevation = (1.0 - w) * s.elevation_i_rad + w * s.elevation_next_rad
         max_bank = math.radians(c.max_bank_deg)
         bank_wanted = max_bank * math.tanh(bearing / math.radians(c.bank_bearing_deg))
         aileron = c.k_bank * (bank_wanted - s.roll_rad) - c.k_roll_damp * s.roll_rate_rad_s
@@ -230,35 +218,17 @@ class ExpertPilot:
         rudder = c.rudder_per_aileron * aileron
         return np.clip(np.array([aileron, elevator, rudder]), -c.max_stick, c.max_stick)
 
-    def _turning_to_next(self, k: int, s: Perceived) -> bool:
-        """Has the pilot begun its turn for waypoint k+1? (It commits once it has.)"""
+    def _next_weight(self, k: int, s: Perceived) -> float:
+        """How far the pilot's aim has moved from waypoint i to i+1: exp(-dist_i / lead),
+        lead judged once per waypoint (with jitter). Continuous across a waypoint pass:
+        just before it the aim is (almost) i+1, just after it i+1 is the current one."""
         track = self._track
         assert track is not None
         if not track.closed and k >= track.n_waypoints - 1:
-            return False  # the last waypoint of an open track: nothing to turn for
-        if self._turning_for_k == k:
-            return True
+            return 0.0  # the last waypoint of an open track: nothing to turn for
         if self._lead_for_k != k:  # judge this waypoint's lead once
             jitter = 1.0 + self.config.human.lead_jitter * float(self._rng.standard_normal())
             self._lead_scale = max(0.3, jitter)
             self._lead_for_k = k
-        c = self.config
-        # The turn ahead, as seen: the angle between the lines of sight to i and i+1.
-        wi, wn = (
-            f_unit(s.bearing_i_rad, s.elevation_i_rad),
-            f_unit(s.bearing_next_rad, s.elevation_next_rad),
-        )
-        turn = math.acos(max(-1.0, min(1.0, float(wi @ wn))))
-        lead_m = self._lead_scale * max(c.min_lead_m, c.turn_lead_m * turn / FULL_TURN_RAD)
-        if s.dist_i_n * track.leg_m < lead_m:
-            self._turning_for_k = k
-            return True
-        return False
-
-
-def f_unit(bearing_rad: float, elevation_rad: float) -> np.ndarray:
-    """Unit vector (heading frame) at a bearing and elevation."""
-    ce = math.cos(elevation_rad)
-    return np.array(
-        [ce * math.cos(bearing_rad), ce * math.sin(bearing_rad), -math.sin(elevation_rad)]
-    )
+        lead_m = max(1.0, self._lead_scale * self.config.turn_lead_m)
+        return math.exp(-s.dist_i_n * track.leg_m / lead_m)

@@ -9,12 +9,10 @@ human:
   tremor: [0.06, 0.03, 0.005]
   tremor_tau_s: 0.0
   lead_jitter: 0.15
-  jerk_rate_hz: 0.0
-  jerk_size: [0.3, 0.1, 0.0]
 max_bank_deg: 60.0
 bank_bearing_deg: 10.0
 k_bank: 2.3
-k_roll_damp: 0.55
+k_roll_damp: 0.70
 pull_per_g: 0.067
 pitch_trim_deg: 0.0
 pitch_per_elevation: 3.0
@@ -22,6 +20,5 @@ max_pitch_offset_deg: 5.0
 k_pitch: 1.7
 k_pitch_damp: 0.42
 rudder_per_aileron: 0.0
-turn_lead_m: 900.0
-min_lead_m: 100.0
+turn_lead_m: 360.0
 max_stick: 1.0

@@ -9,12 +9,10 @@ human:
   tremor: [0.06, 0.03, 0.005]   # white: independent per frame (the clone cannot predict it)
   tremor_tau_s: 0.0
   lead_jitter: 0.15
-  jerk_rate_hz: 0.0
-  jerk_size: [0.3, 0.1, 0.0]
 max_bank_deg: 60.0
 bank_bearing_deg: 10.0
 k_bank: 1.0
-k_roll_damp: 0.25
+k_roll_damp: 0.32   # anticipates the roll: the stick comes off as the rate builds
 pull_per_g: 0.08
 pitch_trim_deg: 0.0
 pitch_per_elevation: 3.0
@@ -22,6 +20,5 @@ max_pitch_offset_deg: 5.0
 k_pitch: 2.0
 k_pitch_damp: 0.5
 rudder_per_aileron: 0.0
-turn_lead_m: 700.0
-min_lead_m: 100.0
+turn_lead_m: 280.0  # aim moves from i to i+1 as exp(-distance / lead)
 max_stick: 1.0
