@@ -41,6 +41,11 @@ from .vehicle import InitialCondition, Vehicle, VehicleState
 log = logging.getLogger("sim_bridge")
 M = mavlink2
 _HOLD_REPUBLISH_S = 0.1
+#: In lockstep these go out every frame, whatever rates peers request: ATTITUDE marks the
+#: frame the pilot answers, positions and RC_CHANNELS are its state and its label.
+LOCKSTEP_FRAME_STREAMS = frozenset(
+    {"ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "RC_CHANNELS"}
+)
 _HEARTBEAT_WALL_S = 1.0
 
 
@@ -94,7 +99,10 @@ class Bridge:
             timeout_s=cfg.rc_override_timeout_s,
             reversed_=cfg.reversed.as_tuple(),
         )
-        self.streams = StreamSchedule(cfg.streams.as_dict())
+        self.streams = StreamSchedule(
+            cfg.streams.as_dict(),
+            pinned=LOCKSTEP_FRAME_STREAMS if clock.mode == "lockstep" else frozenset(),
+        )
         self.mission = MissionStore(rejects=self.rejects, send_to=self.link.send_to)
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))

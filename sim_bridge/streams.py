@@ -42,13 +42,18 @@ GROUPS[M.MAV_DATA_STREAM_ALL] = ORDER
 class StreamSchedule:
     """Per-message rates and next-due times, in simulation seconds."""
 
-    def __init__(self, default_rates_hz: dict[str, float]) -> None:
-        unknown = set(default_rates_hz) - set(ORDER)
+    def __init__(
+        self, default_rates_hz: dict[str, float], pinned: frozenset[str] = frozenset()
+    ) -> None:
+        unknown = (set(default_rates_hz) | set(pinned)) - set(ORDER)
         if unknown:
             raise ValueError(f"not streamable: {sorted(unknown)}")
         self.defaults = {n: float(default_rates_hz.get(n, 0.0)) for n in ORDER}
         self.rate_hz = dict(self.defaults)
         self.next_due_s = dict.fromkeys(ORDER, 0.0)
+        #: Sent every frame whatever a peer requests (lockstep: the frame's own telemetry;
+        #: one GCS's REQUEST_DATA_STREAM must not starve the pilot or the recorder).
+        self.pinned = frozenset(pinned)
 
     def reset_clock(self) -> None:
         """A new episode: everything due at t = 0."""
@@ -84,13 +89,16 @@ class StreamSchedule:
 
     def active(self) -> list[str]:
         """Every message with a rate > 0, in publishing order."""
-        return [n for n in ORDER if self.rate_hz[n] > 0]
+        return [n for n in ORDER if self.rate_hz[n] > 0 or n in self.pinned]
 
     def due(self, t_s: float) -> list[str]:
         """Messages due at frame time ``t_s``, in publishing order (advances their timers)."""
         out = []
         eps = 1e-6
         for n in ORDER:
+            if n in self.pinned:
+                out.append(n)
+                continue
             r = self.rate_hz[n]
             if r <= 0:
                 continue

@@ -66,3 +66,28 @@ def test_reset_ack_comes_before_the_new_episode():
         # the first frame after the ACK is frame 0 of the new episode
         att = c.wait("ATTITUDE", timeout=3)
         assert att.time_boot_ms == 0
+
+
+def test_lockstep_frame_streams_survive_a_gcs_slowing_them():
+    """MAVProxy/QGC send REQUEST_DATA_STREAM at low rates; in lockstep the frame's own
+    telemetry must keep coming every frame or the pilot and the recorder starve."""
+    with running_bridge("--clock", "lockstep") as (proc, port):
+        c = Client(port)
+        c.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_ALL, 1, 1)
+        c.mav.command_long_send(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 30, 1e6, 0, 0, 0, 0, 0)
+        c.wait("COMMAND_ACK", timeout=3)
+        frames = set()
+        seen = {"ATTITUDE": 0, "RC_CHANNELS": 0, "LOCAL_POSITION_NED": 0}
+        last_ms = -1
+        deadline = time.monotonic() + 10
+        while len(frames) < 20 and time.monotonic() < deadline:
+            m = c.conn.recv_match(type=list(seen), blocking=True, timeout=1)
+            if m is None or m.get_srcSystem() != 1:
+                continue
+            if m.get_type() == "ATTITUDE" and m.time_boot_ms != last_ms:
+                last_ms = m.time_boot_ms
+                frames.add(m.time_boot_ms)
+                c.mav.rc_channels_override_send(1, 1, 1500, 1500, 65535, 1500, *[65535] * 4)
+            seen[m.get_type()] += 1
+        assert len(frames) == 20
+        assert min(seen.values()) >= 20
