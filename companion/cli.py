@@ -17,11 +17,12 @@ from common.errors import BcpilotError, ConfigError
 from common.jsonio import write_json_atomic
 from common.tlog import TlogWriter
 from common.trackfile import load_track
+from flightmath.geo import local_origin_offset
 from flightmath.mission import track_from_mission
 from flightmath.tracks import Track, TrackError
 
 from .config import load_companion_config
-from .link import attach_recorder, open_link, request_rates, wait_vehicle
+from .link import attach_recorder, open_link, request_ekf_origin, request_rates, wait_vehicle
 from .policies import make_policy
 from .runner import EXIT_ERROR, EXIT_OK, Companion, Goal
 
@@ -128,6 +129,22 @@ def _write_json_atomic(path: Path, data: dict) -> None:
     write_json_atomic(path, data)
 
 
+def _ned_origin_offset(conn, vehicle_system: int, origin) -> np.ndarray:
+    """The vehicle's LOCAL_POSITION_NED origin in the track frame (MAVLINK.md: ArduPilot
+    reports local positions from its EKF origin, not from home)."""
+    ekf = request_ekf_origin(conn, vehicle_system=vehicle_system)
+    if ekf is None:
+        log.warning(
+            "vehicle did not report GPS_GLOBAL_ORIGIN: assuming LOCAL_POSITION_NED is "
+            "relative to the track origin at 0 m MSL"
+        )
+        return np.zeros(3)
+    offset = local_origin_offset(origin, *ekf)
+    log.info("EKF origin %.7f, %.7f, %.1f m: %.1f m E, %.1f m N, %.1f m up of the track origin",
+             *ekf, *offset)  # fmt: skip
+    return offset
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(
@@ -154,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = load_companion_config(args.config)
         policy = make_policy(args.pilot, aircraft=args.aircraft)
-        track = load_track(args.track)[0] if args.track else None
+        track, origin = load_track(args.track) if args.track else (None, None)
         goal = _goal(args, track) if track is not None else None  # fail before connecting
         conn = open_link(args.connect, config.link)
         state["conn"] = conn
@@ -188,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
                 origin.lon_deg,
             )
         goal = goal or _goal(args, track)
+        ned_offset = _ned_origin_offset(conn, config.link.vehicle_system, origin)
         comp = Companion(
             conn,
             config=config,
@@ -195,6 +213,7 @@ def main(argv: list[str] | None = None) -> int:
             track=track,
             goal=goal,
             rng=np.random.default_rng(args.seed),
+            ned_origin_enu_m=ned_offset,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp

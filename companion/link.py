@@ -203,3 +203,21 @@ class OverrideSender:
         c = self.conn
         c.mav.rc_channels_override_send(c.target_system, c.target_component, z, z, z, z, i, i, i, i)
         self.released = True
+
+
+def request_ekf_origin(conn, *, vehicle_system: int, timeout_s: float = 2.0):
+    """GPS_GLOBAL_ORIGIN (the origin of LOCAL_POSITION_NED) via MAV_CMD_REQUEST_MESSAGE,
+    as (lat deg, lon deg, alt m MSL), or None if the vehicle does not answer in time."""
+    deadline = time.monotonic() + timeout_s
+    next_ask = 0.0
+    while (left := deadline - time.monotonic()) > 0:
+        if time.monotonic() >= next_ask:
+            conn.mav.command_long_send(
+                vehicle_system, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, 0, 0, 0, 0, 0, 0,
+            )  # fmt: skip
+            next_ask = time.monotonic() + 0.5
+        m = conn.recv_match(type="GPS_GLOBAL_ORIGIN", blocking=True, timeout=min(0.2, left))
+        if m is not None and m.get_srcSystem() == vehicle_system:
+            return m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0
+    return None

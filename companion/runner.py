@@ -96,8 +96,10 @@ class Companion:
         rng: np.random.Generator,
         clock=time.monotonic,
         progress_bar: bool = False,
+        ned_origin_enu_m: np.ndarray | None = None,
     ) -> None:
         self.conn = conn
+        self.ned_origin_enu_m = ned_origin_enu_m
         self.config = config
         self.policy = policy
         self.track = track
@@ -118,7 +120,9 @@ class Companion:
         self._new_episode()
 
     def _new_episode(self) -> None:
-        self.pipeline = StatePipeline(self.track, self.config.estimator)
+        self.pipeline = StatePipeline(
+            self.track, self.config.estimator, ned_origin_enu_m=self.ned_origin_enu_m
+        )
         self.policy.reset(self.track, rng=self.rng)
         self._last_ms: int | None = None
         self._first_ms: int | None = None

@@ -49,6 +49,18 @@ class GeoOrigin:
         return lat, lon, float(enu_m[2])
 
 
+def local_origin_offset(
+    track_origin: GeoOrigin, ekf_lat_deg: float, ekf_lon_deg: float, ekf_alt_m: float
+) -> np.ndarray:
+    """Where a vehicle's LOCAL_POSITION_NED origin lies in the track's local frame, m.
+
+    ArduPilot reports LOCAL_POSITION_NED relative to its EKF origin (GPS_GLOBAL_ORIGIN),
+    not relative to home or the track; adding this offset to ``enu_from_ned(local)``
+    gives the position in the track's (east, north, up = altitude MSL) frame.
+    """
+    return track_origin.to_local(ekf_lat_deg, ekf_lon_deg, ekf_alt_m)
+
+
 def enu_from_ned(ned: np.ndarray) -> np.ndarray:
     """(north, east, down) -> (east, north, up)."""
     n, e, d = ned

@@ -56,8 +56,20 @@ class Frame:
 class StatePipeline:
     """Telemetry -> frames. Call ``on_position`` and ``on_attitude`` as messages arrive."""
 
-    def __init__(self, track: Track, estimator: EstimatorConfig | None = None) -> None:
+    def __init__(
+        self,
+        track: Track,
+        estimator: EstimatorConfig | None = None,
+        *,
+        ned_origin_enu_m: np.ndarray | None = None,
+    ) -> None:
+        """``ned_origin_enu_m``: where the vehicle's LOCAL_POSITION_NED origin (its EKF
+        origin) lies in the track frame (``flightmath.geo.local_origin_offset``); zero when
+        it is the track origin at 0 m MSL, as on bcpilot's bridge."""
         self.track = track
+        self._ned_e, self._ned_n, self._ned_u = (
+            (0.0, 0.0, 0.0) if ned_origin_enu_m is None else (float(v) for v in ned_origin_enu_m)
+        )
         self.sequencer = WaypointSequencer(track)
         self.estimator = PositionEstimator(estimator)
         self._yaw = YawUnwrapper()
@@ -77,10 +89,10 @@ class StatePipeline:
         vy_m_s: float,
         vz_m_s: float,
     ) -> None:
-        """LOCAL_POSITION_NED fields as sent (x north, y east, z down, relative to home)."""
+        """LOCAL_POSITION_NED fields as sent (x north, y east, z down, from the EKF origin)."""
         self.on_position(
             boot_ms_to_s(time_boot_ms),
-            np.array([y_m, x_m, -z_m], dtype=float),
+            np.array([y_m + self._ned_e, x_m + self._ned_n, self._ned_u - z_m], dtype=float),
             np.array([vy_m_s, vx_m_s, -vz_m_s], dtype=float),
         )
 

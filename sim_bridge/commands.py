@@ -101,6 +101,15 @@ class CommandHandler:
             self._after.append(tm.heartbeat(b.system_status))
         elif msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             self._capabilities(p, peer)
+        elif msg_id == M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:
+            # LOCAL_POSITION_NED's origin (ArduPilot: the EKF origin); here home = the
+            # track origin at 0 m MSL.
+            o = b.origin
+            self._after.append(
+                M.MAVLink_gps_global_origin_message(
+                    int(round(o.lat_deg * 1e7)), int(round(o.lon_deg * 1e7)), 0, b.epoch_unix_us
+                )
+            )
         elif msg_id in NAME_OF_ID:
             ms = int(round(b.t_s * 1000.0))
             self._after.append(b._build(NAME_OF_ID[msg_id], b.state, ms))

@@ -24,6 +24,7 @@ from common.jsonio import write_json_atomic
 from common.mav import items_to_mission
 from common.trackfile import load_track
 from flightmath.features import feature_spec
+from flightmath.geo import GeoOrigin
 from flightmath.mission import track_from_mission
 from flightmath.tracks import Track, TrackError
 
@@ -37,12 +38,12 @@ log = logging.getLogger("training.dataset")
 DEFAULT_CONFIG = "configs/train/preprocess.yaml"
 
 
-def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, dict]:
-    """The log's track and a description of where it came from."""
-    mission_track = None
+def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, GeoOrigin, dict]:
+    """The log's track, its geodetic origin, and a description of where it came from."""
+    mission_track = mission_origin = None
     if vlog.mission_items:
         try:
-            mission_track, _ = track_from_mission(
+            mission_track, mission_origin = track_from_mission(
                 items_to_mission(vlog.mission_items), name=f"mission:{vlog.path.name}"
             )
         except (LinkError, TrackError) as exc:
@@ -51,13 +52,13 @@ def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, dict
                     f"{vlog.path}: the mission in the log is unusable: {exc}"
                 ) from exc
     if track_file is not None:
-        track, _ = load_track(track_file)
+        track, origin = load_track(track_file)
         if mission_track is not None and not _same_track(track, mission_track):
             log.warning("%s: --track %s differs from the mission in the log; using --track",
                         vlog.path, track_file)  # fmt: skip
         source = f"track file {track_file}"
     elif mission_track is not None:
-        track, source = mission_track, "mission in the log"
+        track, origin, source = mission_track, mission_origin, "mission in the log"
     else:
         raise LogFormatError(
             f"{vlog.path}: no complete mission download (MISSION_COUNT + MISSION_ITEM_INT "
@@ -70,8 +71,10 @@ def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, dict
         "closed": track.closed,
         "leg_m": track.leg_m,
         "waypoints_enu_m": track.waypoints_enu.round(3).tolist(),
+        "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg},
+        "ekf_origin": vlog.ekf_origin,
     }
-    return track, info
+    return track, origin, info
 
 
 def _same_track(a: Track, b: Track, tol_m: float = 1.0) -> bool:
@@ -101,10 +104,13 @@ def build_dataset(
             reset_backjump_s=cfg.reset_backjump_s,
         )
         require_telemetry(vlog, vehicle_system=cfg.vehicle_system)
-        track, track_info = track_for_log(vlog, track_file)
+        track, origin, track_info = track_for_log(vlog, track_file)
+        ned_offset = vlog.ned_origin_offset(origin)
         counts = dict(vlog.counts)
         for seg_id, seg in enumerate(vlog.segments):
-            ss = segment_samples(seg, track, cfg, log_id=log_id, segment_id=seg_id)
+            ss = segment_samples(
+                seg, track, cfg, log_id=log_id, segment_id=seg_id, ned_origin_enu_m=ned_offset
+            )
             parts.append(ss.columns)
             for k, v in ss.counts.items():
                 counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v

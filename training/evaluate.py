@@ -29,6 +29,7 @@ from tqdm import tqdm
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 from common.trackfile import load_track
+from flightmath.geo import GeoOrigin
 from flightmath.metrics import bootstrap_std, mean_passing_distance, trajectory_deviation
 from flightmath.tracks import Track
 
@@ -78,12 +79,16 @@ def pilot_arg(model: str) -> str:
 # ---------------------------------------------------------------------------
 
 
-def flight_trajectory(tlog: str | Path, track: Track) -> dict[str, np.ndarray]:
-    """Per-frame columns of a flight, rebuilt from its tlog by the shared pipeline."""
+def flight_trajectory(
+    tlog: str | Path, track: Track, origin: GeoOrigin | None = None
+) -> dict[str, np.ndarray]:
+    """Per-frame columns of a flight, rebuilt from its tlog by the shared pipeline.
+    ``origin``: the track's geodetic origin (needed when the log reports an EKF origin)."""
     cfg = DatasetConfig()
     vlog = read_vehicle_log(tlog)
+    offset = vlog.ned_origin_offset(origin) if origin is not None else None
     parts = [
-        segment_samples(seg, track, cfg, log_id=0, segment_id=i).columns
+        segment_samples(seg, track, cfg, log_id=0, segment_id=i, ned_origin_enu_m=offset).columns
         for i, seg in enumerate(vlog.segments)
     ]
     parts = [p for p in parts if len(p["t_s"])]
@@ -106,7 +111,9 @@ def vehicle_alerts(tlog: str | Path, max_severity: int = 4) -> list[str]:
     return out
 
 
-def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> dict:
+def score_run(
+    record: dict, track: Track, expert_xyz_m: np.ndarray | None, origin: GeoOrigin | None = None
+) -> dict:
     """Metrics of one rollout record (see ``rollout.fly_episode``)."""
     summary = record.get("summary") or {}
     passes = summary.get("passes") or []
@@ -134,7 +141,7 @@ def score_run(record: dict, track: Track, expert_xyz_m: np.ndarray | None) -> di
         when = f" at t = {sim_s:.1f} s" if isinstance(sim_s, (int, float)) else ""
         out["failure"] = (alerts[-1] if alerts else record["exit_reason"]) + when
     try:
-        traj = flight_trajectory(record["tlog"], track)
+        traj = flight_trajectory(record["tlog"], track, origin)
     except BcpilotError as exc:
         out["trajectory_error"] = str(exc)
         return out
@@ -199,7 +206,7 @@ def aggregate(runs: list[dict], *, seed: int = 0) -> dict:
 
 
 def _fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
-    track, _ = load_track(spec.track)
+    track, origin = load_track(spec.track)
     try:
         record = fly_episode(spec)
     except RolloutError as exc:
@@ -208,7 +215,7 @@ def _fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
             "completed": False, "failure": str(exc), "waypoints_passed": 0, "laps": 0,
             "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": "",
         }  # fmt: skip
-    return score_run(record, track, expert_xyz_m)
+    return score_run(record, track, expert_xyz_m, origin)
 
 
 def run_many(

@@ -31,6 +31,7 @@ import numpy as np
 from pymavlink import mavutil
 
 from common.errors import LogFormatError
+from flightmath.geo import local_origin_offset
 
 TELEMETRY_TYPES = ("LOCAL_POSITION_NED", "ATTITUDE", "RC_CHANNELS")
 MISSION_TYPES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM")
@@ -64,6 +65,16 @@ class VehicleLog:
     counts: dict[str, int]
     """messages_indexed, messages_read, bad_frames, unreadable_frames,
     other_source, out_of_order, and one entry per telemetry type."""
+    ekf_origin: tuple[float, float, float] | None = None
+    """GPS_GLOBAL_ORIGIN (lat deg, lon deg, alt m MSL): the origin of LOCAL_POSITION_NED,
+    as the companion or recorder asked the vehicle for it; None if the log has none."""
+
+    def ned_origin_offset(self, track_origin) -> np.ndarray | None:
+        """Where this log's LOCAL_POSITION_NED origin lies in the track frame (None: the
+        track origin itself, bcpilot's bridge convention)."""
+        if self.ekf_origin is None:
+            return None
+        return local_origin_offset(track_origin, *self.ekf_origin)
 
 
 def file_sha256(path: str | Path) -> str:
@@ -92,7 +103,7 @@ def read_vehicle_log(
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    wanted = TELEMETRY_TYPES + MISSION_TYPES
+    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN",)
     counts = dict.fromkeys(
         ("messages_read", "bad_frames", "unreadable_frames", "other_source", "out_of_order")
         + TELEMETRY_TYPES,
@@ -104,6 +115,7 @@ def read_vehicle_log(
     last_att_ms = None  # the vehicle clock, as the companion tracks it
     items: dict[int, object] = {}
     mission_count = None
+    ekf_origin = None
     complete_mission = None
     src = (vehicle_system, vehicle_component)
     reader = _indexed_messages if hasattr(conn, "offsets") else _parsed_messages
@@ -124,6 +136,9 @@ def read_vehicle_log(
                     items[msg.seq] = msg
                     if len(items) == mission_count:
                         complete_mission = [items[i] for i in range(mission_count)]
+                continue
+            if mtype == "GPS_GLOBAL_ORIGIN":
+                ekf_origin = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
                 continue
             t_ms = msg.time_boot_ms
             if mtype == "ATTITUDE":
@@ -160,6 +175,7 @@ def read_vehicle_log(
         segments=segments,
         mission_items=complete_mission,
         counts=counts,
+        ekf_origin=ekf_origin,
     )
 
 

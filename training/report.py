@@ -77,12 +77,12 @@ def make_figures(rd, ev: dict, tr: dict | None) -> list[tuple[str, str]]:
     figs = []
     expert = _dataset_flight(rd.dataset) if rd.dataset.exists() else None
     for task, res in ev["tasks"].items():
-        track, _ = load_track(evaluate.task_path(task))
+        track, origin = load_track(evaluate.task_path(task))
         runs = [r for r in res["runs"] if r.get("tlog")]
         trajs = []
         for r in runs:
             try:
-                trajs.append(evaluate.flight_trajectory(r["tlog"], track))
+                trajs.append(evaluate.flight_trajectory(r["tlog"], track, origin))
             except Exception:  # a failed run may have an unreadable log; it is listed in the table
                 continue
         exp_pos = None

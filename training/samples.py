@@ -54,10 +54,17 @@ def empty_columns(n: int = 0) -> dict[str, np.ndarray]:
 
 
 def segment_samples(
-    segment: Segment, track: Track, cfg: DatasetConfig, *, log_id: int, segment_id: int
+    segment: Segment,
+    track: Track,
+    cfg: DatasetConfig,
+    *,
+    log_id: int,
+    segment_id: int,
+    ned_origin_enu_m: np.ndarray | None = None,
 ) -> SegmentSamples:
-    """Run one segment through a fresh pipeline and label its frames."""
-    pipe = StatePipeline(track, cfg.estimator)
+    """Run one segment through a fresh pipeline and label its frames (``ned_origin_enu_m``:
+    see ``VehicleLog.ned_origin_offset``)."""
+    pipe = StatePipeline(track, cfg.estimator, ned_origin_enu_m=ned_origin_enu_m)
     on_pos, on_att = pipe.on_local_position_ned, pipe.on_attitude_ms
     frames = []
     duplicates = no_frame = 0

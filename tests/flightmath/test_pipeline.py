@@ -80,3 +80,23 @@ def test_repeated_or_older_attitude_gives_no_frame():
     pipe.on_position(0.1, np.array([0, 20, 1524.0]), np.array([0, 200.0, 0]))
     assert pipe.on_attitude(0.1, 0, 0, 0, 0, 0, 0) is not None
     assert pipe.on_attitude(0.05, 0, 0, 0, 0, 0, 0) is None
+
+
+def test_local_position_is_shifted_by_the_ekf_origin():
+    """ArduPilot reports LOCAL_POSITION_NED from its EKF origin: the pipeline adds where
+    that origin lies in the track frame, so the state is the same as with home-relative
+    positions."""
+    from flightmath.geo import GeoOrigin, local_origin_offset
+
+    track_origin = GeoOrigin(59.0, 18.0)
+    offset = local_origin_offset(track_origin, 59.01, 18.02, 35.0)  # EKF origin elsewhere
+    assert offset[0] > 1000 and offset[1] > 1000 and offset[2] == 35.0
+    plain, shifted = StatePipeline(TRACK), StatePipeline(TRACK, ned_origin_enu_m=offset)
+    p_enu = np.array([120.0, 2500.0, 1524.0])
+    rel = p_enu - offset  # what the vehicle reports relative to its EKF origin
+    plain.on_local_position_ned(0, p_enu[1], p_enu[0], -p_enu[2], 250.0, 0.0, 0.0)
+    shifted.on_local_position_ned(0, rel[1], rel[0], -rel[2], 250.0, 0.0, 0.0)
+    a = plain.on_attitude_ms(0, 0.1, 0.02, 0.05, 0.0, 0.0, 0.0)
+    b = shifted.on_attitude_ms(0, 0.1, 0.02, 0.05, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(a.x, b.x, atol=1e-9)
+    np.testing.assert_allclose(a.position_enu, b.position_enu, atol=1e-6)
