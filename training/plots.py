@@ -46,7 +46,7 @@ def trajectory_plot(
     path: Path, track: Track, title: str, policy: list[np.ndarray], expert: np.ndarray | None
 ) -> Path:
     """Top view; ``policy`` is a list of (N, 3) runs (first drawn solid, others faint)."""
-    fig, ax = plt.subplots(figsize=(7.5, 7))
+    fig, ax = plt.subplots(figsize=(7.5, 7), layout="constrained")
     if expert is not None and len(expert):
         e = expert / 1000.0
         ax.plot(e[:, 0], e[:, 1], label="expert (demonstrations)", **EXPERT_STYLE)
@@ -66,7 +66,7 @@ def trajectory_plot(
 
 def attitude_plot(path: Path, title: str, flights: dict[str, dict]) -> Path:
     """flights: label -> {"t_s", "attitude_rad" (N,3), "euler_rates_rad_s" (N,3), "pass_t_s"}."""
-    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True, layout="constrained")
     names = ["roll", "pitch", "yaw"]
     styles = [POLICY_STYLE, EXPERT_STYLE]
     for (label, f), style in zip(flights.items(), styles, strict=False):
@@ -94,7 +94,7 @@ def attitude_plot(path: Path, title: str, flights: dict[str, dict]) -> Path:
 
 def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int) -> Path:
     """Three panels against epochs for policies A and B; hollow markers = not all waypoints."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
     colors = {"A": "tab:blue", "B": "tab:red"}
     labels = {"A": "A (fine-tuned from F-16 policy)", "B": "B (random init)"}
     for name, pts in curves.items():
@@ -103,7 +103,7 @@ def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int)
         tau = np.array([_f(p["aggregate"].get("d_tau_m")) for p in pts])
         runs = np.array([p["aggregate"]["runs"] for p in pts])
         wp = np.array([p["aggregate"]["waypoints_passed"] for p in pts])
-        full = wp >= runs * max_waypoints
+        full = np.array([p["aggregate"]["completed_runs"] == p["aggregate"]["runs"] for p in pts])
         c = colors.get(name, "k")
         for ax, y in ((axes[0], d), (axes[1], tau)):
             ax.plot(ep, y, "-", color=c, label=labels.get(name, name))
@@ -124,6 +124,11 @@ def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int)
                 )
     axes[0].set_ylabel("d-bar, mean min passing distance [m]")
     axes[1].set_ylabel("d-bar tau*, deviation from expert [m]")
+    for ax in axes[:2]:
+        ys = np.concatenate([line.get_ydata() for line in ax.get_lines()]).astype(float)
+        ys = ys[np.isfinite(ys) & (ys > 0)]
+        if ys.size and ys.max() / ys.min() > 20:  # failed runs pass waypoints kilometres away
+            ax.set_yscale("log")
     axes[2].set_ylabel("MAE loss [stick units]")
     for ax in axes:
         ax.set_xlabel("epoch")
@@ -131,13 +136,14 @@ def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int)
     axes[0].legend(fontsize=8)
     axes[2].legend(fontsize=8)
     fig.suptitle(
-        "Transfer to the second FDM (filled: all waypoints passed in every run; labels: waypoints passed)"
+        "Transfer to the second FDM (filled marker: every run completed without departing; "
+        "labels: waypoints passed / attempted)"
     )
     return _save(fig, path)
 
 
 def fdm_plot(path: Path, fdm: dict[str, dict]) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
     for ac, r in fdm.items():
         s = r["series"]
         axes[0].plot(s["t_s"], s["roll_rate_deg_s"], label=ac)
