@@ -93,7 +93,9 @@ class PositionEstimator:
             self._kf.P = self._kf.R.copy()
             self._t_s = t_s
             return
-        dt = t_s - self._t_s
+        # Vehicle times are whole milliseconds: round away float noise (0.1 vs
+        # 0.10000000000000009) so F and Q are built once, not every frame.
+        dt = round(t_s - self._t_s, 6)
         if dt < 0:
             return
         if dt > 0:
