@@ -1,4 +1,4 @@
-"""Fly the synthetic expert in-process on the JSBSim vehicle, fast, for tuning its practice.
+"""Fly the synthetic expert (or a BC policy) in-process on the JSBSim vehicle, fast.
 
 Dev tool (not part of a flight): it imports ``sim_bridge.vehicle`` and the
 expert directly and runs lockstep (state -> frame -> act -> 0.1 s step) at
@@ -8,6 +8,12 @@ LOCAL_POSITION_NED- and ATTITUDE-like fields rounded to float32 and whole
 milliseconds, as on the wire.
 
     python tools/tune_expert.py --aircraft f16 --track configs/tracks/task1.yaml --laps 6 --seeds 0 1 2
+
+``--policy MODEL.policy.npz`` flies an exported behaviour-cloned policy the same
+way (with ``--jitter``: the evaluation bridge's seeded start perturbation from
+configs/bridge/eval.yaml), a quick check of a policy before the over-the-wire
+evaluation. The sticks are rounded to whole PWM microseconds, as on the wire.
+Use development seeds (100-499), never the evaluation seeds (>= 1000).
 """
 
 from __future__ import annotations
@@ -23,21 +29,27 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from common.config import load_config  # noqa: E402
 from common.trackfile import load_track  # noqa: E402
 from companion.pilots.expert import ExpertPilot, load_expert_config  # noqa: E402
 from flightmath.metrics import bootstrap_std, mean_passing_distance  # noqa: E402
 from flightmath.pipeline import StatePipeline  # noqa: E402
 from sim_bridge.aircraft import load_aircraft  # noqa: E402
+from sim_bridge.config import BridgeConfig  # noqa: E402
+from sim_bridge.jitter import jitter_initial  # noqa: E402
 from sim_bridge.vehicle import InitialCondition, Vehicle  # noqa: E402
 
 log = logging.getLogger("tune_expert")
 f32 = np.float32
 
 
-def fly(vehicle, track, pilot, *, seed, n_waypoints, max_sim_s, dt_s=0.1):
+def fly(vehicle, track, pilot, *, seed, n_waypoints, max_sim_s, dt_s=0.1, jitter=None, origin=None):
     """One episode; returns passes, the trajectory and the reason it ended."""
     heading = math.degrees(track.start_heading_rad)
-    vehicle.reset(_ic(vehicle, track, heading))
+    ic = _ic(vehicle, track, heading)
+    if jitter is not None:
+        ic = jitter_initial(ic, jitter, seed, origin)
+    vehicle.reset(ic)
     pipe = StatePipeline(track)
     pilot.reset(track, rng=np.random.default_rng(seed))
     passes, traj, sticks, reason = [], [], [], "max-sim-s"
@@ -59,7 +71,7 @@ def fly(vehicle, track, pilot, *, seed, n_waypoints, max_sim_s, dt_s=0.1):
             if len(passes) >= n_waypoints or pipe.sequencer.finished:
                 reason = "done"
                 break
-        act = pilot.act(frame)
+        act = np.round(np.clip(pilot.act(frame), -1.0, 1.0) * 500.0) / 500.0  # whole PWM us
         traj.append((s.t_s, *s.enu_m, s.roll_rad, s.pitch_rad))
         sticks.append(act)
         s = vehicle.step(act, dt_s)
@@ -91,6 +103,9 @@ def main(argv=None) -> int:
     ap.add_argument("--waypoints", type=int, default=None)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--max-sim-s", type=float, default=3600.0)
+    ap.add_argument("--policy", default=None, help="fly this exported BC policy (.policy.npz)")
+    ap.add_argument("--jitter", action="store_true",
+                    help="seeded start perturbation of configs/bridge/eval.yaml (as eval)")  # fmt: skip
     ap.add_argument("--plot", default=None, help="PNG of the ground tracks")
     ap.add_argument("--json", default=None, help="write the results here")
     args = ap.parse_args(argv)
@@ -108,12 +123,23 @@ def main(argv=None) -> int:
         load_aircraft(args.aircraft),
         InitialCondition(lat_deg=origin.lat_deg, lon_deg=origin.lon_deg),
     )
-    pilot = ExpertPilot(load_expert_config(args.expert or args.aircraft))
+    if args.policy:
+        from companion.policies import BCPolicy
+
+        pilot = BCPolicy(args.policy)
+    else:
+        pilot = ExpertPilot(load_expert_config(args.expert or args.aircraft))
+    jitter = (
+        load_config(BridgeConfig, "configs/bridge/eval.yaml").initial_jitter
+        if args.jitter
+        else None
+    )
     results, trajs = [], []
     for seed in args.seeds:
         passes, traj, sticks, reason = fly(
-            vehicle, track, pilot, seed=seed, n_waypoints=n_wp, max_sim_s=args.max_sim_s
-        )
+            vehicle, track, pilot, seed=seed, n_waypoints=n_wp, max_sim_s=args.max_sim_s,
+            jitter=jitter, origin=origin,
+        )  # fmt: skip
         d = np.array([p.min_distance_m for p in passes])
         alt_err = (
             np.abs(traj[:, 3] - track.waypoints_enu[0, 2]) if len(traj) else np.array([np.nan])
@@ -132,6 +158,12 @@ def main(argv=None) -> int:
             else float("nan"),
             "sim_s": float(traj[-1, 0]) if len(traj) else 0.0,
             "stick_abs_mean": np.abs(sticks).mean(axis=0).round(3).tolist() if len(sticks) else [],
+            "stick_abs_median": np.median(np.abs(sticks), axis=0).round(3).tolist()
+            if len(sticks)
+            else [],
+            "stick_abs_p90": np.percentile(np.abs(sticks), 90, axis=0).round(3).tolist()
+            if len(sticks)
+            else [],
             "frac_norm_gt_0.6": float((np.linalg.norm(sticks, axis=1) > 0.6).mean())
             if len(sticks)
             else 0.0,
@@ -141,6 +173,8 @@ def main(argv=None) -> int:
             seed, reason, len(passes), r["d_bar_m"], r["max_pass_m"], r["max_alt_err_m"], r["max_bank_deg"], r["sim_s"],
         )  # fmt: skip
         log.info("   passes: %s", r["passes_m"])
+        log.info("   |stick| median %s, p90 %s, share ||u|| > 0.6: %.3f", r["stick_abs_median"],
+                 r["stick_abs_p90"], r["frac_norm_gt_0.6"])  # fmt: skip
         results.append(r)
         trajs.append(traj)
     all_d = np.concatenate([np.array(r["passes_m"]) for r in results])

@@ -69,7 +69,8 @@ class HumanConfig:
     tremor_tau_s: float = 0.0
     """Correlation time of the tremor (Ornstein-Uhlenbeck), s; 0 = independent per frame."""
     lead_jitter: float = 0.15
-    """Relative spread of the turn lead the pilot judges at each waypoint (1 sigma)."""
+    """Spread of the turn lead the pilot judges at each waypoint: lead * exp(jitter * N(0, 1))
+    (some turns start early and cut the corner, some late and overshoot)."""
 
     def __post_init__(self) -> None:
         lo, hi = self.reaction_delay_s
@@ -77,8 +78,8 @@ class HumanConfig:
             raise ValueError(f"reaction_delay_s must satisfy 0 <= lo <= hi <= 2, got {lo}, {hi}")
         if self.hand_lag_s < 0 or self.tremor_tau_s < 0:
             raise ValueError("hand_lag_s and tremor_tau_s must be >= 0")
-        if any(s < 0 for s in self.tremor) or not 0 <= self.lead_jitter < 1:
-            raise ValueError("tremor must be >= 0 and lead_jitter in [0, 1)")
+        if any(s < 0 for s in self.tremor) or not 0 <= self.lead_jitter <= 2:
+            raise ValueError("tremor must be >= 0 and lead_jitter in [0, 2]")
 
 
 @dataclass(frozen=True)
@@ -227,8 +228,8 @@ class ExpertPilot:
         if not track.closed and k >= track.n_waypoints - 1:
             return 0.0  # the last waypoint of an open track: nothing to turn for
         if self._lead_for_k != k:  # judge this waypoint's lead once
-            jitter = 1.0 + self.config.human.lead_jitter * float(self._rng.standard_normal())
-            self._lead_scale = max(0.3, jitter)
+            eps = float(self._rng.standard_normal())
+            self._lead_scale = math.exp(self.config.human.lead_jitter * eps)  # log-normal
             self._lead_for_k = k
         lead_m = max(1.0, self._lead_scale * self.config.turn_lead_m)
         return math.exp(-s.dist_i_n * track.leg_m / lead_m)

@@ -20,5 +20,5 @@ max_pitch_offset_deg: 5.0
 k_pitch: 1.7
 k_pitch_damp: 0.42
 rudder_per_aileron: 0.0
-turn_lead_m: 360.0
+turn_lead_m: 250.0
 max_stick: 1.0

@@ -8,7 +8,7 @@ human:
   hand_lag_s: 0.05
   tremor: [0.06, 0.03, 0.005]   # white: independent per frame (the clone cannot predict it)
   tremor_tau_s: 0.0
-  lead_jitter: 0.15
+  lead_jitter: 0.15      # log-normal spread of the per-waypoint turn lead
 max_bank_deg: 60.0
 bank_bearing_deg: 10.0
 k_bank: 1.0
