@@ -10,7 +10,7 @@ human:
   tremor_tau_s: 0.0
   lead_jitter: 0.15
 max_bank_deg: 60.0
-bank_bearing_deg: 10.0
+bank_bearing_deg: 20.0
 k_bank: 2.3
 k_roll_damp: 0.70
 pull_per_g: 0.067

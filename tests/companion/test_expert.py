@@ -123,7 +123,7 @@ def test_holds_the_turn_bank_then_rolls_out_near_the_heading():
     p = ExpertPilot(cfg)
     bank = cfg.max_bank_deg
     p.reset(NORTH, rng=np.random.default_rng(0))
-    assert abs(p.decide(_banked_frame(30.0, bank))[0]) < 0.05  # 30 deg to go: hold the bank
+    assert abs(p.decide(_banked_frame(50.0, bank))[0]) < 0.05  # 50 deg to go: hold the bank
     p.reset(NORTH, rng=np.random.default_rng(0))
     assert p.decide(_banked_frame(1.0, bank))[0] < -0.3  # 1 deg to go: roll out
     p.reset(NORTH, rng=np.random.default_rng(0))
