@@ -44,6 +44,10 @@ log = logging.getLogger("training.eval")
 #: flight, even if the waypoint rule (eq. 10: "behind the body x-axis") still counts
 #: passes -- a diving aircraft has every waypoint behind it.
 DEPARTURE_ALT_BAND_M = 600.0
+#: A pass reaches its waypoint when the minimum distance is within this, m. The paper's
+#: policies passed 130-220 m away on average; a "pass" kilometres away is only the eq. 10
+#: rule (the waypoint fell behind the body x-axis), so it is reported apart as a miss.
+REACHED_M = 1000.0
 #: Bridge config of evaluation flights: seeded initial-condition jitter, so runs differ by seed.
 EVAL_BRIDGE_CONFIG = "configs/bridge/eval.yaml"
 TASKS = {
@@ -133,7 +137,13 @@ def score_run(
         "wall_s": record["wall_s"],
         "tlog": record["tlog"],
     }
-    if not out["completed"]:
+    missed = len(dists) - count_reached(dists)
+    if out["completed"] and missed:
+        out["completed"] = False
+        out["failure"] = (
+            f"missed {missed} of {len(dists)} waypoints (passed more than {REACHED_M:.0f} m away)"
+        )
+    if not out["completed"] and "failure" not in out:
         alerts = []
         if record.get("tlog") and Path(record["tlog"]).is_file():
             alerts = [a for a in vehicle_alerts(record["tlog"]) if not a.startswith("rejected")]
@@ -173,12 +183,14 @@ def aggregate(runs: list[dict], *, seed: int = 0) -> dict:
         if runs
         else np.zeros(0)
     )
-    per_run = np.array([r["d_bar_m"] for r in runs if np.isfinite(r["d_bar_m"])])
+    per_run = np.array([_num(r["d_bar_m"]) for r in runs])
+    per_run = per_run[np.isfinite(per_run)]
     taus = np.array([r["d_tau_m"] for r in runs if "d_tau_m" in r])
     agg = {
         "runs": len(runs),
         "completed_runs": sum(r["completed"] for r in runs),
         "waypoints_passed": int(sum(r["waypoints_passed"] for r in runs)),
+        "waypoints_reached": count_reached(dists),
         "laps": int(sum(r["laps"] for r in runs)),
         "d_bar_m": mean_passing_distance(dists),
         "d_bar_bootstrap_std_m": bootstrap_std(dists, rng=rng),
@@ -298,12 +310,19 @@ def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> Non
             file=file,
         )
     line = (
-        f"  all: {agg['completed_runs']}/{agg['runs']} completed, {agg['waypoints_passed']} waypoints, "
+        f"  all: {agg['completed_runs']}/{agg['runs']} completed, {agg['waypoints_passed']} waypoints "
+        f"passed ({agg['waypoints_reached']} within {REACHED_M:.0f} m), "
         f"d_bar = {agg['d_bar_m']:.1f} +- {agg['d_bar_bootstrap_std_m']:.1f} m (bootstrap 1 sigma)"
     )
     if "d_tau_m" in agg:
         line += f", d_tau* = {agg['d_tau_m']:.1f} m"
     print(line, file=file)
+
+
+def count_reached(passing_distances_m) -> int:
+    """Passes within ``REACHED_M`` of their waypoint."""
+    d = np.asarray([_num(v) for v in passing_distances_m], dtype=float)
+    return int(np.count_nonzero(d <= REACHED_M))
 
 
 def _num(v) -> float:

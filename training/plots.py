@@ -102,7 +102,7 @@ def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int)
         d = np.array([_f(p["aggregate"].get("d_bar_m")) for p in pts])
         tau = np.array([_f(p["aggregate"].get("d_tau_m")) for p in pts])
         runs = np.array([p["aggregate"]["runs"] for p in pts])
-        wp = np.array([p["aggregate"]["waypoints_passed"] for p in pts])
+        wp = np.array([p["aggregate"].get("waypoints_reached", 0) for p in pts])
         full = np.array([p["aggregate"]["completed_runs"] == p["aggregate"]["runs"] for p in pts])
         c = colors.get(name, "k")
         for ax, y in ((axes[0], d), (axes[1], tau)):
@@ -137,7 +137,7 @@ def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int)
     axes[2].legend(fontsize=8)
     fig.suptitle(
         "Transfer to the second FDM (filled marker: every run completed without departing; "
-        "labels: waypoints passed / attempted)"
+        "labels: waypoints reached within 1 km / attempted)"
     )
     return _save(fig, path)
 

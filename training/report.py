@@ -125,6 +125,7 @@ def _task_row(task: str, res: dict | None) -> str:
     if res is None:
         return f"| {task} d̄ | not run | |"
     a = res["aggregate"]
+    reached = evaluate.count_reached([d for r in res["runs"] for d in r["passing_distances_m"]])
     laps = res["config"].get("laps")
     length = f"{laps} laps" if laps else f"{res['config'].get('waypoints')} waypoints"
     ours = f"{_pm(a)} / {_fmt(a.get('d_tau_m'))} m" if task != "task3" else _pm(a)
@@ -135,7 +136,8 @@ def _task_row(task: str, res: dict | None) -> str:
     )
     return (
         f"| {task} d̄{' / d̄τ*' if task != 'task3' else ''} | {paper} | {ours}; "
-        f"{a['completed_runs']}/{a['runs']} runs of {length} completed, {a['waypoints_passed']} waypoints |"
+        f"{a['completed_runs']}/{a['runs']} runs of {length} completed, {a['waypoints_passed']} waypoints "
+        f"passed, {reached} within {evaluate.REACHED_M:.0f} m |"
     )
 
 
@@ -227,11 +229,17 @@ def _transfer_section(tr: dict) -> list[str]:
     e = tr["expert"]["aggregate"]
     L += ["", f"Expert on the second FDM (its own practised gains): d̄ = {_pm(e)}, {e['completed_runs']}/{e['runs']} flights completed.", "",
           f"Each point: {tr['config']['runs']} seeded runs of at most {tr['max_waypoints']} waypoints.", "",
-          "| policy | epoch | waypoints passed | runs completed | d̄ m | d̄τ* m | train loss | val loss |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+          f"A waypoint counts as reached when passed within {evaluate.REACHED_M:.0f} m; the eq. 10 rule also "
+          "'passes' waypoints that fall behind an aircraft flying kilometres away, and those passes "
+          "dominate d̄ when a policy does not steer.", "",
+          "| policy | epoch | waypoints reached / passed / attempted | runs completed | d̄ m | d̄τ* m | train loss | val loss |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name in ("A", "B"):
         for p in tr["curves"][name]:
             a = p["aggregate"]
-            L.append(f"| {name} | {p['epoch']} | {a['waypoints_passed']}/{a['runs'] * tr['max_waypoints']} | {a['completed_runs']}/{a['runs']} | "
+            reached = evaluate.count_reached(
+                [d for r in p["runs"] for d in r["passing_distances_m"]]
+            )
+            L.append(f"| {name} | {p['epoch']} | {reached} / {a['waypoints_passed']} / {a['runs'] * tr['max_waypoints']} | {a['completed_runs']}/{a['runs']} | "
                      f"{_fmt(a.get('d_bar_m'))} | {_fmt(a.get('d_tau_m'))} | {_fmt(p.get('train_loss'), 4)} | {_fmt(p.get('val_loss'), 4)} |")  # fmt: skip
     L += ["", "The paper: A was better at every point but epochs 90 and 100; B failed to finish at epochs 5, 60 and 100; "
           "un-tuned A finished 33 of 45 waypoints; lower loss did not mean better flight.", ""]  # fmt: skip

@@ -68,3 +68,11 @@ def test_bad_task_and_model_are_named(tmp_path):
     with pytest.raises(BcpilotError, match="no policy file"):
         pilot_arg(str(tmp_path / "model.pt"))
     assert pilot_arg("expert") == "expert"
+
+
+def test_far_passes_are_not_reached():
+    from training.evaluate import REACHED_M, count_reached
+
+    assert count_reached([10.0, REACHED_M, REACHED_M + 1, 17000.0, None]) == 2
+    agg = aggregate([_run("a", [50.0, 60.0, 16000.0])], seed=0)
+    assert agg["waypoints_passed"] == 3 and agg["waypoints_reached"] == 2
