@@ -92,7 +92,7 @@ class ExpertConfig:
     """Reaction delay, hand lag, tremor, judgement of the turn lead."""
     max_bank_deg: float = 60.0
     """Largest bank the pilot uses in a turn, degrees."""
-    bank_bearing_deg: float = 20.0
+    bank_bearing_deg: float = 10.0
     """Bearing scale of the wanted bank: phi* = max_bank tanh(bearing / this), degrees."""
     k_bank: float = 1.0
     """Aileron per rad of bank error (stick units / rad)."""

@@ -10,7 +10,7 @@ human:
   tremor_tau_s: 0.0
   lead_jitter: 0.15      # log-normal spread of the per-waypoint turn lead
 max_bank_deg: 60.0
-bank_bearing_deg: 20.0   # a gentle heading loop: bank 3x the bearing for small errors
+bank_bearing_deg: 10.0   # 20 gave a 3x-looser heading loop: the F-16 then misses left turns by ~280 m
 k_bank: 1.0
 k_roll_damp: 0.32   # anticipates the roll: the stick comes off as the rate builds
 pull_per_g: 0.08
