@@ -193,7 +193,7 @@ def write_report(rd, cfg) -> Path:
         for r in res["runs"]:
             L.append(f"| {r['name']} | {r['seed']} | {r['waypoints_passed']} | {r['laps']} | {_fmt(r['d_bar_m'])} | "
                      f"{_fmt(r.get('d_tau_m'))} | {_fmt(r.get('alt_min_m'), 0)}–{_fmt(r.get('alt_max_m'), 0)} | "
-                     f"{r['exit_reason']}{' — ' + r['failure'] if r.get('failure') and r['failure'] != r['exit_reason'] else ''} |")  # fmt: skip
+                     f"{r['exit_reason'] if r['completed'] else 'FAILED: ' + r.get('failure', r['exit_reason'])} |")  # fmt: skip
         L += [
             "",
             f"Per-run d̄: {_fmt(a['d_bar_per_run_mean_m'])} ± {_fmt(a['d_bar_per_run_std_m'])} m (mean ± std over runs).",
