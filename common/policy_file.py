@@ -14,16 +14,15 @@ runtime's, naming the difference.
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from flightmath.features import feature_spec_mismatch
 from flightmath.mlp import NumpyMLP
 
 from .atomic import atomic_write
 from .errors import CheckpointError
+from .npzmeta import load_npz_with_meta
 
 POLICY_FORMAT = "bcpilot-policy-v1"
 
@@ -57,22 +56,9 @@ def save_policy_file(
 def load_policy_file(path: str | Path) -> tuple[NumpyMLP, dict]:
     """(network, meta) from an exported policy; CheckpointError on any mismatch."""
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise CheckpointError(f"{path}: not a readable policy file: {exc}") from exc
-    try:
-        meta = json.loads(str(arrays.pop("meta")))
-    except (KeyError, json.JSONDecodeError) as exc:
-        raise CheckpointError(f"{path}: policy file has no valid 'meta' record") from exc
-    if meta.get("format") != POLICY_FORMAT:
-        raise CheckpointError(
-            f"{path}: format is {meta.get('format')!r}, this runtime reads {POLICY_FORMAT!r}"
-        )
-    diff = feature_spec_mismatch(meta.get("feature_spec") or {})
-    if diff:
-        raise CheckpointError(f"{path}: feature spec mismatch: {diff}")
+    arrays, meta = load_npz_with_meta(
+        path, fmt=POLICY_FORMAT, what="policy file", error=CheckpointError
+    )
     n = sum(1 for k in arrays if k.startswith("W"))
     try:
         net = NumpyMLP(

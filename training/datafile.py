@@ -31,7 +31,6 @@ Written atomically (temp file + rename); a crash never leaves a partial file.
 from __future__ import annotations
 
 import json
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +39,7 @@ import numpy as np
 from common.atomic import atomic_write
 from common.errors import BcpilotError
 from common.jsonio import to_jsonable
-from flightmath.features import feature_spec_mismatch
+from common.npzmeta import load_npz_with_meta
 
 from .samples import COLUMNS
 
@@ -83,20 +82,9 @@ def save_dataset(path: str | Path, columns: dict[str, np.ndarray], meta: dict) -
 def load_dataset(path: str | Path) -> Dataset:
     """Read a dataset; DatasetError if it is not one or its feature spec differs."""
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise DatasetError(f"{path}: not a readable dataset file: {exc}") from exc
-    try:
-        meta = json.loads(str(arrays.pop("meta")))
-    except (KeyError, json.JSONDecodeError) as exc:
-        raise DatasetError(f"{path}: dataset has no valid 'meta' record") from exc
-    if meta.get("format") != DATASET_FORMAT:
-        raise DatasetError(f"{path}: format {meta.get('format')!r}, expected {DATASET_FORMAT!r}")
-    diff = feature_spec_mismatch(meta.get("feature_spec") or {})
-    if diff:
-        raise DatasetError(f"{path}: built with another feature spec: {diff}")
+    arrays, meta = load_npz_with_meta(
+        path, fmt=DATASET_FORMAT, what="dataset file", error=DatasetError
+    )
     missing = [k for k in (*COLUMNS, *EXTRA_COLUMNS) if k not in arrays]
     if missing:
         raise DatasetError(f"{path}: missing columns {missing}")
