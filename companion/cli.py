@@ -125,10 +125,6 @@ def _goal(args, track: Track) -> Goal:
     return Goal(waypoints=laps * track.n_waypoints, max_sim_s=args.max_sim_s)
 
 
-def _write_json_atomic(path: Path, data: dict) -> None:
-    write_json_atomic(path, data)
-
-
 def _ned_origin_offset(conn, vehicle_system: int, origin) -> np.ndarray:
     """The vehicle's LOCAL_POSITION_NED origin in the track frame (MAVLINK.md: ArduPilot
     reports local positions from its EKF origin, not from home)."""
@@ -241,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
             else:  # never replace a good recording with the log of a flight that never began
                 log.warning("no flight: the link's messages are in %s", record_tmp)
     if args.summary:
-        _write_json_atomic(Path(args.summary), summary)
+        write_json_atomic(Path(args.summary), summary)
     print(_final_line(code, summary), flush=True)
     return code
 

@@ -19,7 +19,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from common.mav import mission_to_items
 from flightmath.geo import GeoOrigin
 from flightmath.mission import track_to_mission
-from flightmath.sticks import throttle_to_pwm
+from flightmath.sticks import pwm_to_throttle, throttle_to_pwm
 from flightmath.tracks import Track
 
 from . import telemetry as tm
@@ -223,7 +223,7 @@ class Bridge:
         if self.throttle_from_rc:
             thr = self.inputs.throttle_pwm()
             if thr is not None:
-                v.set_throttle((thr - 1000) / 1000.0)
+                v.set_throttle(pwm_to_throttle(thr))
         v.step_raw(self.inputs.sticks(), self.steps_per_frame)
         self.frame += 1
         self.holding = False

@@ -24,7 +24,7 @@ import contextlib
 import math
 import os
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import jsbsim
 import numpy as np
@@ -362,10 +362,6 @@ class Vehicle:
                 f"JSBSim model {self.aircraft.jsbsim_model!r}, which has none"
             )
         return None
-
-
-def with_heading(ic: InitialCondition, heading_deg: float) -> InitialCondition:
-    return replace(ic, heading_deg=heading_deg)
 
 
 _READ_PROPS = (

@@ -72,31 +72,17 @@ def run_cmd(cmd: list[str], what: str) -> None:
 # ---------------------------------------------------------------------------
 
 
-def expert_flights(
-    *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path, workers
-) -> dict:
-    """Fly the synthetic expert; return per-flight scores plus the baseline figures."""
-    specs = evaluate.evaluation_specs(
-        pilot="expert", task=task, out_dir=out_dir, runs=flights, seed0=seed0,
-        aircraft=aircraft, laps=laps, prefix=f"expert_{aircraft}_",
+def stage_demos(cfg: DemoConfig, rd: RunDir) -> None:
+    res = evaluate.expert_flights(
+        aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
+        laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=rd.demos, workers=cfg.workers,
     )  # fmt: skip
-    runs = evaluate.run_many(specs, workers=workers, desc=f"expert demos ({aircraft})")
-    agg = evaluate.aggregate(runs, seed=seed0)
-    evaluate.print_table(f"expert demonstrations, {task}, {aircraft}", agg, runs)
-    failed = [r for r in runs if not r["completed"]]
+    failed = [r for r in res["runs"] if not r["completed"]]
     if failed:
         raise BcpilotError(
             f"{len(failed)} expert demonstration flight(s) failed: "
             + "; ".join(f"{r['name']}: {r.get('failure')}" for r in failed)
         )
-    return {"aggregate": agg, "runs": runs, "tlogs": [r["tlog"] for r in runs]}
-
-
-def stage_demos(cfg: DemoConfig, rd: RunDir) -> None:
-    res = expert_flights(
-        aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
-        laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=rd.demos, workers=cfg.workers,
-    )  # fmt: skip
     write_json_atomic(rd.demos / "demos.json", res)
 
 

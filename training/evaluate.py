@@ -295,6 +295,20 @@ def evaluation_specs(
     return [replace(base, name=f"{prefix}{k:02d}", seed=seed0 + k) for k in range(runs)]
 
 
+def expert_flights(
+    *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path, workers
+) -> dict:
+    """Fly the synthetic expert ``flights`` times; per-flight scores, aggregate, tlogs."""
+    specs = evaluation_specs(
+        pilot="expert", task=task, out_dir=out_dir, runs=flights, seed0=seed0,
+        aircraft=aircraft, laps=laps, prefix=f"expert_{aircraft}_",
+    )  # fmt: skip
+    runs = run_many(specs, workers=workers, desc=f"expert demos ({aircraft})")
+    agg = aggregate(runs, seed=seed0)
+    print_table(f"expert demonstrations, {task}, {aircraft}", agg, runs)
+    return {"aggregate": agg, "runs": runs, "tlogs": [r["tlog"] for r in runs]}
+
+
 def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> None:
     print(f"\n{title}", file=file)
     print(

@@ -107,7 +107,3 @@ class PolicyNet(nn.Module):
         ws = [layer.weight.detach().double().cpu().numpy().copy() for layer in self.layers]
         bs = [layer.bias.detach().double().cpu().numpy().copy() for layer in self.layers]
         return ws, bs
-
-
-def build_model(args: ModelArgs) -> PolicyNet:
-    return PolicyNet(args)

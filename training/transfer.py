@@ -57,14 +57,12 @@ def run_transfer(
     fdm = {ac: step_responses(ac, workdir=out_dir / "fdm") for ac in (base_aircraft, cfg.aircraft)}
 
     # 2. Expert data with the second FDM.
-    specs = evaluate.evaluation_specs(
-        pilot="expert", task="task1", out_dir=out_dir / "demos", runs=cfg.demo_flights,
-        seed0=cfg.demo_seed, aircraft=cfg.aircraft, laps=cfg.demo_laps_per_flight,
-        prefix=f"expert_{cfg.aircraft}_",
+    res = evaluate.expert_flights(
+        aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
+        laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
+        workers=workers,
     )  # fmt: skip
-    demos = evaluate.run_many(specs, workers=workers, desc=f"expert demos ({cfg.aircraft})")
-    demo_agg = evaluate.aggregate(demos, seed=cfg.demo_seed)
-    evaluate.print_table(f"expert on task1 ({cfg.aircraft})", demo_agg, demos)
+    demos, demo_agg = res["runs"], res["aggregate"]
     good = [r["tlog"] for r in demos if r["completed"]]
     if not good:
         raise BcpilotError(
