@@ -254,11 +254,12 @@ class Companion:
         if (p.k + 1) % self.config.progress_every_waypoints == 0:
             total = f"/{self.goal.waypoints}" if self.goal.waypoints else ""
             log.info(
-                "waypoint %d%s (index %d, lap %d) passed at %.1f m, t = %.1f s",
+                "waypoint %d%s (index %d, lap %d) %s at %.1f m, t = %.1f s",
                 p.k + 1,
                 total,
                 p.waypoint_index,
                 p.k // n + 1,
+                p.how,
                 p.min_distance_m,
                 p.t_s,
             )
@@ -327,6 +328,7 @@ class Companion:
                     "lap": p.k // n,
                     "min_distance_m": round(float(p.min_distance_m), 3),
                     "t_s": round(float(p.t_s), 3),
+                    "how": p.how,
                 }
                 for p in o.passes
             ],

@@ -20,12 +20,10 @@ state in flight (companion) and from logs (training); nothing else may.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from .frames import rotation_global_to_body
-from .tracks import Track
 
 FEATURE_VERSION = "bcpilot-state-v1"
 FEATURE_NAMES: tuple[str, ...] = (
@@ -143,66 +141,6 @@ def nearest_ahead_index(
     if len(ahead) == 0:
         return None
     return int(ahead[np.argmin(np.linalg.norm(d[ahead], axis=1))])
-
-
-@dataclass(frozen=True)
-class WaypointPass:
-    """Waypoint number ``k`` (0-based count along the track) was passed."""
-
-    k: int
-    waypoint_index: int
-    min_distance_m: float
-    t_s: float
-
-
-class WaypointSequencer:
-    """Current waypoint i on a track (SPEC.md section 2).
-
-    i starts at the track's first waypoint and advances when waypoint i falls
-    behind the aircraft (Delta'_x <= 0). While j is current, the minimum of
-    ||Delta_{j,t}|| is kept; eq. 12 averages these minima.
-    """
-
-    def __init__(self, track: Track) -> None:
-        self.track = track
-        self.k = 0  # number of waypoints passed so far
-        self._min_m = math.inf
-
-    @property
-    def laps(self) -> int:
-        return self.k // self.track.n_waypoints
-
-    @property
-    def finished(self) -> bool:
-        """An open track is finished when its last waypoint has been passed."""
-        return (not self.track.closed) and self.k >= self.track.n_waypoints
-
-    def current(self) -> np.ndarray:
-        return self.track.waypoint(self.k)
-
-    def following(self) -> np.ndarray:
-        return self.track.waypoint(self.k + 1)
-
-    def update(
-        self, position_enu: np.ndarray, t_global_to_body: np.ndarray, t_s: float
-    ) -> WaypointPass | None:
-        """Advance on a pass; return the pass event (at most one per call)."""
-        if self.finished:
-            return None
-        wp = self.current()
-        dist = float(np.linalg.norm(wp - position_enu))
-        self._min_m = min(self._min_m, dist)
-        if waypoint_vector_body(wp, position_enu, t_global_to_body)[0] > 0.0:
-            return None
-        event = WaypointPass(
-            k=self.k,
-            waypoint_index=self.k % self.track.n_waypoints,
-            min_distance_m=self._min_m,
-            t_s=t_s,
-        )
-        self.k += 1
-        self._min_m = math.inf
-        return event
 
 
 def build_state(

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .estimation import EstimatorConfig, PositionEstimator
-from .features import WaypointPass, WaypointSequencer, build_state
+from .features import build_state
 from .frames import YawUnwrapper, euler_rates_from_body_rates, rotation_global_to_body
+from .sequencer import WaypointPass, WaypointSequencer
 from .tracks import Track
 
 

@@ -19,8 +19,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("training.train", "behaviour-clone a policy from a dataset"),
     "finetune": ("training.finetune", "continue training a policy on new data (transfer)"),
     "export": ("training.export", "checkpoint -> numpy policy file the companion flies"),
-    "eval": ("training.evaluate", "fly a policy on the bridge and score it"),
-    "demo": ("training.demo", "the end-to-end demonstration"),
+    "eval": ("training.experiments.evaluate", "fly a policy on the bridge and score it"),
+    "demo": ("training.experiments.demo", "the end-to-end demonstration"),
 }
 
 

@@ -24,10 +24,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from common.mav import mission_to_items
 from common.tlog import TlogWriter
-from flightmath.features import WaypointSequencer
 from flightmath.frames import rotation_global_to_body, wrap_pi
 from flightmath.geo import GeoOrigin, ned_from_enu
 from flightmath.mission import track_to_mission
+from flightmath.sequencer import WaypointSequencer
 from flightmath.sticks import stick_to_pwm
 from flightmath.tracks import Track
 

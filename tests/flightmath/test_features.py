@@ -1,4 +1,4 @@
-"""The 12-D state (eq. 7-11), waypoint sequencing and mirroring (SPEC.md sections 2, 4)."""
+"""The 12-D state (eq. 7-11), eq. 10 and mirroring (SPEC.md sections 2, 4)."""
 
 import math
 
@@ -12,7 +12,6 @@ from flightmath.features import (
     FEATURE_UNITS,
     FEATURE_VERSION,
     N_FEATURES,
-    WaypointSequencer,
     build_state,
     feature_spec,
     feature_spec_mismatch,
@@ -163,39 +162,6 @@ def test_nearest_ahead_index_eq10():
     t_south = rotation_global_to_body(0, 0, math.pi)
     assert nearest_ahead_index(wps, np.array([0, 0, ALT]), t_south) == 1
     assert nearest_ahead_index(wps, np.array([0, 5000, ALT]), t) is None
-
-
-def test_sequencer_advances_when_waypoint_falls_behind_and_keeps_minimum():
-    track = Track("line", np.array([[100.0, 1000, ALT], [0, 2000, ALT]]), closed=False, leg_m=1000)
-    seq = WaypointSequencer(track)
-    t = rotation_global_to_body(0, 0, 0)
-    events = []
-    for i, y in enumerate(np.arange(0, 2100, 50.0)):
-        ev = seq.update(np.array([0, y, ALT]), t, t_s=i * 0.1)
-        if ev:
-            events.append(ev)
-    assert [e.k for e in events] == [0, 1]
-    assert math.isclose(events[0].min_distance_m, 100.0)  # abeam at y = 1000
-    assert math.isclose(events[1].min_distance_m, 0.0)
-    assert seq.finished and seq.update(np.array([0, 3000, ALT]), t, 10.0) is None
-
-
-def test_closed_track_wraps_and_counts_laps():
-    track = polygon_track("t1", n_sides=5, leg_m=15000, turn_deg=72, alt_m=ALT)
-    seq = WaypointSequencer(track)
-    for k in range(12):
-        wp = seq.current()
-        # Sit just past the waypoint, looking along the leg towards it.
-        prev = track.waypoint(k - 1) if k else track.start_enu
-        heading = math.atan2(*(wp - prev)[:2])
-        ev = seq.update(
-            wp + 1.0 * (wp - prev) / np.linalg.norm(wp - prev),
-            rotation_global_to_body(0, 0, heading),
-            k,
-        )
-        assert ev is not None and ev.k == k and ev.waypoint_index == k % 5
-    assert seq.laps == 2 and not seq.finished
-    np.testing.assert_allclose(seq.current(), track.waypoints_enu[2])
 
 
 @pytest.mark.parametrize("leg", [0.0, -1.0, float("nan")])

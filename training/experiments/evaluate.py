@@ -33,20 +33,19 @@ from flightmath.geo import GeoOrigin
 from flightmath.metrics import bootstrap_std, mean_passing_distance, trajectory_deviation
 from flightmath.tracks import Track
 
-from .config import DatasetConfig
-from .logread import read_vehicle_log
+from ..config import DatasetConfig
+from ..logread import read_vehicle_log
+from ..samples import segment_samples
 from .rollout import EpisodeSpec, RolloutError, fly_episode
-from .samples import segment_samples
 
 log = logging.getLogger("training.eval")
 
 #: A flight that strays this far from the waypoints' altitude has departed controlled
-#: flight, even if the waypoint rule (eq. 10: "behind the body x-axis") still counts
-#: passes -- a diving aircraft has every waypoint behind it.
+#: flight, even if it still passes waypoints by crossing their finish lines.
 DEPARTURE_ALT_BAND_M = 600.0
 #: A pass reaches its waypoint when the minimum distance is within this, m. The paper's
-#: policies passed 130-220 m away on average; a "pass" kilometres away is only the eq. 10
-#: rule (the waypoint fell behind the body x-axis), so it is reported apart as a miss.
+#: policies passed 130-220 m away on average; a pass farther away is the sequencer's
+#: finish-line crossing (``flightmath.sequencer``), so it is reported apart as a miss.
 REACHED_M = 1000.0
 #: Bridge config of evaluation flights: seeded initial-condition jitter, so runs differ by seed.
 EVAL_BRIDGE_CONFIG = "configs/bridge/eval.yaml"

@@ -33,7 +33,7 @@ from flightmath.metrics import leave_one_out_deviation
 from . import evaluate, transfer
 from .demo_config import DemoConfig, load_demo_config
 
-log = logging.getLogger("training.demo")
+log = logging.getLogger("training.experiments.demo")
 STAGES = ("demos", "dataset", "train", "eval", "transfer", "report")
 FULL_CONFIG = "configs/demo/full.yaml"
 QUICK_CONFIG = "configs/demo/quick.yaml"

@@ -1,4 +1,4 @@
-"""training.evaluate: scoring one flight and aggregating runs (eq. 12, bootstrap spread)."""
+"""training.experiments.evaluate: scoring one flight and aggregating runs (eq. 12, bootstrap spread)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from common.errors import BcpilotError
-from training.evaluate import aggregate, evaluation_specs, pilot_arg, task_path
+from training.experiments.evaluate import aggregate, evaluation_specs, pilot_arg, task_path
 
 
 def _run(name, dists, completed=True, tau=None):
@@ -71,7 +71,7 @@ def test_bad_task_and_model_are_named(tmp_path):
 
 
 def test_far_passes_are_not_reached():
-    from training.evaluate import REACHED_M, count_reached
+    from training.experiments.evaluate import REACHED_M, count_reached
 
     assert count_reached([10.0, REACHED_M, REACHED_M + 1, 17000.0, None]) == 2
     agg = aggregate([_run("a", [50.0, 60.0, 16000.0])], seed=0)

@@ -229,9 +229,8 @@ def _transfer_section(tr: dict) -> list[str]:
     e = tr["expert"]["aggregate"]
     L += ["", f"Expert on the second FDM (its own practised gains): d̄ = {_pm(e)}, {e['completed_runs']}/{e['runs']} flights completed.", "",
           f"Each point: {tr['config']['runs']} seeded runs of at most {tr['max_waypoints']} waypoints.", "",
-          f"A waypoint counts as reached when passed within {evaluate.REACHED_M:.0f} m; the eq. 10 rule also "
-          "'passes' waypoints that fall behind an aircraft flying kilometres away, and those passes "
-          "dominate d̄ when a policy does not steer.", "",
+          f"A waypoint counts as reached when passed within {evaluate.REACHED_M:.0f} m; a waypoint passed "
+          "only by crossing its finish line farther away is a miss (the sequencer: docs/ARCHITECTURE.md).", "",
           "| policy | epoch | waypoints reached / passed / attempted | runs completed | d̄ m | d̄τ* m | train loss | val loss |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name in ("A", "B"):
         for p in tr["curves"][name]:

@@ -26,7 +26,7 @@ from . import evaluate
 from .demo_config import TransferConfig
 from .fdm_compare import step_responses
 
-log = logging.getLogger("training.transfer")
+log = logging.getLogger("training.experiments.transfer")
 
 
 def _run(cmd: list[str], what: str) -> None:

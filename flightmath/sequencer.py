@@ -1,0 +1,125 @@
+"""The current waypoint i on a track, and when it is passed (SPEC.md section 2).
+
+One rule for flight (the companion's state), logs (the dataset builder) and
+metrics (eq. 12), because all three go through ``StatePipeline``:
+
+    waypoint i is passed on the first frame at which either
+      reached:  Delta'_x <= 0 (i is behind the body x-axis, the paper's eq. 10 test)
+                and the aircraft has come within ``reach_radius_m`` of i while i
+                was current, or
+      crossed:  the aircraft crosses the finish line through i perpendicular to
+                the inbound leg (previous waypoint -> i, horizontal), going
+                forward (ArduPilot's ``past_interval_finish_line``).
+
+Why not eq. 10 alone: "i is behind the body x-axis" is true of every remaining
+waypoint once an aircraft turns away from the track, so i would advance through
+all of them in consecutive frames (a cascade) -- corrupting the policy's own
+state and the evaluation. Here each advance needs a real passage: coming near
+i, or a forward crossing of its finish line, and a crossing is a change of
+side, so one frame can pass at most one waypoint and the next waypoint's line
+must be crossed anew. A waypoint passed by the finish line far away keeps its
+(large) minimum distance; evaluation counts a pass more than 1 km away as a miss.
+
+While j is current the minimum of ||Delta_{j,t}|| is kept; eq. 12 averages these.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .features import waypoint_vector_body
+from .tracks import Track
+
+#: Default radius within which "i fell behind the body x-axis" counts as a pass, m.
+#: It equals the evaluation's miss threshold: nearer than this, the paper's eq. 10
+#: switch applies unchanged (the expert and the paper's policies pass 40-220 m away).
+REACH_RADIUS_M = 1000.0
+
+
+@dataclass(frozen=True)
+class WaypointPass:
+    """Waypoint number ``k`` (0-based count along the track) was passed."""
+
+    k: int
+    waypoint_index: int
+    min_distance_m: float
+    t_s: float
+    how: str = "reached"
+    """``reached`` (came within the radius and i fell behind) or ``crossed`` (finish line)."""
+
+
+def finish_line_fraction(position_enu: np.ndarray, a_enu: np.ndarray, b_enu: np.ndarray) -> float:
+    """How far along the horizontal leg a -> b the position's projection lies (0 at a,
+    1 on the line through b perpendicular to the leg). NaN for a zero-length leg."""
+    ab = np.asarray(b_enu, float)[:2] - np.asarray(a_enu, float)[:2]
+    n2 = float(ab @ ab)
+    if n2 < 1e-9:
+        return math.nan
+    return float((np.asarray(position_enu, float)[:2] - np.asarray(a_enu, float)[:2]) @ ab) / n2
+
+
+class WaypointSequencer:
+    """Current waypoint i on a track; see the module docstring for the passage rule."""
+
+    def __init__(self, track: Track, *, reach_radius_m: float = REACH_RADIUS_M) -> None:
+        if not (reach_radius_m > 0 and math.isfinite(reach_radius_m)):
+            raise ValueError(f"reach_radius_m must be > 0, got {reach_radius_m}")
+        self.track = track
+        self.reach_radius_m = float(reach_radius_m)
+        self.k = 0  # number of waypoints passed so far
+        self._min_m = math.inf
+        self._fraction: float | None = None  # along the inbound leg, last frame
+
+    @property
+    def laps(self) -> int:
+        return self.k // self.track.n_waypoints
+
+    @property
+    def finished(self) -> bool:
+        """An open track is finished when its last waypoint has been passed."""
+        return (not self.track.closed) and self.k >= self.track.n_waypoints
+
+    def current(self) -> np.ndarray:
+        return self.track.waypoint(self.k)
+
+    def following(self) -> np.ndarray:
+        return self.track.waypoint(self.k + 1)
+
+    def inbound_start(self) -> np.ndarray:
+        """Where the leg into the current waypoint starts: the previous waypoint, or the
+        track's start point for the first one."""
+        return self.track.waypoint(self.k - 1) if self.k else self.track.start_enu
+
+    def update(
+        self, position_enu: np.ndarray, t_global_to_body: np.ndarray, t_s: float
+    ) -> WaypointPass | None:
+        """Advance on a passage; return the pass event (at most one per call)."""
+        if self.finished:
+            return None
+        wp = self.current()
+        pos = np.asarray(position_enu, float)
+        self._min_m = min(self._min_m, float(np.linalg.norm(wp - pos)))
+        frac = finish_line_fraction(pos, self.inbound_start(), wp)
+        crossed = self._fraction is not None and self._fraction < 1.0 <= frac
+        self._fraction = frac
+        behind = waypoint_vector_body(wp, pos, t_global_to_body)[0] <= 0.0
+        if behind and self._min_m <= self.reach_radius_m:
+            how = "reached"
+        elif crossed:
+            how = "crossed"
+        else:
+            return None
+        event = WaypointPass(
+            k=self.k,
+            waypoint_index=self.k % self.track.n_waypoints,
+            min_distance_m=self._min_m,
+            t_s=t_s,
+            how=how,
+        )
+        self.k += 1
+        self._min_m = math.inf
+        self._fraction = None  # the next line must be crossed from this frame on
+        return event
