@@ -232,18 +232,28 @@ def _fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
 def run_many(
     specs: Sequence[EpisodeSpec],
     *,
-    expert_xyz_m: np.ndarray | None = None,
+    expert_xyz_m: np.ndarray | Sequence[np.ndarray | None] | None = None,
     workers: int | None = None,
     desc: str = "flights",
     progress: bool = True,
     on_result: Callable[[dict], None] | None = None,
 ) -> list[dict]:
-    """Fly every spec in a process pool; results in spec order."""
+    """Fly every spec in a process pool; results in spec order. ``expert_xyz_m``: one
+    expert trajectory for all specs, or a list with one (or None) per spec."""
     workers = max(1, min(workers or os.cpu_count() or 1, len(specs) or 1))
+    if expert_xyz_m is None or isinstance(expert_xyz_m, np.ndarray):
+        experts = [expert_xyz_m] * len(specs)
+    else:
+        experts = list(expert_xyz_m)
+        if len(experts) != len(specs):
+            raise ValueError(f"{len(experts)} expert trajectories for {len(specs)} specs")
     results: dict[int, dict] = {}
     bar = tqdm(total=len(specs), desc=desc, unit="flight", disable=not progress, file=sys.stderr)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(_fly_and_score, s, expert_xyz_m): i for i, s in enumerate(specs)}
+        futs = {
+            pool.submit(_fly_and_score, s, e): i
+            for i, (s, e) in enumerate(zip(specs, experts, strict=True))
+        }
         for fut in as_completed(futs):
             i = futs[fut]
             results[i] = fut.result()
@@ -294,18 +304,40 @@ def evaluation_specs(
     return [replace(base, name=f"{prefix}{k:02d}", seed=seed0 + k) for k in range(runs)]
 
 
-def expert_flights(
-    *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path, workers
-) -> dict:
-    """Fly the synthetic expert ``flights`` times; per-flight scores, aggregate, tlogs."""
-    specs = evaluation_specs(
+def expert_specs(
+    *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path,
+    bridge_config: str | None = EVAL_BRIDGE_CONFIG, companion_config: str | None = None,
+) -> list[EpisodeSpec]:  # fmt: skip
+    """The synthetic expert's demonstration flights (seeds seed0, seed0+1, ...)."""
+    return evaluation_specs(
         pilot="expert", task=task, out_dir=out_dir, runs=flights, seed0=seed0,
         aircraft=aircraft, laps=laps, prefix=f"expert_{aircraft}_",
+        bridge_config=bridge_config, companion_config=companion_config,
+    )  # fmt: skip
+
+
+def expert_result(runs: list[dict], *, seed: int) -> dict:
+    """What a set of expert flights gave: per-flight scores, aggregate, tlogs."""
+    return {
+        "aggregate": aggregate(runs, seed=seed),
+        "runs": runs,
+        "tlogs": [r["tlog"] for r in runs],
+    }
+
+
+def expert_flights(
+    *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path, workers,
+    bridge_config: str | None = EVAL_BRIDGE_CONFIG, companion_config: str | None = None,
+) -> dict:  # fmt: skip
+    """Fly the synthetic expert ``flights`` times; per-flight scores, aggregate, tlogs."""
+    specs = expert_specs(
+        aircraft=aircraft, task=task, flights=flights, laps=laps, seed0=seed0, out_dir=out_dir,
+        bridge_config=bridge_config, companion_config=companion_config,
     )  # fmt: skip
     runs = run_many(specs, workers=workers, desc=f"expert demos ({aircraft})")
-    agg = aggregate(runs, seed=seed0)
-    print_table(f"expert demonstrations, {task}, {aircraft}", agg, runs)
-    return {"aggregate": agg, "runs": runs, "tlogs": [r["tlog"] for r in runs]}
+    res = expert_result(runs, seed=seed0)
+    print_table(f"expert demonstrations, {task}, {aircraft}", res["aggregate"], runs)
+    return res
 
 
 def print_table(title: str, agg: dict, runs: list[dict], file=sys.stdout) -> None:

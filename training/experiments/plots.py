@@ -4,6 +4,7 @@ fig_trajectory_TASK.png   top view of policy and expert flights (paper Fig. 6a/7
 fig_attitude_TASK.png     roll/pitch/yaw and their rates over one lap, passes marked (Fig. 6b/7b)
 fig_transfer.png          d-bar, d-bar tau* and train/val loss against epochs, A vs B (Fig. 8)
 fig_fdm.png               the two aircraft's responses to the same stick step
+study.png                 the reliability study: completion and d-bar per set and task
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ import numpy as np  # noqa: E402
 from common.atomic import atomic_write  # noqa: E402
 from flightmath.frames import unwrap_yaw  # noqa: E402
 from flightmath.tracks import Track  # noqa: E402
+
+from .study_config import task_label  # noqa: E402
 
 POLICY_STYLE = {"color": "tab:blue", "lw": 1.4}
 EXPERT_STYLE = {"color": "tab:orange", "lw": 1.2, "ls": "--"}
@@ -160,6 +163,72 @@ def fdm_plot(path: Path, fdm: dict[str, dict]) -> Path:
         ax.grid(alpha=0.3)
         ax.legend()
     return _save(fig, path)
+
+
+#: The paper's d-bar per task (SPEC.md section 6), drawn for comparison.
+PAPER_D_BAR_M = {"task1": 152.49, "task2": 129.21, "task3": 215.85}
+
+
+def study_plot(path: Path, result: dict, flights: list[dict]) -> Path:
+    """Top: share of runs completed per demonstration set; bottom: each run's d-bar
+    (filled: completed, hollow: not), per set, one colour per recipe, for each task."""
+    tasks = [t["task"] for t in result["tasks"]]
+    recipes = list(result["recipes"])
+    sets = result["sets"]
+    fig, axes = plt.subplots(2, len(tasks), figsize=(5.2 * len(tasks), 7.5), squeeze=False,
+                             layout="constrained", sharex=True)  # fmt: skip
+    width = 0.8 / max(1, len(recipes))
+    cmap = plt.get_cmap("tab10")
+    for c, task in enumerate(tasks):
+        top, bottom = axes[0, c], axes[1, c]
+        for r, name in enumerate(recipes):
+            per_set = result["recipes"][name]["tasks"][task]["per_set"]
+            x = np.arange(sets) + (r - (len(recipes) - 1) / 2) * width
+            frac = [ps["completed"] / ps["runs"] if ps["runs"] else 0.0 for ps in per_set]
+            top.bar(x, frac, width=width * 0.9, color=cmap(r), label=name)
+            for j in range(sets):
+                mine = [
+                    f
+                    for f in flights
+                    if f["recipe"] == name and f["task"] == task and f["set"] == j
+                ]
+                d = np.array([_f(f["d_bar_m"]) for f in mine])
+                done = np.array([bool(f["completed"]) for f in mine])
+                jit = x[j] + np.linspace(-0.3, 0.3, max(1, len(mine))) * width
+                ok = np.isfinite(d) & (d > 0)
+                bottom.plot(jit[ok & done], d[ok & done], "o", color=cmap(r), ms=5)
+                bottom.plot(jit[ok & ~done], d[ok & ~done], "o", mfc="white", color=cmap(r), ms=5)
+        if task in PAPER_D_BAR_M:
+            bottom.axhline(PAPER_D_BAR_M[task], color="k", ls="--", lw=0.8, label="paper")
+        top.set_ylim(0, 1.05)
+        top.set_title(task_label(result["tasks"][c]))
+        top.set_ylabel("runs completed (share)")
+        bottom.set_ylabel("d-bar per run [m]")
+        ys = np.concatenate(
+            [np.asarray(line.get_ydata(), float) for line in bottom.get_lines()] or [np.zeros(0)]
+        )
+        ys = ys[np.isfinite(ys) & (ys > 0)]
+        if ys.size and ys.max() / ys.min() > 20:
+            bottom.set_yscale("log")
+        bottom.set_xlabel("demonstration set")
+        bottom.set_xticks(np.arange(sets))
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[1, 0].legend(fontsize=8)
+    fig.suptitle(
+        f"Reliability over {sets} demonstration sets x {result['runs_per_task']} seeds "
+        f"({result['seed_range']} seeds); hollow: run not completed"
+    )
+    return _save(fig, path)
+
+
+def task_title(t: dict) -> str:
+    return (
+        f"{t['task']}, {t['laps']} laps"
+        if t.get("laps")
+        else f"{t['task']}, {t['waypoints']} waypoints"
+    )
 
 
 def _f(v) -> float:

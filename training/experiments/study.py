@@ -1,0 +1,500 @@
+"""``python -m training study``: does behaviour cloning fly, over demonstration sets and seeds?
+
+For each recipe (a row) and each of K independent demonstration sets (a different
+expert seed), the documented commands run as a user would run them:
+
+    demos    expert flights over real MAVLink (bridge + companion, lockstep), recorded as tlogs
+    train    python -m training dataset TLOGS --config P ; python -m training train --config T
+    eval     every set's policy flies tasks 1-3 from the same N evaluation seeds
+    summary  per task: runs completed / runs (Wilson interval), d-bar over completed runs
+             (bootstrap interval over sets), d-bar tau*, failure reasons; per-set tables;
+             study.json, study.png, STUDY.md
+
+Run folder::
+
+    demos/<demo settings>/set<j>/   expert tlogs + demos.json (shared by recipes)
+    <recipe>/set<j>/                dataset.npz, policy.pt (+ .policy.npz), logs, eval/<task>/
+    flights.json, study.json, study.png, STUDY.md, timings.json
+
+Stages re-run alone from the files of the earlier ones (``--stages``); flights and
+trainings run in parallel on all cores. Seeds: ``--seeds dev`` for tuning,
+``report`` (default) for figures (``study_config``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from common.config import to_dict
+from common.errors import BcpilotError
+from common.jsonio import read_json, write_json_atomic
+
+from . import evaluate
+from .stats import bootstrap_mean_interval, iqm, wilson_interval
+from .study_config import Recipe, StudyConfig, load_study_config, task_label
+
+log = logging.getLogger("training.experiments.study")
+STAGES = ("demos", "train", "eval", "summary")
+DEFAULT_CONFIG = "configs/study/default.yaml"
+QUICK_CONFIG = "configs/study/quick.yaml"
+
+
+class StudyDir:
+    """The run folder's layout."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.flights = root / "flights.json"
+        self.result = root / "study.json"
+        self.plot = root / "study.png"
+        self.markdown = root / "STUDY.md"
+        self.timings = root / "timings.json"
+        self.config = root / "study_config.json"
+
+    def demos(self, recipe: Recipe, j: int) -> Path:
+        return self.root / "demos" / recipe.demo_key / f"set{j}"
+
+    def set_dir(self, recipe: Recipe, j: int) -> Path:
+        return self.root / recipe.name / f"set{j}"
+
+    def dataset(self, recipe: Recipe, j: int) -> Path:
+        return self.set_dir(recipe, j) / "dataset.npz"
+
+    def policy(self, recipe: Recipe, j: int) -> Path:
+        return self.set_dir(recipe, j) / "policy.pt"
+
+
+def _python_m(*args: str) -> list[str]:
+    return [sys.executable, "-m", *args]
+
+
+# ---------------------------------------------------------------------------
+# Stages
+# ---------------------------------------------------------------------------
+
+
+def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
+    """Every demonstration set of every distinct demonstration setting, in one pool."""
+    jobs: dict[Path, list] = {}
+    for recipe in cfg.recipes:
+        for j in range(cfg.sets):
+            out = sd.demos(recipe, j)
+            if out in jobs:
+                continue
+            jobs[out] = evaluate.expert_specs(
+                aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
+                laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed0(j), out_dir=out,
+                bridge_config=recipe.demo_bridge_config,
+                companion_config=recipe.demo_companion_config,
+            )  # fmt: skip
+    specs = [s for v in jobs.values() for s in v]
+    runs = evaluate.run_many(specs, workers=cfg.workers, desc="expert demonstrations")
+    i = 0
+    for out, v in jobs.items():
+        mine = runs[i : i + len(v)]
+        i += len(v)
+        res = evaluate.expert_result(mine, seed=v[0].seed)
+        write_json_atomic(out / "demos.json", res)
+        bad = [r for r in mine if not r["completed"]]
+        for r in bad:
+            log.warning("%s: expert flight %s failed (%s)", out, r["name"], r.get("failure"))
+        a = res["aggregate"]
+        log.info("%s: %d/%d expert flights completed, d-bar %.1f m", out,
+                 a["completed_runs"], a["runs"], a["d_bar_m"])  # fmt: skip
+
+
+def _train_one(cmds: list[list[str]], log_path: Path) -> tuple[int, str]:
+    """Run a set's dataset and train commands in order, output to ``log_path``."""
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(log_path, "w") as fh:
+        for cmd in cmds:
+            fh.write("$ " + " ".join(cmd) + "\n")
+            fh.flush()
+            code = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT).returncode
+            if code != 0:
+                return code, " ".join(cmd)
+    return 0, ""
+
+
+def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> list[list[str]]:
+    """The documented dataset and train commands for one set (what a user would type)."""
+    demos = read_json(sd.demos(recipe, j) / "demos.json")
+    tlogs = [r["tlog"] for r in demos["runs"] if r["completed"]]
+    if not tlogs:
+        raise BcpilotError(f"{sd.demos(recipe, j)}: no completed expert flight to learn from")
+    data, policy = sd.dataset(recipe, j), sd.policy(recipe, j)
+    train = _python_m(
+        "training", "train", str(data), "--config", recipe.train_config, "--out", str(policy),
+        "--seed", str(cfg.train_seed(j)), "--no-progress",
+    )  # fmt: skip
+    if recipe.epochs is not None:
+        train += ["--epochs", str(recipe.epochs)]
+    return [
+        _python_m(
+            "training",
+            "dataset",
+            *tlogs,
+            "--out",
+            str(data),
+            "--config",
+            recipe.preprocess_config,
+            "--no-progress",
+        ),  # fmt: skip
+        train,
+    ]
+
+
+def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
+    jobs = {(r.name, j): (train_commands(cfg, sd, r, j), sd.set_dir(r, j) / "train.log")
+            for r in cfg.recipes for j in range(cfg.sets)}  # fmt: skip
+    workers = max(1, min(cfg.workers or os.cpu_count() or 1, len(jobs)))
+    failed = []
+    bar = tqdm(total=len(jobs), desc="datasets + training", unit="set", file=sys.stderr,
+               disable=not sys.stderr.isatty())  # fmt: skip
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = {pool.submit(_train_one, c, lp): key for key, (c, lp) in jobs.items()}
+        for fut in as_completed(futs):
+            key = futs[fut]
+            code, cmd = fut.result()
+            if code:
+                failed.append(f"{key[0]} set {key[1]}: exit {code} from {cmd}")
+            else:
+                log.info("trained %s set %d", *key)
+            bar.update(1)
+    bar.close()
+    if failed:
+        raise BcpilotError("training failed: " + "; ".join(failed))
+
+
+def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.ndarray | None]]:
+    """(where, spec, expert trajectory) for every flight of the study."""
+    out = []
+    for recipe in cfg.recipes:
+        for j in range(cfg.sets):
+            pilot = evaluate.pilot_arg(str(sd.policy(recipe, j)))
+            for t in cfg.eval_tasks:
+                specs = evaluate.evaluation_specs(
+                    pilot=pilot, task=t.task, out_dir=sd.set_dir(recipe, j) / "eval" / t.task,
+                    runs=1, seed0=0, aircraft=cfg.aircraft, laps=t.laps,
+                    waypoints=t.waypoints if t.laps is None else None, prefix=f"{t.task}_",
+                )  # fmt: skip
+                expert = evaluate.expert_positions(sd.dataset(recipe, j), t.task)
+                for n, seed in enumerate(cfg.eval_seeds()):
+                    spec = replace(specs[0], name=f"{t.task}_{n:02d}", seed=seed)
+                    out.append(({"recipe": recipe.name, "set": j, "task": t.task}, spec, expert))
+    return out
+
+
+def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
+    items = eval_specs(cfg, sd)
+    runs = evaluate.run_many(
+        [s for _, s, _ in items],
+        expert_xyz_m=[e for _, _, e in items],
+        workers=cfg.workers,
+        desc="study flights",
+    )
+    flights = [{**where, **r} for (where, _, _), r in zip(items, runs, strict=True)]
+    write_json_atomic(sd.flights, {"flights": flights})
+
+
+# ---------------------------------------------------------------------------
+# Summary: the statistics
+# ---------------------------------------------------------------------------
+
+
+def failure_kind(run: dict) -> str:
+    """A short class of why a run did not complete (for counting)."""
+    text = (run.get("failure") or run.get("exit_reason") or "").lower()
+    if run.get("completed"):
+        return "completed"
+    for key, kind in (
+        ("missed", "missed waypoints"),
+        ("altitude band", "left the altitude band"),
+        ("max-sim-s", "time limit"),
+        ("time limit", "time limit"),
+        ("rollout error", "rollout error"),
+        ("wall-clock", "wall-clock timeout"),
+    ):
+        if key in text:
+            return kind
+    if "crash" in text or "emergency" in text or "ground" in text or "envelope" in text:
+        return "crash"
+    return "other"
+
+
+def summarise_task(flights: list[dict], sets: int, *, seed: int) -> dict:
+    """Statistics of one recipe on one task (see module docstring)."""
+    per_set = []
+    for j in range(sets):
+        mine = [f for f in flights if f["set"] == j]
+        done = [f for f in mine if f["completed"]]
+        d_done = [float(f["d_bar_m"]) for f in done]
+        per_set.append({
+            "set": j,
+            "runs": len(mine),
+            "completed": len(done),
+            "d_bar_completed_m": float(np.mean(d_done)) if d_done else math.nan,
+            "d_tau_completed_m": _mean([f.get("d_tau_m") for f in done]),
+            "waypoints_passed": sum(f["waypoints_passed"] for f in mine),
+            "waypoints_reached": sum(evaluate.count_reached(f["passing_distances_m"]) for f in mine),
+        })  # fmt: skip
+    n_runs = len(flights)
+    n_done = sum(f["completed"] for f in flights)
+    set_means = [s["d_bar_completed_m"] for s in per_set]
+    done_d = [float(f["d_bar_m"]) for f in flights if f["completed"]]
+    kinds: dict[str, int] = {}
+    for f in flights:
+        if not f["completed"]:
+            kinds[failure_kind(f)] = kinds.get(failure_kind(f), 0) + 1
+    return {
+        "runs": n_runs,
+        "completed": n_done,
+        "completion": n_done / n_runs if n_runs else math.nan,
+        "completion_ci95": wilson_interval(n_done, n_runs),
+        "sets_with_a_completed_run": sum(s["completed"] > 0 for s in per_set),
+        "sets_all_completed": sum(s["completed"] == s["runs"] > 0 for s in per_set),
+        "d_bar_completed_m": _mean(set_means),
+        "d_bar_completed_ci95_m": bootstrap_mean_interval(set_means, seed=seed),
+        "d_bar_completed_pooled_m": _mean(done_d),
+        "d_bar_completed_iqm_m": iqm(done_d),
+        "d_tau_completed_m": _mean([s["d_tau_completed_m"] for s in per_set]),
+        "failure_kinds": kinds,
+        "failures": [
+            {"set": f["set"], "seed": f["seed"], "reason": f.get("failure", f["exit_reason"])}
+            for f in flights
+            if not f["completed"]
+        ],
+        "per_set": per_set,
+    }
+
+
+def _mean(values) -> float:
+    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    return float(np.mean(v)) if v else math.nan
+
+
+def summarise(cfg: StudyConfig, flights: list[dict], demos: dict[str, list[dict]]) -> dict:
+    rows = {}
+    for recipe in cfg.recipes:
+        tasks = {}
+        for t in cfg.eval_tasks:
+            mine = [f for f in flights if f["recipe"] == recipe.name and f["task"] == t.task]
+            tasks[t.task] = summarise_task(mine, cfg.sets, seed=cfg.range.eval)
+        exp = demos[recipe.name]
+        rows[recipe.name] = {
+            "recipe": to_dict(recipe),
+            "tasks": tasks,
+            "expert_d_bar_m": _mean([d["aggregate"]["d_bar_m"] for d in exp]),
+            "expert_flights_completed": sum(d["aggregate"]["completed_runs"] for d in exp),
+            "expert_flights": sum(d["aggregate"]["runs"] for d in exp),
+        }
+    return {
+        "seed_range": cfg.seed_range,
+        "seeds": to_dict(cfg.range),
+        "sets": cfg.sets,
+        "runs_per_task": cfg.runs_per_task,
+        "eval_seeds": cfg.eval_seeds(),
+        "demo_seeds": {
+            j: [cfg.demo_seed0(j) + f for f in range(cfg.demo_flights)] for j in range(cfg.sets)
+        },  # fmt: skip
+        "train_seeds": [cfg.train_seed(j) for j in range(cfg.sets)],
+        "tasks": [to_dict(t) for t in cfg.eval_tasks],
+        "recipes": rows,
+        "interval_method": "completion: Wilson score 95 %; d-bar: mean over sets of each "
+        "set's mean over its completed runs, percentile bootstrap 95 % over sets",
+    }
+
+
+def _ci(pair, nd: int = 0) -> str:
+    lo, hi = pair
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return "n/a"
+    return f"{lo:.{nd}f}-{hi:.{nd}f}"
+
+
+def _f(v, nd: int = 0, unit: str = "") -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{nd}f}{unit}"
+
+
+def markdown_table(result: dict) -> list[str]:
+    """The headline table: one row per recipe and task."""
+    L = ["| recipe | task | completed | 95 % CI | d̄ completed runs (95 % CI over sets) | "
+         "IQM d̄ | d̄τ* | sets all completed | failures |",
+         "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, row in result["recipes"].items():
+        for t in result["tasks"]:
+            s = row["tasks"][t["task"]]
+            fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failure_kinds"].items())) or "-"
+            L.append(
+                f"| {name} | {task_label(t)} | {s['completed']}/{s['runs']} "
+                f"({100 * s['completion']:.0f} %) | {_ci([100 * x for x in s['completion_ci95']])} % | "
+                f"{_f(s['d_bar_completed_m'], unit=' m')} ({_ci(s['d_bar_completed_ci95_m'])}) | "
+                f"{_f(s['d_bar_completed_iqm_m'], unit=' m')} | {_f(s['d_tau_completed_m'], unit=' m')} | "
+                f"{s['sets_all_completed']}/{result['sets']} | {fails} |"
+            )
+    return L
+
+
+def per_set_tables(result: dict) -> list[str]:
+    L = []
+    for name, row in result["recipes"].items():
+        L += ["", f"Recipe `{name}` per demonstration set (completed / runs, d̄ over completed runs):",
+              "", "| set | demo seeds | train seed | " + " | ".join(task_label(t) for t in result["tasks"]) + " |",
+              "|---|---|---|" + "---|" * len(result["tasks"])]  # fmt: skip
+        for j in range(result["sets"]):
+            cells = []
+            for t in result["tasks"]:
+                ps = row["tasks"][t["task"]]["per_set"][j]
+                cells.append(
+                    f"{ps['completed']}/{ps['runs']}, {_f(ps['d_bar_completed_m'], unit=' m')}"
+                )
+            seeds = result["demo_seeds"].get(j, result["demo_seeds"].get(str(j)))
+            L.append(f"| {j} | {', '.join(map(str, seeds))} | {result['train_seeds'][j]} | "
+                     + " | ".join(cells) + " |")  # fmt: skip
+    return L
+
+
+def write_markdown(sd: StudyDir, result: dict, command: str) -> Path:
+    from common.atomic import atomic_write
+
+    L = [
+        "# Reliability study",
+        "",
+        f"{result['sets']} independent demonstration sets x {result['runs_per_task']} evaluation "
+        f"seeds per task, **{result['seed_range']}** seeds (demonstrations {result['seeds']['demo']}+, "
+        f"training {result['seeds']['train']}+, evaluation {result['eval_seeds']}). "
+        f"Intervals: {result['interval_method']}.",
+        "",
+        f"Repeat: `{command}`",
+        "",
+        *markdown_table(result),
+        *per_set_tables(result),
+        "",
+        "![study](study.png)",
+        "",
+    ]
+    with atomic_write(sd.markdown, "w") as fh:
+        fh.write("\n".join(L))
+    return sd.markdown
+
+
+def stage_summary(cfg: StudyConfig, sd: StudyDir, command: str = "") -> dict:
+    from . import plots  # matplotlib only when plotting
+
+    flights = read_json(sd.flights)["flights"]
+    demos = {r.name: [read_json(sd.demos(r, j) / "demos.json") for j in range(cfg.sets)]
+             for r in cfg.recipes}  # fmt: skip
+    result = summarise(cfg, flights, demos)
+    result["command"] = command
+    write_json_atomic(sd.result, result)
+    plots.study_plot(sd.plot, result, flights)
+    write_markdown(sd, result, command)
+    print(
+        "\n".join(["", f"study ({result['seed_range']} seeds): {sd.root}", *markdown_table(result)])
+    )
+    return result
+
+
+# ---------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", default=None, help=f"study config (default {DEFAULT_CONFIG})")
+    p.add_argument(
+        "--quick", action="store_true", help=f"smoke test with small counts ({QUICK_CONFIG})"
+    )
+    p.add_argument("--seeds", choices=["dev", "report"], default=None,
+                   help="seed range: dev (tuning) or report (figures); default from the config")  # fmt: skip
+    p.add_argument("--run-dir", default=None, help="run folder (default runs/study[-quick|-dev])")
+    p.add_argument("--stages", default=",".join(STAGES),
+                   help=f"comma-separated stages, in order (default all: {','.join(STAGES)})")  # fmt: skip
+    p.add_argument("--sets", type=int, default=None, help="override K (demonstration sets)")
+    p.add_argument("--runs", type=int, default=None, help="override N (seeds per set and task)")
+    p.add_argument(
+        "--recipes", default=None, help="comma-separated recipe names to run (default all)"
+    )
+    p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+
+
+def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
+    path = args.config or (QUICK_CONFIG if args.quick else DEFAULT_CONFIG)
+    over: dict = {}
+    if args.seeds:
+        over["seed_range"] = args.seeds
+    if args.sets is not None:
+        over["sets"] = args.sets
+    if args.runs is not None:
+        over["runs_per_task"] = args.runs
+    if args.workers is not None:
+        over["workers"] = args.workers
+    cfg = load_study_config(path, over)
+    if args.recipes:
+        want = [r.strip() for r in args.recipes.split(",") if r.strip()]
+        have = {r.name: r for r in cfg.recipes}
+        missing = [w for w in want if w not in have]
+        if missing:
+            raise BcpilotError(f"{path}: no recipe named {missing}; recipes: {sorted(have)}")
+        cfg = replace(cfg, recipes=tuple(have[w] for w in want))
+    return path, cfg
+
+
+def run_study(cfg: StudyConfig, root: Path, stages: list[str], command: str) -> dict:
+    """Run ``stages`` of a study into ``root``; returns the stage timings (s)."""
+    unknown = [s for s in stages if s not in STAGES]
+    if unknown:
+        raise BcpilotError(f"unknown stage(s) {unknown}; stages are {list(STAGES)}")
+    sd = StudyDir(root)
+    root.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(sd.config, {"config": to_dict(cfg), "command": command})
+    timings = read_json(sd.timings) if sd.timings.exists() else {}
+    for stage in stages:
+        log.info("=== study stage %s ===", stage)
+        t0 = time.monotonic()
+        if stage == "summary":
+            stage_summary(cfg, sd, command)
+        else:
+            {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
+        timings[stage] = time.monotonic() - t0
+        write_json_atomic(sd.timings, timings)
+        print(f"[study] stage {stage:<8} {timings[stage]:7.1f} s", file=sys.stderr)
+    return timings
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        path, cfg = load_from_args(args)
+        default_dir = (
+            "runs/study"
+            + ("-quick" if args.quick else "")
+            + ("-dev" if cfg.seed_range == "dev" else "")
+        )
+        root = Path(args.run_dir or default_dir)
+        command = "python -m training study " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else [])
+        stages = [s.strip() for s in args.stages.split(",") if s.strip()]
+        t0 = time.monotonic()
+        timings = run_study(
+            cfg, root, stages, command.strip() or f"python -m training study --config {path}"
+        )
+    except BcpilotError as exc:
+        log.error("%s", exc)
+        return 1
+    print("\nstage timings (wall, s):")
+    for s in stages:
+        print(f"  {s:<8} {timings[s]:7.1f}")
+    print(f"  {'total':<8} {time.monotonic() - t0:7.1f}")
+    print(f"results: {root / 'study.json'}, {root / 'STUDY.md'}, {root / 'study.png'}")
+    return 0

@@ -1,0 +1,154 @@
+"""Typed config of the reliability study (configs/study/*.yaml).
+
+Seeds come in two disjoint ranges, named in the config: ``dev`` (for tuning
+anything: expert, recipe, levers) and ``report`` (for the figures; never looked
+at while tuning). Demonstration set j of a range uses expert seeds
+``demo + 100 j + f`` (flight f), training seed ``train + j``, and every set's
+policy flies the same evaluation seeds ``eval + n`` (n < runs_per_task), so sets
+are compared on the same starts.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from common.config import load_config
+
+from .demo_config import EvalTaskConfig
+
+#: Expert seeds reserved per demonstration set (flights use demo + 100 j + f, f < 100).
+SET_STRIDE = 100
+
+
+@dataclass(frozen=True)
+class SeedRange:
+    demo: int
+    """First expert seed of set 0 (set j, flight f: demo + 100 j + f)."""
+    train: int
+    """Training seed of set 0 (set j: train + j): split, initial weights, batches, noise."""
+    eval: int
+    """First evaluation seed (run n of every set and task: eval + n)."""
+
+
+@dataclass(frozen=True)
+class Seeds:
+    dev: SeedRange = SeedRange(demo=10000, train=10000, eval=11000)
+    """For tuning: every lever and ablation is judged on these."""
+    report: SeedRange = SeedRange(demo=20000, train=20000, eval=21000)
+    """For the figures: never used while tuning."""
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How one demonstration set becomes a policy: the documented record -> dataset ->
+    train commands with these configs."""
+
+    name: str
+    """Row name (also the folder name: letters, digits, '-', '_')."""
+    train_config: str = "configs/train/paper.yaml"
+    """``python -m training train --config``."""
+    preprocess_config: str = "configs/train/preprocess.yaml"
+    """``python -m training dataset --config``."""
+    demo_bridge_config: str | None = "configs/bridge/eval.yaml"
+    """Bridge config of the expert's demonstration flights (``python -m sim_bridge --config``)."""
+    demo_companion_config: str | None = None
+    """Companion config of the demonstration flights (``python -m companion --config``)."""
+    epochs: int | None = None
+    """Override the training config's epochs (quick mode); None keeps them."""
+
+    def __post_init__(self) -> None:
+        if not re.fullmatch(r"[A-Za-z0-9_-]+", self.name):
+            raise ValueError(f"recipe name {self.name!r}: use letters, digits, '-' and '_'")
+
+    @property
+    def demo_key(self) -> str:
+        """Recipes with the same demonstration settings share their expert flights."""
+        parts = [self.demo_bridge_config or "none", self.demo_companion_config or "none"]
+        return "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    aircraft: str = "f16"
+    """Aircraft of the demonstrations and the evaluation."""
+    demo_task: str = "task1"
+    """Track of the demonstrations."""
+    demo_flights: int = 2
+    """Expert flights per demonstration set."""
+    demo_laps_per_flight: int = 3
+    """Laps per expert flight (2 x 3 = the paper's six laps)."""
+    sets: int = 5
+    """K: independent demonstration sets."""
+    runs_per_task: int = 4
+    """N: evaluation seeds per set and task."""
+    eval_tasks: tuple[EvalTaskConfig, ...] = (
+        EvalTaskConfig("task1", laps=9),
+        EvalTaskConfig("task2", laps=9),
+        EvalTaskConfig("task3", waypoints=10),
+    )
+    """Evaluation tasks and lengths."""
+    seeds: Seeds = Seeds()
+    """The dev and report seed ranges (disjoint)."""
+    seed_range: str = "report"
+    """Which range this study uses: report (figures) or dev (tuning)."""
+    recipes: tuple[Recipe, ...] = (Recipe("paper"),)
+    """Rows of the study (an ablation has several)."""
+    workers: int | None = None
+    """Parallel flights and trainings (default: the core count)."""
+
+    def __post_init__(self) -> None:
+        if self.seed_range not in ("dev", "report"):
+            raise ValueError(f"seed_range must be dev or report, got {self.seed_range!r}")
+        for name in ("demo_flights", "demo_laps_per_flight", "sets", "runs_per_task"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.demo_flights > SET_STRIDE:
+            raise ValueError(f"demo_flights must be <= {SET_STRIDE}, got {self.demo_flights}")
+        if not self.recipes:
+            raise ValueError("recipes: at least one recipe is needed")
+        names = [r.name for r in self.recipes]
+        if len(set(names)) != len(names):
+            raise ValueError(f"recipes: names must be unique, got {names}")
+        overlap = seeds_used(self, "dev") & seeds_used(self, "report")
+        if overlap:
+            raise ValueError(
+                f"seeds: the dev and report ranges overlap ({len(overlap)} seeds, e.g. "
+                f"{sorted(overlap)[:3]}); move one range"
+            )
+
+    @property
+    def range(self) -> SeedRange:
+        return getattr(self.seeds, self.seed_range)
+
+    def demo_seed0(self, set_index: int) -> int:
+        return self.range.demo + SET_STRIDE * set_index
+
+    def train_seed(self, set_index: int) -> int:
+        return self.range.train + set_index
+
+    def eval_seeds(self) -> list[int]:
+        return [self.range.eval + n for n in range(self.runs_per_task)]
+
+
+def seeds_used(cfg: StudyConfig, which: str) -> set[tuple[str, int]]:
+    """Every (kind, seed) a range would use; demonstration and evaluation flights share the
+    bridge's seed space, training seeds are their own."""
+    r: SeedRange = getattr(cfg.seeds, which)
+    flights = {("flight", r.demo + SET_STRIDE * j + f) for j in range(cfg.sets)
+               for f in range(cfg.demo_flights)}  # fmt: skip
+    flights |= {("flight", r.eval + n) for n in range(cfg.runs_per_task)}
+    return flights | {("train", r.train + j) for j in range(cfg.sets)}
+
+
+def task_label(t: dict) -> str:
+    """``task1, 9 laps`` / ``task3, 10 waypoints`` from an EvalTaskConfig as a dict."""
+    return (
+        f"{t['task']}, {t['laps']} laps"
+        if t.get("laps")
+        else f"{t['task']}, {t['waypoints']} waypoints"
+    )
+
+
+def load_study_config(path: str, overrides: dict | None = None) -> StudyConfig:
+    return load_config(StudyConfig, path, overrides)
