@@ -1,7 +1,8 @@
 """The exported policy file the companion flies (numpy only, no torch needed).
 
 Format: a ``.npz`` with arrays ``W0, b0, W1, b1, ...``, ``input_mean``,
-``input_std`` and ``meta`` (a JSON string) holding at least::
+``input_std``, optionally ``input_low`` / ``input_high`` (inputs clipped to the
+training range first) and ``meta`` (a JSON string) holding at least::
 
     {"format": "bcpilot-policy-v1", "activation": "tanh", "output": "clip",
      "feature_spec": flightmath.features.feature_spec(), ...provenance...}
@@ -37,6 +38,7 @@ def save_policy_file(
     input_mean: np.ndarray,
     input_std: np.ndarray,
     meta: dict,
+    input_range: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Path:
     """Write atomically (temp file + rename): a crash never leaves a partial policy."""
     path = Path(path)
@@ -47,6 +49,8 @@ def save_policy_file(
     arrays.update({f"b{i}": np.asarray(b) for i, b in enumerate(biases)})
     arrays["input_mean"] = np.asarray(input_mean)
     arrays["input_std"] = np.asarray(input_std)
+    if input_range is not None:
+        arrays["input_low"], arrays["input_high"] = (np.asarray(a) for a in input_range)
     arrays["meta"] = np.array(json.dumps(meta))
     with atomic_write(path) as fh:
         np.savez(fh, **arrays)
@@ -68,6 +72,9 @@ def load_policy_file(path: str | Path) -> tuple[NumpyMLP, dict]:
             output=meta["output"],
             input_mean=arrays["input_mean"],
             input_std=arrays["input_std"],
+            input_range=(
+                (arrays["input_low"], arrays["input_high"]) if "input_low" in arrays else None
+            ),
         )
     except (KeyError, ValueError) as exc:
         raise CheckpointError(f"{path}: inconsistent policy file: {exc}") from exc

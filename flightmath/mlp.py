@@ -7,8 +7,9 @@ An exported policy is a dict of arrays and metadata (see ``common.policy_file``)
     activation:     hidden activation, "tanh" or "relu"
     output:         output bound, "tanh", "clip" or "linear"
     input_mean, input_std: (12,) standardisation applied before layer 0
+    input_range:    optional ((12,), (12,)) low/high: x is clipped to it first
 
-forward: h0 = (x - mean)/std; h_{l+1} = act(W_l h_l + b_l); y = out(W_L h_L + b_L).
+forward: h0 = (clip(x) - mean)/std; h_{l+1} = act(W_l h_l + b_l); y = out(W_L h_L + b_L).
 
 For speed the standardisation is folded into layer 0 (W0' = W0 / std,
 b0' = b0 - W0' mean), which is the same affine map; results agree with the
@@ -48,6 +49,7 @@ class NumpyMLP:
         output: str,
         input_mean: np.ndarray,
         input_std: np.ndarray,
+        input_range: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         if activation not in _ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}; known: {sorted(_ACTIVATIONS)}")
@@ -80,6 +82,17 @@ class NumpyMLP:
             )
         if not (np.all(np.isfinite(self.input_mean)) and np.all(np.isfinite(std))):
             raise ValueError("normalisation statistics are not finite")
+        self.input_range = None
+        if input_range is not None:
+            low, high = (np.asarray(a, dtype=np.float64) for a in input_range)
+            if low.shape != (self.n_inputs,) or high.shape != (self.n_inputs,):
+                raise ValueError(
+                    f"input range has shape {low.shape}/{high.shape}, network expects "
+                    f"({self.n_inputs},)"
+                )
+            if np.any(np.isnan(low)) or np.any(np.isnan(high)) or np.any(low > high):
+                raise ValueError("input range must be ordered (low <= high) and not NaN")
+            self.input_range = (low, high)
         # A zero std (a constant feature) leaves that feature unscaled.
         self.input_inv_std = 1.0 / np.where(std > 0, std, 1.0)
         w0 = self.weights[0] * self.input_inv_std  # scales columns: W0 diag(1/std)
@@ -99,6 +112,8 @@ class NumpyMLP:
         h = np.asarray(x, dtype=np.float64)
         if h.shape[-1:] != (self.n_inputs,):
             raise ValueError(f"input has shape {h.shape}, network expects (..., {self.n_inputs})")
+        if self.input_range is not None:
+            h = np.minimum(np.maximum(h, self.input_range[0]), self.input_range[1])
         layers = self._folded
         act = self._act
         if h.ndim == 1:
@@ -113,7 +128,10 @@ class NumpyMLP:
 
     def reference(self, x: np.ndarray) -> np.ndarray:
         """The forward pass exactly as written in the module docstring (for tests)."""
-        h = (np.asarray(x, dtype=np.float64) - self.input_mean) * self.input_inv_std
+        h = np.asarray(x, dtype=np.float64)
+        if self.input_range is not None:
+            h = h.clip(*self.input_range)
+        h = (h - self.input_mean) * self.input_inv_std
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             h = h @ w.T + b

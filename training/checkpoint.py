@@ -118,6 +118,11 @@ def export_policy(
         output=model.args.output,
         input_mean=model.input_mean.double().numpy(),
         input_std=model.input_std.double().numpy(),
+        input_range=(
+            (model.input_low.double().numpy(), model.input_high.double().numpy())
+            if model.args.clip_inputs
+            else None
+        ),
         meta=meta,
     )
 

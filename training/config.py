@@ -96,6 +96,9 @@ class ModelConfig:
     """Gain of the Xavier initialisation."""
     standardize: bool = True
     """Standardise inputs with the training split's mean and std (kept in the checkpoint)."""
+    clip_inputs: bool = False
+    """Clip each input to the training split's range at inference (kept in the checkpoint;
+    the paper does not say: off in paper.yaml)."""
 
     def __post_init__(self) -> None:
         if not self.hidden or any(h < 1 for h in self.hidden):

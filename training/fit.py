@@ -141,7 +141,10 @@ def fit(
 
 
 def set_normalisation_from(model: PolicyNet, x_train: np.ndarray, standardize: bool) -> None:
-    """Input statistics of the training split (or the identity when not standardising)."""
+    """Input statistics of the training split (or the identity when not standardising),
+    and its per-feature range when the model clips its inputs."""
+    if model.args.clip_inputs:
+        model.set_input_range(x_train.min(axis=0), x_train.max(axis=0))
     if standardize:
         model.set_normalisation(x_train.mean(axis=0), x_train.std(axis=0))
     else:

@@ -3,7 +3,8 @@
 ``ModelArgs`` fully describes the network, so a checkpoint rebuilds it without
 any training code. ``PolicyNet.forward`` is the deployed policy: standardise the
 input with the stored statistics, run the layers, bound the output
-(``output``: clip to [-1, 1], tanh, or linear). ``raw`` is the network before
+(``output``: clip to [-1, 1], tanh, or linear). With ``clip_inputs`` each input is first clipped to the range of
+the training split (also stored). ``raw`` is the network before
 the output bound, which is what the loss sees for ``clip`` (a clipped output
 has no gradient outside [-1, 1]).
 """
@@ -31,6 +32,10 @@ class ModelArgs:
     """Hidden activation: tanh or relu."""
     output: str = "clip"
     """Output bound: clip, tanh or linear."""
+    clip_inputs: bool = False
+    """Clip each input to the range of the training split before the network (buffers
+    ``input_low`` / ``input_high``): a state beyond anything demonstrated is read as the
+    nearest demonstrated value instead of being extrapolated."""
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -66,6 +71,9 @@ class PolicyNet(nn.Module):
         )
         self.register_buffer("input_mean", torch.zeros(args.n_inputs))
         self.register_buffer("input_std", torch.ones(args.n_inputs))
+        if args.clip_inputs:
+            self.register_buffer("input_low", torch.full((args.n_inputs,), -torch.inf))
+            self.register_buffer("input_high", torch.full((args.n_inputs,), torch.inf))
         self._act = _ACT[args.activation]
         self._out = _OUT[args.output]
 
@@ -85,6 +93,19 @@ class PolicyNet(nn.Module):
         self.input_mean.copy_(torch.as_tensor(mean, dtype=self.input_mean.dtype))
         self.input_std.copy_(torch.as_tensor(std, dtype=self.input_std.dtype))
 
+    def set_input_range(self, low: np.ndarray, high: np.ndarray) -> None:
+        """The training split's per-feature range (only with ``clip_inputs``)."""
+        if not self.args.clip_inputs:
+            raise ValueError("set_input_range needs a model built with clip_inputs=True")
+        self.input_low.copy_(torch.as_tensor(low, dtype=self.input_low.dtype))
+        self.input_high.copy_(torch.as_tensor(high, dtype=self.input_high.dtype))
+
+    def clip(self, x: torch.Tensor) -> torch.Tensor:
+        """x clipped to the training range (identity without ``clip_inputs``)."""
+        if not self.args.clip_inputs:
+            return x
+        return torch.minimum(torch.maximum(x, self.input_low), self.input_high)
+
     def standardise(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.input_mean) / self.input_std
 
@@ -99,8 +120,8 @@ class PolicyNet(nn.Module):
         return self._out(y)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """The deployed policy: u = bound(net((x - mean) / std))."""
-        return self.bound(self.raw_from_standardised(self.standardise(x)))
+        """The deployed policy: u = bound(net((clip(x) - mean) / std))."""
+        return self.bound(self.raw_from_standardised(self.standardise(self.clip(x))))
 
     def numpy_layers(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Weights (out, in) and biases as float64 arrays, layer order."""

@@ -175,7 +175,14 @@ def plot_history(history: dict, path: Path, *, title: str) -> None:
 
 def new_model(cfg: TrainConfig, split: SplitData, generator: torch.Generator) -> PolicyNet:
     m = cfg.model
-    model = PolicyNet(ModelArgs(hidden=tuple(m.hidden), activation=m.activation, output=m.output))
+    model = PolicyNet(
+        ModelArgs(
+            hidden=tuple(m.hidden),
+            activation=m.activation,
+            output=m.output,
+            clip_inputs=m.clip_inputs,
+        )
+    )
     model.init_weights(kind=m.init, gain=m.init_gain, generator=generator)
     set_normalisation_from(model, split.x_train, m.standardize)
     return model

@@ -166,6 +166,44 @@ def test_checkpoint_round_trip_and_numpy_parity(tmp_path, synth_dataset):
     assert np.all(np.abs(net(ds.columns["x"] * 50)) <= 1.0)  # bounded even far out
 
 
+def test_clip_inputs_to_the_training_range_round_trip(tmp_path, synth_dataset):
+    """clip_inputs: the checkpoint and its numpy export read a state beyond the training
+    range as the nearest demonstrated one; inside the range nothing changes."""
+    _, ds = synth_dataset
+    cfg = TrainConfig(epochs=1)
+    cfg = replace(cfg, model=replace(cfg.model, clip_inputs=True))
+    split, gen, model = _setup(ds, cfg)
+    fit(model, split, cfg, generator=gen, progress=False)
+    lo, hi = split.x_train.min(axis=0), split.x_train.max(axis=0)
+    np.testing.assert_allclose(model.input_low.double().numpy(), lo, rtol=1e-6)
+    path = save_checkpoint(tmp_path / "c.pt", model, {"feature_spec": ds.meta["feature_spec"]})
+    loaded, _ = load_checkpoint(path)
+    net, _ = load_policy_file(policy_path_for(path))
+    far = split.x_train[:50].copy()
+    far[:, 11] = 2.4  # task 3's distance input, beyond the pentagon's
+    at_edge = far.copy()
+    at_edge[:, 11] = hi[11]
+    np.testing.assert_allclose(net(far), net(at_edge), atol=1e-12)
+    with torch.no_grad():
+        ref = loaded.double()(torch.as_tensor(far)).numpy()
+        unclipped = (
+            loaded.double()
+            .bound(
+                loaded.double().raw_from_standardised(
+                    loaded.double().standardise(torch.as_tensor(far))
+                )
+            )
+            .numpy()
+        )
+    np.testing.assert_allclose(net(far), ref, atol=1e-9)
+    assert not np.allclose(ref, unclipped)  # clipping changed the answer out there
+    np.testing.assert_allclose(net.reference(far), net(far), atol=1e-12)
+    inside = split.x_train[:50]
+    plain, _ = load_policy_file(policy_path_for(path))
+    plain.input_range = None
+    np.testing.assert_allclose(net(inside), plain(inside), atol=1e-12)
+
+
 def test_mismatched_feature_spec_is_refused(tmp_path, synth_dataset):
     _, ds = synth_dataset
     model = PolicyNet(ModelArgs())
