@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .disturbance import SurfaceDisturbanceConfig
 from .jitter import InitialJitter
 from .vehicle import Envelope, InitialCondition
 
@@ -148,6 +149,9 @@ class BridgeConfig:
     """Default stream rates."""
     realism: RealismConfig = field(default_factory=RealismConfig)
     """Noise, latency, wind (off by default)."""
+    surface_disturbance: SurfaceDisturbanceConfig = field(default_factory=SurfaceDisturbanceConfig)
+    """Seeded pulses added to the pilot's sticks before the FDM (off by default; DART
+    demonstrations: RC_CHANNELS stays the pilot's input, SERVO_OUTPUT_RAW the surfaces)."""
     signing_key_file: str | None = None
     """MAVLink 2 signing key file (32 raw bytes or 64 hex chars); null = no signing."""
     peer_timeout_s: float = 30.0

@@ -28,6 +28,7 @@ from .clock import ClockSpec, Pacer
 from .commands import CommandHandler
 from .config import BridgeConfig
 from .counters import Rejects
+from .disturbance import SurfaceDisturbance
 from .inputs import StickInputs
 from .jitter import jitter_initial
 from .link import Link
@@ -107,6 +108,7 @@ class Bridge:
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
         self.realism = Realism(cfg.realism, self.period_s, origin)
+        self.disturbance = SurfaceDisturbance(cfg.surface_disturbance, self.period_s)
         self.params = ParamTable(
             build_params(self),
             rejects=self.rejects,
@@ -133,6 +135,7 @@ class Bridge:
             jitter_initial(ic or self.default_ic, self.cfg.initial_jitter, seed, self.origin)
         )
         self.realism.reset(seed, self.vehicle)  # noise seed, wind, turbulence
+        self.disturbance.reset(seed)
         self.inputs.reset()
         self.streams.reset_clock()
         self.frame = 0
@@ -224,7 +227,7 @@ class Bridge:
             thr = self.inputs.throttle_pwm()
             if thr is not None:
                 v.set_throttle(pwm_to_throttle(thr))
-        v.step_raw(self.inputs.sticks(), self.steps_per_frame)
+        v.step_raw(self.disturbance.apply(self.inputs.sticks(), self.t_s), self.steps_per_frame)
         self.frame += 1
         self.holding = False
         self.state = self.realism.observe(v.state())

@@ -31,6 +31,11 @@ realism:
   wind_from_deg: 0.0
   turbulence_severity: 0
   turbulence_wind_20ft_m_s: 15.0
+surface_disturbance:            # seeded pulses on the surfaces (DART demonstrations); off
+  rate_hz: 0.0                  # pulse starts per simulated second (0 = off)
+  duration_s: [0.5, 1.5]        # each pulse lasts U(lo, hi), s
+  amplitude: [0.0, 0.0, 0.0]    # 1-sigma per axis (aileron, elevator, rudder), stick units
+  start_after_s: 5.0            # none before this simulation time, s
 signing_key_file: null
 peer_timeout_s: 30.0
 status_interval_s: 5.0
