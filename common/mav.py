@@ -200,3 +200,27 @@ def set_message_interval(conn, msg_id: int, rate_hz: float) -> None:
         conn.target_system, conn.target_component,
         mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, interval_us, 0, 0, 0, 0, 0,
     )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# Shadow-pilot labels (DAgger): what a second pilot would have commanded
+# ---------------------------------------------------------------------------
+
+#: DEBUG_VECT.name of a shadow pilot's would-be sticks (docs/companion.md, "Shadow pilot").
+SHADOW_NAME = "SHADOW"
+
+
+def shadow_message(time_boot_ms: int, u) -> mavlink2.MAVLink_debug_vect_message:
+    """DEBUG_VECT ``SHADOW``: x, y, z = aileron, elevator, rudder in [-1, 1] that the shadow
+    pilot would command for the frame stamped ``time_boot_ms`` (time_usec = ms * 1000)."""
+    return mavlink2.MAVLink_debug_vect_message(
+        SHADOW_NAME.encode(), int(time_boot_ms) * 1000, float(u[0]), float(u[1]), float(u[2])
+    )
+
+
+def is_shadow(msg) -> bool:
+    """True for a shadow pilot's DEBUG_VECT (any sender; the caller checks who sent it)."""
+    if msg.get_type() != "DEBUG_VECT":
+        return False
+    name = msg.name.decode(errors="replace") if isinstance(msg.name, bytes) else str(msg.name)
+    return name.rstrip("\x00") == SHADOW_NAME

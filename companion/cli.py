@@ -70,6 +70,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--pilot", default="expert", help="expert | neutral | bc:PATH (exported policy .npz)"
     )
+    ap.add_argument(
+        "--shadow",
+        metavar="PILOT",
+        help="also run PILOT (expert | bc:PATH) on the same telemetry without flying it; its "
+        "would-be sticks go out as DEBUG_VECT SHADOW (labels for DAgger, in the tlog)",
+    )
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--track", metavar="FILE", help="track file (configs/tracks/*.yaml)")
     src.add_argument(
@@ -167,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = load_companion_config(args.config)
         policy = make_policy(args.pilot, aircraft=args.aircraft)
+        shadow = make_policy(args.shadow, aircraft=args.aircraft) if args.shadow else None
         track, origin = load_track(args.track) if args.track else (None, None)
         goal = _goal(args, track) if track is not None else None  # fail before connecting
         conn = open_link(args.connect, config.link)
@@ -210,6 +217,7 @@ def main(argv: list[str] | None = None) -> int:
             goal=goal,
             rng=np.random.default_rng(args.seed),
             ned_origin_enu_m=ned_offset,
+            shadow=shadow,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp

@@ -1,7 +1,12 @@
 """The control loop: one command per telemetry frame (ATTITUDE closes a frame).
 
     recv -> (LOCAL_POSITION_NED -> pipeline) | (ATTITUDE -> pipeline -> policy ->
-            sanitise -> RC_CHANNELS_OVERRIDE) | (HEARTBEAT -> watchdog)
+            sanitise -> RC_CHANNELS_OVERRIDE [-> shadow -> DEBUG_VECT SHADOW])
+            | (HEARTBEAT -> watchdog)
+
+With a shadow pilot (``--shadow expert``, DAgger) the shadow sees the same frames
+and its would-be sticks go out as DEBUG_VECT ``SHADOW`` after the override, so
+the tlog carries them as labels (``training dataset --labels shadow``).
 
 The loop reacts to telemetry, never to wall time, so it works unchanged in the
 bridge's realtime, speedup and lockstep clocks. Wall time is used only to
@@ -97,8 +102,11 @@ class Companion:
         clock=time.monotonic,
         progress_bar: bool = False,
         ned_origin_enu_m: np.ndarray | None = None,
+        shadow: Policy | None = None,
     ) -> None:
         self.conn = conn
+        self.shadow = shadow
+        self.shadow_labels = 0
         self.ned_origin_enu_m = ned_origin_enu_m
         self.config = config
         self.policy = policy
@@ -124,6 +132,9 @@ class Companion:
             self.track, self.config.estimator, ned_origin_enu_m=self.ned_origin_enu_m
         )
         self.policy.reset(self.track, rng=self.rng)
+        if self.shadow is not None:
+            # its own stream, so a shadow never changes the flying pilot's draws
+            self.shadow.reset(self.track, rng=np.random.default_rng(self.rng.integers(2**63)))
         self._last_ms: int | None = None
         self._first_ms: int | None = None
         self._last_pwm: tuple[int, int, int] | None = None
@@ -238,6 +249,8 @@ class Companion:
         self.outcome.latencies_s.append(time.perf_counter() - t_recv)
         self._last_pwm = pwm
         self._last_ms = ms
+        if self.shadow is not None and frame is not None:
+            self._shadow_label(frame, ms)
         if self._first_ms is None:
             self._first_ms = ms
         self.outcome.frames += 1
@@ -245,6 +258,20 @@ class Companion:
         if frame is not None and frame.passed is not None:
             self._progress(frame.passed)
         return self._goal_reached()
+
+    def _shadow_label(self, frame, ms: int) -> None:
+        """The shadow pilot's answer to this frame, as DEBUG_VECT SHADOW (not flown)."""
+        try:
+            raw = self.shadow.act(frame)
+        except Exception as exc:  # a shadow bug costs a label, never the flight
+            log.warning("shadow pilot raised %r: no label this frame", exc)
+            return
+        u = np.asarray(raw, dtype=float)
+        if u.shape != (3,) or not np.all(np.isfinite(u)):
+            log.warning("shadow pilot gave %r: no label this frame", raw)
+            return
+        self.conn.mav.send(cmav.shadow_message(ms, np.clip(u, -1.0, 1.0)))
+        self.shadow_labels += 1
 
     # -- bookkeeping ------------------------------------------------------------
     def _progress(self, p) -> None:
@@ -333,6 +360,9 @@ class Companion:
                 for p in o.passes
             ],
             "sim_s": o.sim_s,
+            "shadow": None
+            if self.shadow is None
+            else {"pilot": self.shadow.name, "labels": self.shadow_labels},
             "frames": o.frames,
             "duplicate_frames": o.duplicate_frames,
             "frames_without_state": o.frames_without_state,

@@ -51,6 +51,11 @@ class DatasetConfig:
     """MAVLink system id of the vehicle; other sources are ignored."""
     vehicle_component: int = 1
     """MAVLink component id of the vehicle (MAV_COMP_ID_AUTOPILOT1)."""
+    labels: Literal["rc", "shadow", "auto"] = "rc"
+    """Where a frame's label comes from: ``rc`` the stick the vehicle reported in
+    RC_CHANNELS (the pilot who flew), ``shadow`` the DEBUG_VECT SHADOW a shadow pilot sent
+    for that very frame (DAgger relabelling; ``label_lag_frames`` does not apply), ``auto``
+    shadow labels in segments that have them and rc in the others (DAgger aggregates)."""
     label_lag_frames: int = 1
     """Label of x_k: the n-th RC_CHANNELS with time_boot_ms > t_k (n >= 1); 0 = the
     last one at or before t_k. 1 is right for the bridge (docs/ARCHITECTURE.md)."""

@@ -197,6 +197,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--config", default=DEFAULT_CONFIG,
                    help=f"dataset/preprocessing config (default {DEFAULT_CONFIG})")  # fmt: skip
+    p.add_argument("--labels", choices=["rc", "shadow", "auto"], default=None,
+                   help="labels from RC_CHANNELS (the pilot who flew), from a shadow pilot's "
+                   "DEBUG_VECT SHADOW, or auto (shadow where a log has them); default: config")  # fmt: skip
     p.add_argument("--no-mirror", action="store_true", help="skip mirror augmentation")
     p.add_argument("--no-resample", action="store_true", help="skip resampling")
     p.add_argument("--summary", help="also write the metadata as JSON to this file")
@@ -205,6 +208,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     overrides: dict = {}
+    if args.labels:
+        overrides["labels"] = args.labels
     if args.no_mirror:
         overrides["mirror"] = {"enabled": False}
     if args.no_resample:

@@ -2,6 +2,8 @@
 
 Only messages from the vehicle (system 1, component 1 by default) are used:
 LOCAL_POSITION_NED, ATTITUDE and RC_CHANNELS, in arrival order, and the
+shadow pilot's DEBUG_VECT ``SHADOW`` labels from any other source (the companion
+with ``--shadow``; ``common.mav.shadow_message``), and the
 mission (MISSION_COUNT / MISSION_ITEM_INT seq 0..N-1) as it was downloaded by
 the recorder or the companion while logging.
 
@@ -31,6 +33,7 @@ import numpy as np
 from pymavlink import mavutil
 
 from common.errors import LogFormatError
+from common.mav import is_shadow
 from flightmath.geo import local_origin_offset
 
 TELEMETRY_TYPES = ("LOCAL_POSITION_NED", "ATTITUDE", "RC_CHANNELS")
@@ -50,6 +53,10 @@ class Segment:
     """RC_CHANNELS time stamps, ms."""
     rc_pwm_us: list[tuple[int, int, int]] = field(default_factory=list)
     """RC_CHANNELS channels 1, 2, 4 (aileron, elevator, rudder), us."""
+    shadow_time_boot_ms: list[int] = field(default_factory=list)
+    """Frame stamps the shadow pilot's labels answer (DEBUG_VECT time_usec / 1000), ms."""
+    shadow_u: list[tuple[float, float, float]] = field(default_factory=list)
+    """The shadow pilot's would-be sticks (aileron, elevator, rudder), [-1, 1]."""
 
 
 @dataclass
@@ -103,9 +110,16 @@ def read_vehicle_log(
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN",)
+    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN", "DEBUG_VECT")
     counts = dict.fromkeys(
-        ("messages_read", "bad_frames", "unreadable_frames", "other_source", "out_of_order")
+        (
+            "messages_read",
+            "bad_frames",
+            "unreadable_frames",
+            "other_source",
+            "out_of_order",
+            "shadow_labels",
+        )
         + TELEMETRY_TYPES,
         0,
     )
@@ -127,8 +141,15 @@ def read_vehicle_log(
             mtype = msg.get_type()
             counts["messages_read"] += 1
             if (msg.get_srcSystem(), msg.get_srcComponent()) != src:
-                counts["other_source"] += 1
+                if is_shadow(msg):
+                    counts["shadow_labels"] += 1
+                    seg.shadow_time_boot_ms.append(int(msg.time_usec // 1000))
+                    seg.shadow_u.append((msg.x, msg.y, msg.z))
+                else:
+                    counts["other_source"] += 1
                 continue
+            if mtype == "DEBUG_VECT":
+                continue  # the vehicle's own debug output is not telemetry
             if mtype in MISSION_TYPES:
                 if mtype == "MISSION_COUNT":
                     mission_count, items = msg.count, {}
@@ -167,7 +188,7 @@ def read_vehicle_log(
         conn.close()
     counts["truncated_tail_bytes"] = tail
     counts["unreadable_frames"] += 1 if tail > 0 else 0
-    segments = [s for s in segments if s.events or s.rc_time_boot_ms]
+    segments = [s for s in segments if s.events or s.rc_time_boot_ms or s.shadow_time_boot_ms]
     return VehicleLog(
         path=path,
         sha256=file_sha256(path),

@@ -3,7 +3,9 @@
 The state is rebuilt by ``flightmath.pipeline.StatePipeline`` only: every
 LOCAL_POSITION_NED goes to ``on_local_position_ned`` and every new ATTITUDE to
 ``on_attitude_ms``, in arrival order, exactly as the companion feeds them live.
-The label of x_k is the stick the vehicle reported in RC_CHANNELS:
+With ``labels: shadow`` (or ``auto`` on a segment that has them) the label of x_k
+is the shadow pilot's DEBUG_VECT SHADOW for that very frame (DAgger); otherwise
+the label of x_k is the stick the vehicle reported in RC_CHANNELS:
 ``label_lag_frames = n >= 1`` takes the n-th RC_CHANNELS with time_boot_ms > t_k
 (the bridge reports u_{k-1} at frame k, so n = 1 gives u_k), n = 0 the last
 one at or before t_k. PWM -> stick by ``flightmath.sticks.pwm_to_stick``.
@@ -84,30 +86,10 @@ def segment_samples(
             on_pos(*ev[1:])
 
     n_wp = track.n_waypoints
-    rc_ms = np.asarray(segment.rc_time_boot_ms, dtype=np.int64)
-    order = np.argsort(rc_ms, kind="stable")
-    rc_ms = rc_ms[order]
-    rc_pwm = np.asarray(segment.rc_pwm_us, dtype=np.int64).reshape(-1, 3)[order]
-    lo, hi = cfg.pwm_valid_us
-    # Deduplicate RC reports with the same stamp (the frame-0 hold): keep the last.
-    if len(rc_ms):
-        keep = np.append(rc_ms[1:] != rc_ms[:-1], True)
-        rc_ms, rc_pwm = rc_ms[keep], rc_pwm[keep]
     frame_ms = np.array([f[0] for f in frames], dtype=np.int64)
-    lag = cfg.label_lag_frames
-    if lag >= 1:
-        idx = np.searchsorted(rc_ms, frame_ms, side="right") + (lag - 1)
-    else:
-        idx = np.searchsorted(rc_ms, frame_ms, side="right") - 1
-    ok = (idx >= 0) & (idx < len(rc_ms))
-    idx_c = np.clip(idx, 0, max(len(rc_ms) - 1, 0))
-    if len(rc_ms):
-        gap_ok = np.abs(rc_ms[idx_c] - frame_ms) <= cfg.max_label_gap_s * 1000.0
-        pwm = rc_pwm[idx_c]
-        valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
-    else:
-        gap_ok = valid = np.zeros(len(frame_ms), dtype=bool)
-    labelled = ok & gap_ok
+    shadow = cfg.labels == "shadow" or (cfg.labels == "auto" and len(segment.shadow_time_boot_ms))
+    labeller = _shadow_labels if shadow else _rc_labels
+    u_all, label_ms, labelled, valid = labeller(segment, frame_ms, cfg)
     use = labelled & valid
 
     sel = np.flatnonzero(use)
@@ -122,9 +104,8 @@ def segment_samples(
         cols["waypoint_k"][row] = fr.waypoint_k
         cols["lap_id"][row] = fr.waypoint_k // n_wp
         cols["t_s"][row] = fr.t_s
-        p = pwm[i]
-        cols["u"][row] = (pwm_to_stick(p[0]), pwm_to_stick(p[1]), pwm_to_stick(p[2]))
-        cols["label_t_s"][row] = rc_ms[idx_c[i]] / 1000.0
+    cols["u"][:] = u_all[sel]
+    cols["label_t_s"][:] = label_ms[sel] / 1000.0
     cols["log_id"][:] = log_id
     cols["segment_id"][:] = segment_id
     gaps_ms = np.diff(frame_ms)
@@ -139,6 +120,56 @@ def segment_samples(
         "samples": len(sel),
     }
     return SegmentSamples(columns=cols, counts=counts)
+
+
+def _dedupe_last(ms: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted by stamp, keeping the last report of each stamp (the frame-0 hold repeats)."""
+    order = np.argsort(ms, kind="stable")
+    ms, values = ms[order], values[order]
+    if len(ms):
+        keep = np.append(ms[1:] != ms[:-1], True)
+        ms, values = ms[keep], values[keep]
+    return ms, values
+
+
+def _shadow_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
+    """(u, label stamp ms, labelled, valid) per frame from the shadow pilot's answers."""
+    sh_ms, sh_u = _dedupe_last(
+        np.asarray(segment.shadow_time_boot_ms, dtype=np.int64),
+        np.asarray(segment.shadow_u, dtype=np.float64).reshape(-1, 3),
+    )
+    idx = np.clip(np.searchsorted(sh_ms, frame_ms, side="left"), 0, max(len(sh_ms) - 1, 0))
+    if not len(sh_ms):
+        none = np.zeros(len(frame_ms), dtype=bool)
+        return np.zeros((len(frame_ms), 3)), frame_ms, none, none
+    labelled = sh_ms[idx] == frame_ms
+    u = sh_u[idx]
+    valid = np.all(np.isfinite(u) & (np.abs(u) <= 1.0), axis=1)
+    return np.where(valid[:, None], u, 0.0), frame_ms, labelled, valid
+
+
+def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
+    """(u, label stamp ms, labelled, valid) per frame from RC_CHANNELS (module docstring)."""
+    rc_ms = np.asarray(segment.rc_time_boot_ms, dtype=np.int64)
+    rc_ms, rc_pwm = _dedupe_last(
+        rc_ms, np.asarray(segment.rc_pwm_us, dtype=np.int64).reshape(-1, 3)
+    )
+    lo, hi = cfg.pwm_valid_us
+    lag = cfg.label_lag_frames
+    if lag >= 1:
+        idx = np.searchsorted(rc_ms, frame_ms, side="right") + (lag - 1)
+    else:
+        idx = np.searchsorted(rc_ms, frame_ms, side="right") - 1
+    ok = (idx >= 0) & (idx < len(rc_ms))
+    idx_c = np.clip(idx, 0, max(len(rc_ms) - 1, 0))
+    if not len(rc_ms):
+        none = np.zeros(len(frame_ms), dtype=bool)
+        return np.zeros((len(frame_ms), 3)), frame_ms, none, none
+    gap_ok = np.abs(rc_ms[idx_c] - frame_ms) <= cfg.max_label_gap_s * 1000.0
+    pwm = rc_pwm[idx_c]
+    valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
+    u = np.vectorize(pwm_to_stick, otypes=[float])(pwm).reshape(-1, 3)
+    return u, rc_ms[idx_c], ok & gap_ok, valid
 
 
 def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:

@@ -2,6 +2,7 @@
 # python -m training dataset LOGS... --out DATA.npz [--config this file]
 vehicle_system: 1            # MAVLink system id of the vehicle
 vehicle_component: 1         # MAV_COMP_ID_AUTOPILOT1
+labels: rc                   # rc: RC_CHANNELS (who flew); shadow: DEBUG_VECT SHADOW; auto: shadow where present
 label_lag_frames: 1          # label of x_k = first RC_CHANNELS with time_boot_ms > t_k (docs/ARCHITECTURE.md)
 max_label_gap_s: 0.25        # drop a sample whose label is further away than this, s
 reset_backjump_s: 0.0        # ATTITUDE time going back more than this = vehicle reset (new segment), s
