@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "finetune": ("training.finetune", "continue training a policy on new data (transfer)"),
     "export": ("training.export", "checkpoint -> numpy policy file the companion flies"),
     "eval": ("training.experiments.evaluate", "fly a policy on the bridge and score it"),
+    "dagger": ("training.experiments.dagger", "DAgger: fly, relabel by a shadow expert, retrain"),
     "study": ("training.experiments.study", "reliability over demonstration sets and seeds"),
     "demo": ("training.experiments.demo", "the end-to-end demonstration"),
 }

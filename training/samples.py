@@ -48,7 +48,8 @@ class SegmentSamples:
     """COLUMNS for each labelled frame."""
     counts: dict[str, int]
     """frames, gaps_over_1s / max_gap_s (lost telemetry between frames), duplicate_frames,
-    no_frame (before the first position), no_label, invalid_label, samples."""
+    no_frame (before the first position), no_label, invalid_label, samples,
+    samples_shadow_labelled (samples whose label is a shadow pilot's)."""
 
 
 def empty_columns(n: int = 0) -> dict[str, np.ndarray]:
@@ -118,6 +119,7 @@ def segment_samples(
         "no_label": int(np.count_nonzero(~labelled)),
         "invalid_label": int(np.count_nonzero(labelled & ~valid)),
         "samples": len(sel),
+        "samples_shadow_labelled": len(sel) if shadow else 0,
     }
     return SegmentSamples(columns=cols, counts=counts)
 

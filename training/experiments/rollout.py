@@ -65,6 +65,8 @@ class EpisodeSpec:
     """Extra bridge config file (``--config``)."""
     companion_config: str | None = None
     """Extra companion config file (``--config``)."""
+    shadow: str | None = None
+    """Companion ``--shadow`` pilot (DAgger labels in the tlog), or None."""
 
 
 def _python() -> str:
@@ -153,6 +155,8 @@ def fly_episode(spec: EpisodeSpec) -> dict:
             comp_cmd += ["--waypoints", str(spec.waypoints)]
         if spec.companion_config:
             comp_cmd += ["--config", spec.companion_config]
+        if spec.shadow:
+            comp_cmd += ["--shadow", spec.shadow]
         with open(companion_log, "wb") as clog:
             comp = subprocess.Popen(comp_cmd, stdout=clog, stderr=subprocess.STDOUT, env=env)
             try:

@@ -70,9 +70,14 @@ class StudyDir:
         return self.root / recipe.name / f"set{j}"
 
     def dataset(self, recipe: Recipe, j: int) -> Path:
+        """The set's demonstrations as a dataset (DAgger: round 0's, before any relabelling)."""
+        if recipe.dagger is not None:
+            return self.set_dir(recipe, j) / "dagger" / "round0" / "dataset.npz"
         return self.set_dir(recipe, j) / "dataset.npz"
 
     def policy(self, recipe: Recipe, j: int) -> Path:
+        if recipe.dagger is not None:
+            return self.set_dir(recipe, j) / "dagger" / "policy.pt"
         return self.set_dir(recipe, j) / "policy.pt"
 
 
@@ -94,7 +99,7 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
             if out in jobs:
                 continue
             jobs[out] = evaluate.expert_specs(
-                aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
+                aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.flights_of(recipe),
                 laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed0(j), out_dir=out,
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
@@ -134,6 +139,19 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
     tlogs = [r["tlog"] for r in demos["runs"] if r["completed"]]
     if not tlogs:
         raise BcpilotError(f"{sd.demos(recipe, j)}: no completed expert flight to learn from")
+    if recipe.dagger is not None:
+        d = recipe.dagger
+        cmd = _python_m(
+            "training", "dagger", *tlogs, "--out-dir", str(sd.set_dir(recipe, j) / "dagger"),
+            "--rounds", str(d.rounds), "--flights", str(d.flights_per_round),
+            "--laps", str(d.laps_per_flight), "--task", cfg.demo_task, "--aircraft", cfg.aircraft,
+            "--config", recipe.train_config, "--preprocess-config", recipe.preprocess_config,
+            "--seed", str(cfg.train_seed(j)), "--flight-seed", str(cfg.dagger_seed0(j)),
+            "--workers", "1",
+        )  # fmt: skip
+        if recipe.demo_bridge_config:
+            cmd += ["--bridge-config", recipe.demo_bridge_config]
+        return [cmd + (["--epochs", str(recipe.epochs)] if recipe.epochs is not None else [])]
     data, policy = sd.dataset(recipe, j), sd.policy(recipe, j)
     train = _python_m(
         "training", "train", str(data), "--config", recipe.train_config, "--out", str(policy),

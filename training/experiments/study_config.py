@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from common.config import load_config
 
+from .dagger import DaggerSettings
 from .demo_config import EvalTaskConfig
 
 #: Expert seeds reserved per demonstration set (flights use demo + 100 j + f, f < 100).
@@ -29,13 +30,15 @@ class SeedRange:
     """Training seed of set 0 (set j: train + j): split, initial weights, batches, noise."""
     eval: int
     """First evaluation seed (run n of every set and task: eval + n)."""
+    dagger: int = 0
+    """First DAgger flight seed (set j, round r, flight f: dagger + 1000 j + 100 r + f)."""
 
 
 @dataclass(frozen=True)
 class Seeds:
-    dev: SeedRange = SeedRange(demo=10000, train=10000, eval=11000)
+    dev: SeedRange = SeedRange(demo=10000, train=10000, eval=11000, dagger=12000)
     """For tuning: every lever and ablation is judged on these."""
-    report: SeedRange = SeedRange(demo=20000, train=20000, eval=21000)
+    report: SeedRange = SeedRange(demo=20000, train=20000, eval=21000, dagger=22000)
     """For the figures: never used while tuning."""
 
 
@@ -56,6 +59,10 @@ class Recipe:
     """Companion config of the demonstration flights (``python -m companion --config``)."""
     epochs: int | None = None
     """Override the training config's epochs (quick mode); None keeps them."""
+    demo_flights: int | None = None
+    """Override the study's expert flights per set (more demonstrations: the data-budget row)."""
+    dagger: DaggerSettings | None = None
+    """Train with DAgger (``python -m training dagger``) instead of plain BC."""
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_-]+", self.name):
@@ -65,7 +72,8 @@ class Recipe:
     def demo_key(self) -> str:
         """Recipes with the same demonstration settings share their expert flights."""
         parts = [self.demo_bridge_config or "none", self.demo_companion_config or "none"]
-        return "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
+        key = "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
+        return key + (f"__{self.demo_flights}flights" if self.demo_flights else "")
 
 
 @dataclass(frozen=True)
@@ -103,8 +111,9 @@ class StudyConfig:
         for name in ("demo_flights", "demo_laps_per_flight", "sets", "runs_per_task"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.demo_flights > SET_STRIDE:
-            raise ValueError(f"demo_flights must be <= {SET_STRIDE}, got {self.demo_flights}")
+        for n in [self.demo_flights] + [r.demo_flights or 0 for r in self.recipes]:
+            if n > SET_STRIDE:
+                raise ValueError(f"demo_flights must be <= {SET_STRIDE}, got {n}")
         if not self.recipes:
             raise ValueError("recipes: at least one recipe is needed")
         names = [r.name for r in self.recipes]
@@ -127,6 +136,12 @@ class StudyConfig:
     def train_seed(self, set_index: int) -> int:
         return self.range.train + set_index
 
+    def flights_of(self, recipe: Recipe) -> int:
+        return recipe.demo_flights or self.demo_flights
+
+    def dagger_seed0(self, set_index: int) -> int:
+        return self.range.dagger + 1000 * set_index
+
     def eval_seeds(self) -> list[int]:
         return [self.range.eval + n for n in range(self.runs_per_task)]
 
@@ -135,9 +150,15 @@ def seeds_used(cfg: StudyConfig, which: str) -> set[tuple[str, int]]:
     """Every (kind, seed) a range would use; demonstration and evaluation flights share the
     bridge's seed space, training seeds are their own."""
     r: SeedRange = getattr(cfg.seeds, which)
+    most = max([cfg.demo_flights] + [rc.demo_flights or 0 for rc in cfg.recipes])
     flights = {("flight", r.demo + SET_STRIDE * j + f) for j in range(cfg.sets)
-               for f in range(cfg.demo_flights)}  # fmt: skip
+               for f in range(most)}  # fmt: skip
     flights |= {("flight", r.eval + n) for n in range(cfg.runs_per_task)}
+    for rc in cfg.recipes:
+        if rc.dagger is not None:
+            flights |= {("flight", r.dagger + 1000 * j + 100 * k + f) for j in range(cfg.sets)
+                        for k in range(1, rc.dagger.rounds + 1)
+                        for f in range(rc.dagger.flights_per_round)}  # fmt: skip
     return flights | {("train", r.train + j) for j in range(cfg.sets)}
 
 

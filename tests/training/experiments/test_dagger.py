@@ -1,0 +1,48 @@
+"""``python -m training dagger`` on tiny counts: real flights of the policy with the expert
+as shadow, relabelled and aggregated; each round's dataset grows by the shadow-labelled
+flights and its labels are the shadow's, not the sticks the policy flew."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from common.jsonio import read_json
+from training.experiments.rollout import EpisodeSpec, fly_episode
+
+pytestmark = pytest.mark.slow
+
+
+def test_dagger_round_trip(tmp_path):
+    demo = fly_episode(EpisodeSpec(name="demo", out_dir=str(tmp_path / "demos"), pilot="expert",
+                                   track="configs/tracks/task1.yaml", laps=1, max_sim_s=600, seed=3))  # fmt: skip
+    assert demo["exit_code"] == 0
+    out = tmp_path / "dagger"
+    res = subprocess.run(
+        [sys.executable, "-m", "training", "dagger", demo["tlog"], "--out-dir", str(out),
+         "--rounds", "1", "--flights", "1", "--laps", "1", "--epochs", "3", "--workers", "1"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
+    rec = read_json(out / "dagger.json")
+    assert [r["round"] for r in rec["rounds"]] == [0, 1]
+    assert len(rec["rounds"][1]["tlogs"]) == 2 and rec["rounds"][1]["flights"][0]["tlog"]
+    assert (out / "policy.pt").is_file() and (out / "policy.policy.npz").is_file()
+    with (
+        np.load(out / "round0" / "dataset.npz") as z0,
+        np.load(out / "round1" / "dataset.npz") as z1,
+    ):
+        meta1 = json.loads(str(z1["meta"]))
+        assert len(z1["u"]) > len(z0["u"])
+        flown = z1["log_id"] == 1  # the policy's flight: labelled by the shadow
+        assert flown.any()
+    summary = json.loads((out / "round1" / "dagger_00.summary.json").read_text())
+    assert summary["shadow"] == {"pilot": "expert", "labels": summary["frames"]} or (
+        summary["shadow"]["labels"] >= summary["frames"] - 2
+    )
+    assert meta1["config"]["labels"] == "auto"
+    demo_counts, flown_counts = (s["counts"] for s in meta1["sources"])
+    assert demo_counts["shadow_labels"] == 0 and demo_counts["samples_shadow_labelled"] == 0
+    assert flown_counts["samples_shadow_labelled"] == flown_counts["samples"] > 0

@@ -1,0 +1,181 @@
+"""``python -m training dagger``: DAgger with the expert as a shadow pilot.
+
+Ross, Gordon and Bagnell, "A Reduction of Imitation Learning and Structured
+Prediction to No-Regret Online Learning" (AISTATS 2011): the policy flies, the
+expert labels the states the *policy* reaches, the labels are aggregated and the
+policy is retrained. The paper names compounding errors off the demonstrated
+states as behaviour cloning's main weakness; this is the standard remedy.
+
+    round 0   dataset from the demonstrations (labels auto) -> train -> policy 0
+    round r   fly policy r-1 with ``--shadow expert`` (real bridge + companion)
+              -> dataset from demonstrations + every round's tlogs (labels auto:
+                 the shadow's DEBUG_VECT SHADOW where a log has them, RC elsewhere)
+              -> train -> policy r
+
+Every step is a documented command (``python -m companion ... --shadow expert``,
+``python -m training dataset ... --labels auto``, ``python -m training train``).
+A person can be the shadow instead of the expert: fly the policy with the
+companion and record a ground-station joystick as labels (docs/training.md).
+
+Output folder: ``round<r>/`` (tlogs of the policy's flights, dataset.npz,
+policy.pt + .policy.npz, train.log), ``policy.pt`` (the last round's, also
+exported) and ``dagger.json`` (what each round flew and learned from).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from common.config import to_dict
+from common.errors import BcpilotError
+from common.jsonio import write_json_atomic
+
+from . import evaluate
+
+log = logging.getLogger("training.experiments.dagger")
+
+
+@dataclass(frozen=True)
+class DaggerSettings:
+    """The DAgger loop (a recipe's ``dagger`` block in configs/study/*.yaml)."""
+
+    rounds: int = 2
+    """Rounds after the initial behaviour cloning (0 = plain BC)."""
+    flights_per_round: int = 2
+    """Policy flights per round, each labelled by the shadow expert."""
+    laps_per_flight: int = 3
+    """Laps of the demonstration task per flight (a crash ends a flight early)."""
+    shadow: str = "expert"
+    """The shadow pilot (companion --shadow)."""
+
+    def __post_init__(self) -> None:
+        for name in ("rounds", "flights_per_round", "laps_per_flight"):
+            if getattr(self, name) < (0 if name == "rounds" else 1):
+                raise ValueError(f"dagger.{name} is too small: {getattr(self, name)}")
+
+
+def _run(cmd: list[str], log_file) -> None:
+    log_file.write("$ " + " ".join(cmd) + "\n")
+    log_file.flush()
+    code = subprocess.run(cmd, stdout=log_file, stderr=subprocess.STDOUT).returncode
+    if code != 0:
+        raise BcpilotError(f"exit {code} from {' '.join(cmd)} (see {log_file.name})")
+
+
+def dataset_and_train(
+    tlogs: list[str], out_dir: Path, *, preprocess_config: str, train_config: str, seed: int,
+    epochs: int | None, log_file,
+) -> Path:  # fmt: skip
+    """The documented dataset (labels auto) and train commands; returns the checkpoint."""
+    data, policy = out_dir / "dataset.npz", out_dir / "policy.pt"
+    py = [sys.executable, "-m", "training"]
+    _run([*py, "dataset", *tlogs, "--out", str(data), "--config", preprocess_config,
+          "--labels", "auto", "--no-progress"], log_file)  # fmt: skip
+    train = [*py, "train", str(data), "--config", train_config, "--out", str(policy),
+             "--seed", str(seed), "--no-progress"]  # fmt: skip
+    if epochs is not None:
+        train += ["--epochs", str(epochs)]
+    _run(train, log_file)
+    return policy
+
+
+def run_dagger(
+    demo_tlogs: list[str], out_dir: Path, settings: DaggerSettings, *, aircraft: str = "f16",
+    task: str = "task1", preprocess_config: str = "configs/train/preprocess.yaml",
+    train_config: str = "configs/train/paper.yaml", seed: int = 0, flight_seed: int = 30000,
+    epochs: int | None = None, bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
+    workers: int | None = 1, progress: bool = False,
+) -> dict:  # fmt: skip
+    """Rounds of fly -> relabel -> aggregate -> retrain; returns the record (dagger.json).
+    Round r's flights use bridge seeds flight_seed + 100 r + f."""
+    if not demo_tlogs:
+        raise BcpilotError("dagger: no demonstration tlogs")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tlogs = [str(t) for t in demo_tlogs]
+    rounds = []
+    with open(out_dir / "dagger.log", "w") as lf:
+        policy = dataset_and_train(tlogs, out_dir / "round0", preprocess_config=preprocess_config,
+                                   train_config=train_config, seed=seed, epochs=epochs, log_file=lf)  # fmt: skip
+        rounds.append({"round": 0, "tlogs": list(tlogs), "policy": str(policy), "flights": []})
+        for r in range(1, settings.rounds + 1):
+            rd = out_dir / f"round{r}"
+            specs = evaluate.evaluation_specs(
+                pilot=evaluate.pilot_arg(str(policy)), task=task, out_dir=rd, aircraft=aircraft,
+                runs=settings.flights_per_round, seed0=flight_seed + 100 * r,
+                laps=settings.laps_per_flight, prefix="dagger_", bridge_config=bridge_config,
+            )  # fmt: skip
+            specs = [replace(s, shadow=settings.shadow) for s in specs]
+            runs = evaluate.run_many(specs, workers=workers, desc=f"dagger round {r}",
+                                     progress=progress)  # fmt: skip
+            new = [r_["tlog"] for r_ in runs if r_["tlog"] and Path(r_["tlog"]).is_file()]
+            if not new:
+                raise BcpilotError(f"dagger round {r}: no flight left a tlog")
+            tlogs += new
+            policy = dataset_and_train(tlogs, rd, preprocess_config=preprocess_config,
+                                       train_config=train_config, seed=seed, epochs=epochs, log_file=lf)  # fmt: skip
+            rounds.append({
+                "round": r, "tlogs": list(tlogs), "policy": str(policy),
+                "flights": [{k: f.get(k) for k in ("name", "seed", "completed", "waypoints_passed",
+                             "d_bar_m", "failure", "tlog")} for f in runs],
+            })  # fmt: skip
+            log.info("dagger round %d: %d/%d flights completed; %d logs aggregated", r,
+                     sum(f["completed"] for f in runs), len(runs), len(tlogs))  # fmt: skip
+    final = out_dir / "policy.pt"
+    for suffix in (".pt", ".policy.npz"):
+        src = policy.with_name("policy" + suffix)
+        tmp = final.with_name(f".policy{suffix}.tmp")
+        shutil.copyfile(src, tmp)
+        tmp.replace(final.with_name("policy" + suffix))
+    record = {"settings": to_dict(settings), "rounds": rounds, "policy": str(final),
+              "train_config": train_config, "preprocess_config": preprocess_config, "seed": seed}  # fmt: skip
+    write_json_atomic(out_dir / "dagger.json", record)
+    return record
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("demos", nargs="+", help="expert demonstration tlogs (round 0's data)")
+    p.add_argument(
+        "--out-dir", required=True, help="output folder (round<r>/, policy.pt, dagger.json)"
+    )
+    p.add_argument("--rounds", type=int, default=2, help="DAgger rounds after BC (default 2)")
+    p.add_argument("--flights", type=int, default=2, help="policy flights per round (default 2)")
+    p.add_argument("--laps", type=int, default=3, help="laps per flight (default 3)")
+    p.add_argument("--task", default="task1", help="task the policy flies (default task1)")
+    p.add_argument("--aircraft", default="f16", help="aircraft (default f16)")
+    p.add_argument("--config", default="configs/train/paper.yaml", help="training config")
+    p.add_argument("--preprocess-config", default="configs/train/preprocess.yaml",
+                   help="dataset config (labels are always auto)")  # fmt: skip
+    p.add_argument("--bridge-config", default=evaluate.EVAL_BRIDGE_CONFIG,
+                   help="bridge config of the policy's flights")  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument("--flight-seed", type=int, default=30000,
+                   help="round r flight f uses bridge seed FLIGHT_SEED + 100 r + f (default 30000)")  # fmt: skip
+    p.add_argument("--epochs", type=int, default=None, help="override the training epochs")
+    p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        settings = DaggerSettings(rounds=args.rounds, flights_per_round=args.flights,
+                                  laps_per_flight=args.laps)  # fmt: skip
+        rec = run_dagger(
+            args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
+            preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,
+            flight_seed=args.flight_seed, epochs=args.epochs, bridge_config=args.bridge_config,
+            workers=args.workers, progress=sys.stderr.isatty(),
+        )  # fmt: skip
+    except (BcpilotError, ValueError) as exc:
+        log.error("%s", exc)
+        return 1
+    for r in rec["rounds"]:
+        fl = r["flights"]
+        print(f"round {r['round']}: {len(r['tlogs'])} logs"
+              + (f", {sum(bool(f['completed']) for f in fl)}/{len(fl)} policy flights completed" if fl else ""))  # fmt: skip
+    print(f"policy: {rec['policy']}")
+    return 0
