@@ -16,14 +16,19 @@ Run folder::
     <recipe>/set<j>/                dataset.npz, policy.pt (+ .policy.npz), logs, eval/<task>/
     flights.json, study.json, study.png, STUDY.md, timings.json
 
-Stages re-run alone from the files of the earlier ones (``--stages``); flights and
-trainings run in parallel on all cores. Seeds: ``--seeds dev`` for tuning,
+Stages re-run alone from the files of the earlier ones (``--stages``), and a stage
+re-run keeps the work whose inputs did not change (the same flight specs, the same
+commands, the same policy file), so an interrupted study resumes and a new recipe
+adds only its own work (``--fresh`` redoes everything). Flights and trainings run in
+parallel on all cores. Seeds: ``--seeds dev`` for tuning,
 ``report`` (default) for figures (``study_config``).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import logging
 import math
 import os
@@ -31,7 +36,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +90,19 @@ def _python_m(*args: str) -> list[str]:
     return [sys.executable, "-m", *args]
 
 
+def _key(obj) -> str:
+    """A stable digest of JSON-able inputs (what decides whether work can be kept)."""
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _file_sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.is_file() else ""
+
+
+#: Set by ``--fresh``: ignore the work already in the run folder.
+FRESH = {"on": False}
+
+
 # ---------------------------------------------------------------------------
 # Stages
 # ---------------------------------------------------------------------------
@@ -104,13 +122,22 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
             )  # fmt: skip
+    keys = {out: _key([asdict(s) for s in v]) for out, v in jobs.items()}
+    for out in list(jobs):
+        done = out / "demos.json"
+        if not FRESH["on"] and done.is_file() and read_json(done).get("key") == keys[out]:
+            log.info("%s: demonstrations already flown (same specs): kept", out)
+            del jobs[out]
     specs = [s for v in jobs.values() for s in v]
-    runs = evaluate.run_many(specs, workers=cfg.workers, desc="expert demonstrations")
+    runs = (
+        evaluate.run_many(specs, workers=cfg.workers, desc="expert demonstrations") if specs else []
+    )
     i = 0
     for out, v in jobs.items():
         mine = runs[i : i + len(v)]
         i += len(v)
         res = evaluate.expert_result(mine, seed=v[0].seed)
+        res["key"] = keys[out]
         write_json_atomic(out / "demos.json", res)
         bad = [r for r in mine if not r["completed"]]
         for r in bad:
@@ -177,6 +204,16 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
 def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
     jobs = {(r.name, j): (train_commands(cfg, sd, r, j), sd.set_dir(r, j) / "train.log")
             for r in cfg.recipes for j in range(cfg.sets)}  # fmt: skip
+    marks = {k: sd.root / k[0] / f"set{k[1]}" / "train.key.json" for k in jobs}
+    keys = {k: _key([c, _demo_keys(sd, cfg, k)]) for k, (c, _) in jobs.items()}
+    for k in list(jobs):
+        r = next(r for r in cfg.recipes if r.name == k[0])
+        if (not FRESH["on"] and marks[k].is_file() and read_json(marks[k]).get("key") == keys[k]
+                and sd.policy(r, k[1]).is_file()):  # fmt: skip
+            log.info("%s set %d: already trained with the same commands and data: kept", *k)
+            del jobs[k]
+    if not jobs:
+        return
     workers = max(1, min(cfg.workers or os.cpu_count() or 1, len(jobs)))
     failed = []
     bar = tqdm(total=len(jobs), desc="datasets + training", unit="set", file=sys.stderr,
@@ -190,10 +227,16 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
                 failed.append(f"{key[0]} set {key[1]}: exit {code} from {cmd}")
             else:
                 log.info("trained %s set %d", *key)
+                write_json_atomic(marks[key], {"key": keys[key], "commands": jobs[key][0]})
             bar.update(1)
     bar.close()
     if failed:
         raise BcpilotError("training failed: " + "; ".join(failed))
+
+
+def _demo_keys(sd: StudyDir, cfg: StudyConfig, k: tuple[str, int]) -> str:
+    r = next(r for r in cfg.recipes if r.name == k[0])
+    return read_json(sd.demos(r, k[1]) / "demos.json").get("key", "")
 
 
 def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.ndarray | None]]:
@@ -217,13 +260,29 @@ def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.nd
 
 def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     items = eval_specs(cfg, sd)
+    shas: dict[str, str] = {}
+    keys = []
+    for _, spec, _ in items:
+        npz = Path(spec.pilot.removeprefix("bc:"))
+        shas.setdefault(str(npz), _file_sha(npz))
+        keys.append(_key([asdict(spec), shas[str(npz)]]))
+    old = {} if FRESH["on"] or not sd.flights.is_file() else {
+        f.get("key"): f for f in read_json(sd.flights)["flights"]}  # fmt: skip
+    todo = [i for i, k in enumerate(keys) if k not in old]
+    if len(todo) < len(items):
+        log.info("%d of %d flights already flown with the same spec and policy: kept",
+                 len(items) - len(todo), len(items))  # fmt: skip
     runs = evaluate.run_many(
-        [s for _, s, _ in items],
-        expert_xyz_m=[e for _, _, e in items],
+        [items[i][1] for i in todo],
+        expert_xyz_m=[items[i][2] for i in todo],
         workers=cfg.workers,
         desc="study flights",
-    )
-    flights = [{**where, **r} for (where, _, _), r in zip(items, runs, strict=True)]
+    ) if todo else []  # fmt: skip
+    new = dict(zip(todo, runs, strict=True))
+    flights = [
+        {**where, **(new[i] if i in new else old[keys[i]]), "key": keys[i]}
+        for i, (where, _, _) in enumerate(items)
+    ]
     write_json_atomic(sd.flights, {"flights": flights})
 
 
@@ -446,6 +505,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--recipes", default=None, help="comma-separated recipe names to run (default all)"
     )
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    p.add_argument("--fresh", action="store_true",
+                   help="redo every stage's work even where the run folder already has it")  # fmt: skip
 
 
 def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
@@ -503,6 +564,7 @@ def run(args: argparse.Namespace) -> int:
         root = Path(args.run_dir or default_dir)
         command = "python -m training study " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else [])
         stages = [s.strip() for s in args.stages.split(",") if s.strip()]
+        FRESH["on"] = bool(args.fresh)
         t0 = time.monotonic()
         timings = run_study(
             cfg, root, stages, command.strip() or f"python -m training study --config {path}"
