@@ -56,6 +56,10 @@ class DatasetConfig:
     RC_CHANNELS (the pilot who flew), ``shadow`` the DEBUG_VECT SHADOW a shadow pilot sent
     for that very frame (DAgger relabelling; ``label_lag_frames`` does not apply), ``auto``
     shadow labels in segments that have them and rc in the others (DAgger aggregates)."""
+    shadow_manual_sysid: int | None = None
+    """A person as the shadow pilot: MANUAL_CONTROL from this system id (a ground station
+    whose MAVLink system id the vehicle does not obey, e.g. 254) is read as shadow labels,
+    each for the frame during which it arrived (docs/training.md, "DAgger"); None: off."""
     label_lag_frames: int = 1
     """Label of x_k: the n-th RC_CHANNELS with time_boot_ms > t_k (n >= 1); 0 = the
     last one at or before t_k. 1 is right for the bridge (docs/ARCHITECTURE.md)."""

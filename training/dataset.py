@@ -102,6 +102,7 @@ def build_dataset(
             vehicle_system=cfg.vehicle_system,
             vehicle_component=cfg.vehicle_component,
             reset_backjump_s=cfg.reset_backjump_s,
+            shadow_manual_sysid=cfg.shadow_manual_sysid,
         )
         require_telemetry(vlog, vehicle_system=cfg.vehicle_system)
         track, origin, track_info = track_for_log(vlog, track_file)

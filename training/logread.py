@@ -3,7 +3,9 @@
 Only messages from the vehicle (system 1, component 1 by default) are used:
 LOCAL_POSITION_NED, ATTITUDE and RC_CHANNELS, in arrival order, and the
 shadow pilot's DEBUG_VECT ``SHADOW`` labels from any other source (the companion
-with ``--shadow``; ``common.mav.shadow_message``), and the
+with ``--shadow``; ``common.mav.shadow_message``), a person's shadow labels as
+MANUAL_CONTROL from ``shadow_manual_sysid`` (a ground station the vehicle does not
+obey; each is stamped with the frame during which it arrived), and the
 mission (MISSION_COUNT / MISSION_ITEM_INT seq 0..N-1) as it was downloaded by
 the recorder or the companion while logging.
 
@@ -98,6 +100,7 @@ def read_vehicle_log(
     vehicle_system: int = 1,
     vehicle_component: int = 1,
     reset_backjump_s: float = 0.0,
+    shadow_manual_sysid: int | None = None,
 ) -> VehicleLog:
     """Collect the vehicle's telemetry and mission from a tlog (see module docstring)."""
     path = Path(path)
@@ -110,7 +113,7 @@ def read_vehicle_log(
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN", "DEBUG_VECT")
+    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL")
     counts = dict.fromkeys(
         (
             "messages_read",
@@ -145,11 +148,18 @@ def read_vehicle_log(
                     counts["shadow_labels"] += 1
                     seg.shadow_time_boot_ms.append(int(msg.time_usec // 1000))
                     seg.shadow_u.append((msg.x, msg.y, msg.z))
+                elif (mtype == "MANUAL_CONTROL" and msg.get_srcSystem() == shadow_manual_sysid
+                      and last_att_ms is not None):  # fmt: skip
+                    # A person following along on a joystick: MAVLink's MANUAL_CONTROL axes
+                    # (x forward = nose down, y right, r yaw right; +-1000) as sticks.
+                    counts["shadow_labels"] += 1
+                    seg.shadow_time_boot_ms.append(last_att_ms)
+                    seg.shadow_u.append((msg.y / 1000.0, -msg.x / 1000.0, msg.r / 1000.0))
                 else:
                     counts["other_source"] += 1
                 continue
-            if mtype == "DEBUG_VECT":
-                continue  # the vehicle's own debug output is not telemetry
+            if mtype in ("DEBUG_VECT", "MANUAL_CONTROL"):
+                continue  # not telemetry
             if mtype in MISSION_TYPES:
                 if mtype == "MISSION_COUNT":
                     mission_count, items = msg.count, {}

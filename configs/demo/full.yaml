@@ -12,6 +12,7 @@ eval_tasks:
   - {task: task2, laps: 9}
   - {task: task3, waypoints: 10}   # one pass of the zig-zag
 eval_runs: 5
+study_config: configs/study/default.yaml   # the headline: K = 5 sets x N = 4 seeds, report seeds
 eval_seed: 1000
 transfer:
   enabled: true

@@ -23,3 +23,4 @@ transfer:
   max_waypoints: 3
   seed: 2000
   demo_seed: 500
+study_config: configs/study/quick.yaml   # the study's smoke version

@@ -7,8 +7,9 @@ previous stage's files with ``--stages``):
     dataset   tlogs -> dataset (``python -m training dataset``)
     train     behaviour cloning with the paper's recipe (``python -m training train``)
     eval      the policy on tasks 1, 2, 3 over seeded runs (bridge + companion processes)
+    study     reliability over K demonstration sets x N seeds (``python -m training study``)
     transfer  second FDM: expert data, policy A (fine-tuned) and B (random init) vs epochs
-    report    REPORT.md + PNG figures beside the paper's numbers
+    report    REPORT.md (led by the study's table) + PNG figures beside the paper's numbers
 
 ``--quick`` runs the same pipeline with the counts of configs/demo/quick.yaml.
 """
@@ -34,7 +35,7 @@ from . import evaluate, transfer
 from .demo_config import DemoConfig, load_demo_config
 
 log = logging.getLogger("training.experiments.demo")
-STAGES = ("demos", "dataset", "train", "eval", "transfer", "report")
+STAGES = ("demos", "dataset", "train", "eval", "study", "transfer", "report")
 FULL_CONFIG = "configs/demo/full.yaml"
 QUICK_CONFIG = "configs/demo/quick.yaml"
 
@@ -49,6 +50,7 @@ class RunDir:
         self.policy = root / "03_policy" / "policy.pt"
         self.eval = root / "04_eval"
         self.transfer = root / "05_transfer"
+        self.study = root / "06_study"
         self.report = root / "REPORT.md"
         self.figures = root / "figures"
         self.timings = root / "timings.json"
@@ -162,6 +164,23 @@ def stage_eval(cfg: DemoConfig, rd: RunDir) -> None:
     write_json_atomic(rd.eval / "eval.json", {"tasks": results, "expert": baseline})
 
 
+def stage_study(cfg: DemoConfig, rd: RunDir) -> None:
+    if not cfg.study_config:
+        log.info("reliability study disabled in the config")
+        return
+    from dataclasses import replace
+
+    from .study import STAGES as STUDY_STAGES
+    from .study import run_study
+    from .study_config import load_study_config
+
+    scfg = load_study_config(cfg.study_config)
+    if cfg.workers is not None:
+        scfg = replace(scfg, workers=cfg.workers)
+    run_study(scfg, rd.study, list(STUDY_STAGES),
+              f"python -m training study --config {cfg.study_config} --run-dir {rd.study}")  # fmt: skip
+
+
 def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
     if not cfg.transfer.enabled:
         log.info("transfer study disabled in the config")
@@ -188,6 +207,7 @@ STAGE_FUNCS = {
     "dataset": stage_dataset,
     "train": stage_train,
     "eval": stage_eval,
+    "study": stage_study,
     "transfer": stage_transfer,
     "report": stage_report,
 }

@@ -69,6 +69,8 @@ class DemoConfig:
     """Seed of the first evaluation run (never used for demonstrations or tuning)."""
     transfer: TransferConfig = TransferConfig()
     """The transfer study."""
+    study_config: str | None = "configs/study/default.yaml"
+    """The reliability study run as the ``study`` stage (configs/study/*.yaml); null skips it."""
     workers: int | None = None
     """Parallel flights (default: the core count)."""
 

@@ -162,10 +162,13 @@ def write_report(rd, cfg) -> Path:
           f"```sh\nmake demo            # or: python -m training demo --run-dir {rd.root}\n"
           f"python -m training demo --run-dir {rd.root} --stages report   # this report alone\n```", "",
           "Configuration: `demo_config.json` in this folder; every flight's tlog, companion summary and process logs "
-          "are under `01_demos/`, `04_eval/` and `05_transfer/`. Evaluation seeds start at "
+          "are under `01_demos/`, `04_eval/`, `05_transfer/` and `06_study/`. Evaluation seeds start at "
           f"{cfg.eval_seed} and are never used for demonstrations or tuning.", ""]  # fmt: skip
-    L += ["## Results beside the paper", "",
-          "Our numbers come from this run only. The paper's aircraft, speed and pilots differ "
+    L += _study_section(rd)
+    L += ["## Results beside the paper (one demonstration set)", "",
+          "The rows below are one demonstration set (demo seeds "
+          f"{cfg.demo_seed}+) and its one policy, as in the paper; the study above is the "
+          "reliable figure. Our numbers come from this run only. The paper's aircraft, speed and pilots differ "
           "(see *Departures*), so agreement in kind, not in metres, is what can be expected.", "",
           "| quantity | paper | this run |", "|---|---|---|",
           f"| expert d̄ (task 1) | {PAPER['expert_d_bar_m']} m | {_fmt(ex['d_bar_m'])} ± {_fmt(ex['d_bar_bootstrap_std_m'])} m over {ex['waypoints_passed']} waypoints |",
@@ -218,6 +221,28 @@ def write_report(rd, cfg) -> Path:
     return rd.report
 
 
+def _study_section(rd) -> list[str]:
+    """The headline: the reliability study's table beside the paper's figures."""
+    path = rd.study / "study.json"
+    if not path.is_file():
+        return []
+    from .study import markdown_table
+
+    res = read_json(path)
+    cmd = res.get("command") or "python -m training study"
+    L = ["## Reliability over demonstration sets (the headline)", "",
+         f"{res['sets']} independent demonstration sets (six expert laps each, as in the demo) x "
+         f"{res['runs_per_task']} evaluation seeds per task, **{res['seed_range']} seeds**; every "
+         f"recipe is the documented record -> dataset -> train commands. Intervals: {res['interval_method']}. "
+         f"Per-set tables and the figure: `{rd.study.name}/STUDY.md`, `{rd.study.name}/study.png`. "
+         f"Repeat: `{cmd}`.", "",
+         *markdown_table(res), "",
+         "The paper (one human dataset, one policy): task 1 152.49 ± 8.84 m over 9 laps, task 2 "
+         "129.21 ± 4.65 m over 9 laps, task 3 215.85 ± 15.72 m, 3 of 3 attempts completed.", "",
+         f"![study]({rd.study.name}/study.png)", ""]  # fmt: skip
+    return L
+
+
 def _transfer_section(tr: dict) -> list[str]:
     fdm = tr["fdm_comparison"]
     L = ["## Transfer to a second FDM (paper section VI)", "",
@@ -262,6 +287,12 @@ def _departures() -> list[str]:
 
 
 def print_summary(rd) -> None:
+    study = rd.study / "study.json"
+    if study.is_file():
+        from .study import markdown_table
+
+        print("\nreliability study (" + str(study) + ")")
+        print("\n".join(markdown_table(read_json(study))))
     ev = read_json(rd.eval / "eval.json")
     ex = ev["expert"]
     print("\nsummary (this run vs the paper)")

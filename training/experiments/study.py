@@ -6,6 +6,8 @@ expert seed), the documented commands run as a user would run them:
     demos    expert flights over real MAVLink (bridge + companion, lockstep), recorded as tlogs
     train    python -m training dataset TLOGS --config P ; python -m training train --config T
     eval     every set's policy flies tasks 1-3 from the same N evaluation seeds
+    diagnose open-loop error per axis on the other sets' demonstrations, and where each
+             flight left the training distribution (``diagnose``)
     summary  per task: runs completed / runs (Wilson interval), d-bar over completed runs
              (bootstrap interval over sets), d-bar tau*, failure reasons; per-set tables;
              study.json, study.png, STUDY.md
@@ -51,7 +53,7 @@ from .stats import bootstrap_mean_interval, iqm, wilson_interval
 from .study_config import Recipe, StudyConfig, load_study_config, task_label
 
 log = logging.getLogger("training.experiments.study")
-STAGES = ("demos", "train", "eval", "summary")
+STAGES = ("demos", "train", "eval", "diagnose", "summary")
 DEFAULT_CONFIG = "configs/study/default.yaml"
 QUICK_CONFIG = "configs/study/quick.yaml"
 
@@ -117,7 +119,7 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
             if out in jobs:
                 continue
             jobs[out] = evaluate.expert_specs(
-                aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.flights_of(recipe),
+                aircraft=cfg.aircraft_of(recipe), task=cfg.demo_task, flights=cfg.flights_of(recipe),
                 laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed0(j), out_dir=out,
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
@@ -171,7 +173,8 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
         cmd = _python_m(
             "training", "dagger", *tlogs, "--out-dir", str(sd.set_dir(recipe, j) / "dagger"),
             "--rounds", str(d.rounds), "--flights", str(d.flights_per_round),
-            "--laps", str(d.laps_per_flight), "--task", cfg.demo_task, "--aircraft", cfg.aircraft,
+            "--laps", str(d.laps_per_flight), "--task", cfg.demo_task,
+            "--aircraft", cfg.aircraft_of(recipe),
             "--config", recipe.train_config, "--preprocess-config", recipe.preprocess_config,
             "--seed", str(cfg.train_seed(j)), "--flight-seed", str(cfg.dagger_seed0(j)),
             "--workers", "1",
@@ -248,7 +251,7 @@ def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.nd
             for t in cfg.eval_tasks:
                 specs = evaluate.evaluation_specs(
                     pilot=pilot, task=t.task, out_dir=sd.set_dir(recipe, j) / "eval" / t.task,
-                    runs=1, seed0=0, aircraft=cfg.aircraft, laps=t.laps,
+                    runs=1, seed0=0, aircraft=cfg.aircraft_of(recipe), laps=t.laps,
                     waypoints=t.waypoints if t.laps is None else None, prefix=f"{t.task}_",
                 )  # fmt: skip
                 expert = evaluate.expert_positions(sd.dataset(recipe, j), t.task)
@@ -443,6 +446,15 @@ def per_set_tables(result: dict) -> list[str]:
     return L
 
 
+def diagnosis_lines(sd: StudyDir, result: dict) -> list[str]:
+    from . import diagnose
+
+    diag = diagnose.load(sd)
+    if diag is None:
+        return []
+    return [*diagnose.markdown(diag, [t["task"] for t in result["tasks"]]), ""]
+
+
 def write_markdown(sd: StudyDir, result: dict, command: str) -> Path:
     from common.atomic import atomic_write
 
@@ -459,6 +471,7 @@ def write_markdown(sd: StudyDir, result: dict, command: str) -> Path:
         *markdown_table(result),
         *per_set_tables(result),
         "",
+        *diagnosis_lines(sd, result),
         "![study](study.png)",
         "",
     ]
@@ -545,6 +558,10 @@ def run_study(cfg: StudyConfig, root: Path, stages: list[str], command: str) -> 
         t0 = time.monotonic()
         if stage == "summary":
             stage_summary(cfg, sd, command)
+        elif stage == "diagnose":
+            from .diagnose import diagnose
+
+            diagnose(cfg, sd, read_json(sd.flights)["flights"])
         else:
             {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
         timings[stage] = time.monotonic() - t0

@@ -61,6 +61,10 @@ class Recipe:
     """Override the training config's epochs (quick mode); None keeps them."""
     demo_flights: int | None = None
     """Override the study's expert flights per set (more demonstrations: the data-budget row)."""
+    aircraft: str | None = None
+    """Override the study's aircraft for this row's demonstrations, DAgger flights and
+    evaluation (e.g. f16_shaped: the F-16 with stick shaping; the expert flies it with its
+    practice file configs/companion/expert_<aircraft>.yaml)."""
     dagger: DaggerSettings | None = None
     """Train with DAgger (``python -m training dagger``) instead of plain BC."""
 
@@ -73,7 +77,8 @@ class Recipe:
         """Recipes with the same demonstration settings share their expert flights."""
         parts = [self.demo_bridge_config or "none", self.demo_companion_config or "none"]
         key = "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
-        return key + (f"__{self.demo_flights}flights" if self.demo_flights else "")
+        key += f"__{self.demo_flights}flights" if self.demo_flights else ""
+        return key + (f"__{self.aircraft}" if self.aircraft else "")
 
 
 @dataclass(frozen=True)
@@ -139,6 +144,9 @@ class StudyConfig:
     def flights_of(self, recipe: Recipe) -> int:
         return recipe.demo_flights or self.demo_flights
 
+    def aircraft_of(self, recipe: Recipe) -> str:
+        return recipe.aircraft or self.aircraft
+
     def dagger_seed0(self, set_index: int) -> int:
         return self.range.dagger + 1000 * set_index
 
@@ -164,11 +172,9 @@ def seeds_used(cfg: StudyConfig, which: str) -> set[tuple[str, int]]:
 
 def task_label(t: dict) -> str:
     """``task1, 9 laps`` / ``task3, 10 waypoints`` from an EvalTaskConfig as a dict."""
-    return (
-        f"{t['task']}, {t['laps']} laps"
-        if t.get("laps")
-        else f"{t['task']}, {t['waypoints']} waypoints"
-    )
+    if t.get("laps"):
+        return f"{t['task']}, {t['laps']} lap{'s' if t['laps'] != 1 else ''}"
+    return f"{t['task']}, {t['waypoints']} waypoints"
 
 
 def load_study_config(path: str, overrides: dict | None = None) -> StudyConfig:

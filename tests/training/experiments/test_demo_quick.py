@@ -40,19 +40,23 @@ def test_every_stage_left_its_artefacts(quick_run):
         "03_policy/policy.policy.npz",
         "04_eval/eval.json",
         "05_transfer/transfer.json",
+        "06_study/study.json",
+        "06_study/study.png",
+        "06_study/STUDY.md",
         "REPORT.md",
         "timings.json",
     ):
         assert (quick_run / rel).is_file(), rel
     timings = read_json(quick_run / "timings.json")
-    assert set(timings) == {"demos", "dataset", "train", "eval", "transfer", "report"}
+    assert set(timings) == {"demos", "dataset", "train", "eval", "study", "transfer", "report"}
 
 
 def test_report_structure_and_figures(quick_run):
     text = (quick_run / "REPORT.md").read_text()
     for heading in (
         "## How to reproduce",
-        "## Results beside the paper",
+        "## Reliability over demonstration sets (the headline)",
+        "## Results beside the paper (one demonstration set)",
         "## Dataset",
         "## Per-task runs",
         "## Transfer to a second FDM",
@@ -100,6 +104,36 @@ def test_numbers_come_from_the_flights(quick_run):
             assert res["aggregate"]["d_bar_m"] == pytest.approx(np.mean(pooled))
         else:
             assert res["aggregate"]["d_bar_m"] is None  # NaN is written as null
+
+
+def test_study_numbers_trace_to_its_flights(quick_run):
+    """Every count and d-bar of the study's table is recomputed here from the flights'
+    own tlogs and companion summaries."""
+    res = read_json(quick_run / "06_study" / "study.json")
+    flights = read_json(quick_run / "06_study" / "flights.json")["flights"]
+    tracks = {t: load_track(f"configs/tracks/{t}.yaml") for t in ("task1", "task2", "task3")}
+    for f in flights:
+        track, origin = tracks[f["task"]]
+        cols = flight_trajectory(f["tlog"], track, origin)
+        passes = json.loads(Path(f["tlog"]).with_suffix(".summary.json").read_text())["passes"]
+        assert len(passes) == f["waypoints_passed"]
+        assert int(cols["waypoint_k"].max()) in (len(passes), len(passes) - 1)
+        if passes:
+            assert f["d_bar_m"] == pytest.approx(np.mean([p["min_distance_m"] for p in passes]))
+    for name, row in res["recipes"].items():
+        for task, s in row["tasks"].items():
+            mine = [f for f in flights if f["recipe"] == name and f["task"] == task]
+            assert s["runs"] == len(mine) == res["sets"] * res["runs_per_task"]
+            assert s["completed"] == sum(f["completed"] for f in mine)
+            for ps in s["per_set"]:
+                done = [f["d_bar_m"] for f in mine if f["set"] == ps["set"] and f["completed"]]
+                if done:
+                    assert ps["d_bar_completed_m"] == pytest.approx(np.mean(done))
+                else:
+                    assert ps["d_bar_completed_m"] is None  # NaN is written as null
+    text = (quick_run / "REPORT.md").read_text()
+    s1 = res["recipes"]["paper"]["tasks"]["task1"]
+    assert f"| paper | task1, 1 lap | {s1['completed']}/{s1['runs']} (" in text
 
 
 def test_stage_rerun_alone(quick_run):
