@@ -1,0 +1,104 @@
+"""The study's pieces that need no flights: seed ranges, statistics, failure classes, tables."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from common.errors import ConfigError
+from training.experiments.stats import bootstrap_mean_interval, iqm, wilson_interval
+from training.experiments.study import failure_kind, markdown_table, summarise_task
+from training.experiments.study_config import Recipe, StudyConfig, load_study_config
+
+
+def test_shipped_configs_load_and_keep_dev_and_report_apart():
+    for name in ("default", "quick", "ablation"):
+        cfg = load_study_config(f"configs/study/{name}.yaml")
+        assert cfg.seeds.dev != cfg.seeds.report
+    assert load_study_config("configs/study/default.yaml").seed_range == "report"
+    assert load_study_config("configs/study/ablation.yaml").seed_range == "dev"
+
+
+def test_overlapping_seed_ranges_are_refused():
+    with pytest.raises(ConfigError, match="overlap"):
+        load_study_config("configs/study/default.yaml",
+                          {"seeds": {"report": {"demo": 10000, "train": 0, "eval": 50000}}})  # fmt: skip
+
+
+def test_seed_layout_of_sets():
+    cfg = StudyConfig(sets=3, runs_per_task=2)
+    assert [cfg.demo_seed0(j) for j in range(3)] == [20000, 20100, 20200]
+    assert [cfg.train_seed(j) for j in range(3)] == [20000, 20001, 20002]
+    assert cfg.eval_seeds() == [21000, 21001]
+    assert cfg.flights_of(Recipe("x", demo_flights=6)) == 6 and cfg.flights_of(Recipe("y")) == 2
+
+
+def test_unknown_keys_and_bad_names_are_refused():
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_study_config("configs/study/default.yaml", {"setz": 3})
+    with pytest.raises(ValueError, match="recipe name"):
+        Recipe("no spaces")
+
+
+def test_wilson_interval_matches_the_formula():
+    lo, hi = wilson_interval(12, 20)
+    p, n, z = 0.6, 20, 1.959963984540054
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    assert lo == pytest.approx(centre - half) and hi == pytest.approx(centre + half)
+    assert wilson_interval(0, 20)[0] == 0.0 and wilson_interval(20, 20)[1] == 1.0
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_bootstrap_interval_brackets_the_mean_and_handles_edges():
+    v = [60.0, 70.0, 80.0, 90.0, 200.0]
+    lo, hi = bootstrap_mean_interval(v, seed=1)
+    assert lo < np.mean(v) < hi and lo >= 60 and hi <= 200
+    assert bootstrap_mean_interval(v, seed=1) == (lo, hi)  # seeded
+    assert bootstrap_mean_interval([5.0, float("nan")], seed=0) == (5.0, 5.0)
+    assert all(math.isnan(x) for x in bootstrap_mean_interval([], seed=0))
+    assert iqm([1, 2, 3, 100]) == pytest.approx(2.5)
+
+
+@pytest.mark.parametrize(("run", "kind"), [
+    ({"completed": False, "failure": "crash: below the 30 m floor at t = 5 s"}, "crash"),
+    ({"completed": False, "failure": "missed 2 of 45 waypoints (passed more than 1000 m away)"}, "missed waypoints"),
+    ({"completed": False, "failure": "left the altitude band (more than 600 m ...)"}, "left the altitude band"),
+    ({"completed": False, "exit_reason": "time limit before the track was complete"}, "time limit"),
+    ({"completed": True}, "completed"),
+])  # fmt: skip
+def test_failure_kinds(run, kind):
+    assert failure_kind(run) == kind
+
+
+def _flight(j, done, d):
+    return {"set": j, "seed": 1, "completed": done, "d_bar_m": d, "waypoints_passed": 45,
+            "passing_distances_m": [d] * 45, "exit_reason": "completed" if done else "x",
+            "failure": None if done else "crash: floor"}  # fmt: skip
+
+
+def test_summary_draws_d_bar_over_sets_and_counts_runs():
+    flights = [_flight(0, True, 50.0), _flight(0, True, 70.0), _flight(1, False, 900.0),
+               _flight(1, True, 100.0), _flight(2, False, 3000.0), _flight(2, False, 10.0)]  # fmt: skip
+    s = summarise_task(flights, 3, seed=0)
+    assert (s["runs"], s["completed"]) == (6, 3)
+    assert [p["d_bar_completed_m"] for p in s["per_set"]][:2] == [60.0, 100.0]
+    assert math.isnan(s["per_set"][2]["d_bar_completed_m"])
+    assert s["d_bar_completed_m"] == pytest.approx(80.0)  # mean of the set means, not of runs
+    assert s["d_bar_completed_pooled_m"] == pytest.approx((50 + 70 + 100) / 3)
+    assert s["failure_kinds"] == {"crash": 3} and s["sets_all_completed"] == 1
+    res = {
+        "recipes": {"paper": {"tasks": {"task1": s}}},
+        "tasks": [{"task": "task1", "laps": 9}],
+        "sets": 3,
+    }
+    (row,) = markdown_table(res)[2:]
+    assert row.startswith("| paper | task1, 9 laps | 3/6 (50 %) |") and "crash 3" in row
+
+
+def test_study_cli_help():
+    out = subprocess.run([sys.executable, "-m", "training", "study", "--help"],
+                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert out.returncode == 0 and "--seeds" in out.stdout and "--fresh" in out.stdout
