@@ -30,16 +30,19 @@ class InitialJitter:
     """Heading, degrees."""
     airspeed_kcas: float = 0.0
     """Calibrated airspeed, knots."""
+    back_m: float = 0.0
+    """Start up to this much farther back along the initial heading (uniform in [0, back_m]):
+    farther from the first waypoint than the track's leg, m."""
 
     def __post_init__(self) -> None:
-        for name in ("position_m", "alt_m", "heading_deg", "airspeed_kcas"):
+        for name in ("position_m", "alt_m", "heading_deg", "airspeed_kcas", "back_m"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"initial_jitter.{name} must be >= 0, got {v}")
 
     @property
     def enabled(self) -> bool:
-        return any((self.position_m, self.alt_m, self.heading_deg, self.airspeed_kcas))
+        return any((self.position_m, self.alt_m, self.heading_deg, self.airspeed_kcas, self.back_m))
 
 
 def jitter_initial(
@@ -54,6 +57,10 @@ def jitter_initial(
     enu = enu + np.array(
         [d_east * jitter.position_m, d_north * jitter.position_m, d_alt * jitter.alt_m]
     )
+    if jitter.back_m > 0:  # drawn last: the other draws of a seed stay as they were
+        back = rng.uniform(0.0, jitter.back_m)
+        hdg = math.radians(ic.heading_deg)
+        enu = enu - back * np.array([math.sin(hdg), math.cos(hdg), 0.0])
     lat, lon, alt = origin.to_geodetic(enu)
     return replace(
         ic,

@@ -2,7 +2,7 @@
 aircraft: f16
 initial: {lat_deg: 59.0, lon_deg: 18.0, alt_m: 1524.0, airspeed_kcas: 500.0, heading_deg: 0.0}
 initial_from_mission: true     # with --mission: start point and heading from the track
-initial_jitter: {position_m: 0.0, alt_m: 0.0, heading_deg: 0.0, airspeed_kcas: 0.0}  # seeded start perturbation (std devs)
+initial_jitter: {position_m: 0.0, alt_m: 0.0, heading_deg: 0.0, airspeed_kcas: 0.0, back_m: 0.0}  # seeded start perturbation (std devs)
 envelope: {floor_m: 30.0, ceiling_m: 20000.0}
 fdm_rate_hz: 120.0
 control_period_s: 0.1          # one telemetry frame / stick sample (10 Hz)

@@ -40,3 +40,22 @@ def test_spread_matches_the_configured_std():
 def test_negative_std_is_rejected():
     with pytest.raises(ValueError, match="initial_jitter.alt_m"):
         InitialJitter(alt_m=-1.0)
+
+
+def test_back_m_starts_farther_back_along_the_heading_and_keeps_the_other_draws():
+    far = InitialJitter(
+        position_m=100.0, alt_m=15.0, heading_deg=2.0, airspeed_kcas=5.0, back_m=20000.0
+    )
+    for s in range(50):
+        a, b = jitter_initial(IC, J, s, ORIGIN), jitter_initial(IC, far, s, ORIGIN)
+        assert (a.heading_deg, a.airspeed_kcas, a.alt_m) == (
+            b.heading_deg,
+            b.airspeed_kcas,
+            b.alt_m,
+        )
+        ea, eb = (
+            ORIGIN.to_local(a.lat_deg, a.lon_deg, a.alt_m),
+            ORIGIN.to_local(b.lat_deg, b.lon_deg, b.alt_m),
+        )
+        d = eb - ea  # heading 0 (north): only south, by U(0, 20 km)
+        assert abs(d[0]) < 1.0 and -20000.0 <= d[1] <= 0.0

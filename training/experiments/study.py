@@ -93,8 +93,22 @@ def _python_m(*args: str) -> list[str]:
 
 
 def _key(obj) -> str:
-    """A stable digest of JSON-able inputs (what decides whether work can be kept)."""
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    """A stable digest of JSON-able inputs (what decides whether work can be kept). Every
+    string naming a YAML file stands for the file's content, so an edited config is new
+    work and a moved one is not."""
+    return hashlib.sha256(
+        json.dumps(_contents(obj), sort_keys=True, default=str).encode()
+    ).hexdigest()[:16]
+
+
+def _contents(obj):
+    if isinstance(obj, dict):
+        return {k: _contents(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_contents(v) for v in obj]
+    if isinstance(obj, str) and obj.endswith((".yaml", ".yml")) and Path(obj).is_file():
+        return "yaml:" + _file_sha(Path(obj))
+    return obj
 
 
 def _file_sha(path: Path) -> str:
