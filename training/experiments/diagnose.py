@@ -114,7 +114,7 @@ def markdown(diag: dict, tasks: list[str]) -> list[str]:
          "|---|---|---|" + "---|" * len(tasks)]  # fmt: skip
     for name, row in diag["recipes"].items():
         for s in row["sets"]:
-            mae = " / ".join(f"{v:.3f}" for v in s["open_loop_mae"])
+            mae = " / ".join("n/a" if v is None else f"{v:.3f}" for v in s["open_loop_mae"])
             cells = []
             for t in tasks:
                 d = s["tasks"][t]

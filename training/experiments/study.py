@@ -411,15 +411,20 @@ def summarise(cfg: StudyConfig, flights: list[dict], demos: dict[str, list[dict]
     }
 
 
-def _ci(pair, nd: int = 0) -> str:
+def _finite(v) -> bool:
+    """A number that is not NaN (JSON writes NaN as null, so None counts as missing)."""
+    return v is not None and math.isfinite(v)
+
+
+def _ci(pair, nd: int = 0, scale: float = 1.0) -> str:
     lo, hi = pair
-    if not (math.isfinite(lo) and math.isfinite(hi)):
+    if not (_finite(lo) and _finite(hi)):
         return "n/a"
-    return f"{lo:.{nd}f}-{hi:.{nd}f}"
+    return f"{scale * lo:.{nd}f}-{scale * hi:.{nd}f}"
 
 
 def _f(v, nd: int = 0, unit: str = "") -> str:
-    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{nd}f}{unit}"
+    return f"{v:.{nd}f}{unit}" if _finite(v) else "n/a"
 
 
 def markdown_table(result: dict) -> list[str]:
@@ -433,7 +438,8 @@ def markdown_table(result: dict) -> list[str]:
             fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failure_kinds"].items())) or "-"
             L.append(
                 f"| {name} | {task_label(t)} | {s['completed']}/{s['runs']} "
-                f"({100 * s['completion']:.0f} %) | {_ci([100 * x for x in s['completion_ci95']])} % | "
+                f"({_f(100 * s['completion'] if _finite(s['completion']) else None)} %) | "
+                f"{_ci(s['completion_ci95'], scale=100)} % | "
                 f"{_f(s['d_bar_completed_m'], unit=' m')} ({_ci(s['d_bar_completed_ci95_m'])}) | "
                 f"{_f(s['d_bar_completed_iqm_m'], unit=' m')} | {_f(s['d_tau_completed_m'], unit=' m')} | "
                 f"{s['sets_all_completed']}/{result['sets']} | {fails} |"
