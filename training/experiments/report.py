@@ -221,6 +221,14 @@ def write_report(rd, cfg) -> Path:
     return rd.report
 
 
+def _demo_budget(res: dict) -> str:
+    d = res.get("demo") or {}
+    if not d:
+        return "expert demonstrations"
+    return (f"{d['flights']} x {d['laps_per_flight']} expert laps of {d['task']} each by default; "
+            "a recipe may change that")  # fmt: skip
+
+
 def _study_section(rd) -> list[str]:
     """The headline: the reliability study's table beside the paper's figures."""
     path = rd.study / "study.json"
@@ -231,7 +239,7 @@ def _study_section(rd) -> list[str]:
     res = read_json(path)
     cmd = res.get("command") or "python -m training study"
     L = ["## Reliability over demonstration sets (the headline)", "",
-         f"{res['sets']} independent demonstration sets (six expert laps each, as in the demo) x "
+         f"{res['sets']} independent demonstration sets ({_demo_budget(res)}) x "
          f"{res['runs_per_task']} evaluation seeds per task, **{res['seed_range']} seeds**; every "
          f"recipe is the documented record -> dataset -> train commands. Intervals: {res['interval_method']}. "
          f"Per-set tables and the figure: `{rd.study.name}/STUDY.md`, `{rd.study.name}/study.png`. "

@@ -399,6 +399,12 @@ def summarise(cfg: StudyConfig, flights: list[dict], demos: dict[str, list[dict]
         "seeds": to_dict(cfg.range),
         "sets": cfg.sets,
         "runs_per_task": cfg.runs_per_task,
+        "demo": {
+            "task": cfg.demo_task,
+            "flights": cfg.demo_flights,
+            "laps_per_flight": cfg.demo_laps_per_flight,
+            "aircraft": cfg.aircraft,
+        },  # fmt: skip
         "eval_seeds": cfg.eval_seeds(),
         "demo_seeds": {
             j: [cfg.demo_seed0(j) + f for f in range(cfg.demo_flights)] for j in range(cfg.sets)
