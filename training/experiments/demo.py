@@ -185,15 +185,26 @@ def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
     if not cfg.transfer.enabled:
         log.info("transfer study disabled in the config")
         return
-    transfer.run_transfer(
-        cfg.transfer,
-        base_policy=rd.policy,
-        base_aircraft=cfg.aircraft,
-        out_dir=rd.transfer,
-        train_config=cfg.train_config,
-        preprocess_config=cfg.preprocess_config,
-        workers=cfg.workers,
-    )
+    t = cfg.transfer
+    kw = dict(base_policy=rd.policy, base_aircraft=cfg.aircraft, train_config=cfg.train_config,
+              preprocess_config=cfg.preprocess_config, demo_bridge_config=evaluate.EVAL_BRIDGE_CONFIG,
+              recipe=None)  # fmt: skip
+    if t.base_recipe:
+        from .study import StudyDir
+        from .study_config import load_study_config
+
+        scfg = load_study_config(cfg.study_config or "")
+        rec = next((r for r in scfg.recipes if r.name == t.base_recipe), None)
+        if rec is None:
+            raise BcpilotError(f"transfer.base_recipe {t.base_recipe!r} is not a recipe of "
+                               f"{cfg.study_config} ({[r.name for r in scfg.recipes]})")  # fmt: skip
+        if rec.dagger is not None:
+            log.info("transfer: %s's set-0 policy is the base; A and B train by BC on the "
+                     "second FDM's demonstrations (no DAgger there)", rec.name)  # fmt: skip
+        kw = dict(base_policy=StudyDir(rd.study).policy(rec, 0), base_aircraft=scfg.aircraft_of(rec),
+                  train_config=rec.train_config, preprocess_config=rec.preprocess_config,
+                  demo_bridge_config=rec.demo_bridge_config, recipe=rec.name)  # fmt: skip
+    transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, **kw)
 
 
 def stage_report(cfg: DemoConfig, rd: RunDir) -> None:

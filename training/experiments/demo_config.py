@@ -37,6 +37,10 @@ class TransferConfig:
     """Seed of the first transfer run (runs use seed, seed+1, ...)."""
     demo_seed: int = 500
     """Seed of the first expert flight on the second FDM."""
+    base_recipe: str | None = None
+    """Take policy A's base from the reliability study: this recipe's set-0 policy (and the
+    recipe's aircraft, demonstration bridge config, dataset and training configs for the
+    second FDM's data and for A and B). None: the demo's own policy and configs."""
 
 
 @dataclass(frozen=True)

@@ -272,7 +272,18 @@ def _transfer_section(tr: dict) -> list[str]:
                 [d for r in p["runs"] for d in r["passing_distances_m"]]
             )
             L.append(f"| {name} | {p['epoch']} | {reached} / {a['waypoints_passed']} / {a['runs'] * tr['max_waypoints']} | {a['completed_runs']}/{a['runs']} | "
-                     f"{_fmt(a.get('d_bar_m'))} | {_fmt(a.get('d_tau_m'))} | {_fmt(p.get('train_loss'), 4)} | {_fmt(p.get('val_loss'), 4)} |")  # fmt: skip
+                     f"{_pm(a)} | {_fmt(a.get('d_tau_m'))} | {_fmt(p.get('train_loss'), 4)} | {_fmt(p.get('val_loss'), 4)} |")  # fmt: skip
+    cmp = tr.get("comparison")
+    if cmp:
+        L += ["", f"A's d̄ is lower than B's at {cmp['a_better_points']} of {cmp['points']} epochs "
+              f"({', '.join(map(str, cmp['a_better_d_bar_at'])) or 'none'}); waypoints reached within "
+              f"{evaluate.REACHED_M:.0f} m over those epochs: A {cmp['waypoints_reached']['A']}, "
+              f"B {cmp['waypoints_reached']['B']}. d̄ ± is the bootstrap 1σ over a point's passes."]  # fmt: skip
+    rec = tr.get("recipe") or {}
+    if rec.get("name"):
+        L += ["", f"Recipe `{rec['name']}`: A fine-tunes `{rec['base_policy']}` ({rec['base_aircraft']}); "
+              f"the second FDM's demonstrations use `{rec['demo_bridge_config']}`, `{rec['preprocess_config']}`; "
+              f"A and B train with `{rec['train_config']}`."]  # fmt: skip
     L += ["", "The paper: A was better at every point but epochs 90 and 100; B failed to finish at epochs 5, 60 and 100; "
           "un-tuned A finished 33 of 45 waypoints; lower loss did not mean better flight.", ""]  # fmt: skip
     return L

@@ -134,7 +134,7 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
                 continue
             jobs[out] = evaluate.expert_specs(
                 aircraft=cfg.aircraft_of(recipe), task=cfg.demo_task, flights=cfg.flights_of(recipe),
-                laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed0(j), out_dir=out,
+                laps=cfg.laps_of(recipe), seed0=cfg.demo_seed0(j), out_dir=out,
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
             )  # fmt: skip

@@ -61,6 +61,8 @@ class Recipe:
     """Override the training config's epochs (quick mode); None keeps them."""
     demo_flights: int | None = None
     """Override the study's expert flights per set (more demonstrations: the data-budget row)."""
+    demo_laps_per_flight: int | None = None
+    """Override the study's laps per expert flight (6 x 1 lap: six starts in the same budget)."""
     aircraft: str | None = None
     """Override the study's aircraft for this row's demonstrations, DAgger flights and
     evaluation (e.g. f16_shaped: the F-16 with stick shaping; the expert flies it with its
@@ -78,6 +80,7 @@ class Recipe:
         parts = [self.demo_bridge_config or "none", self.demo_companion_config or "none"]
         key = "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
         key += f"__{self.demo_flights}flights" if self.demo_flights else ""
+        key += f"__{self.demo_laps_per_flight}laps" if self.demo_laps_per_flight else ""
         return key + (f"__{self.aircraft}" if self.aircraft else "")
 
 
@@ -143,6 +146,9 @@ class StudyConfig:
 
     def flights_of(self, recipe: Recipe) -> int:
         return recipe.demo_flights or self.demo_flights
+
+    def laps_of(self, recipe: Recipe) -> int:
+        return recipe.demo_laps_per_flight or self.demo_laps_per_flight
 
     def aircraft_of(self, recipe: Recipe) -> str:
         return recipe.aircraft or self.aircraft

@@ -49,7 +49,12 @@ def run_transfer(
     train_config: str,
     preprocess_config: str,
     workers: int | None,
+    demo_bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
+    recipe: str | None = None,
 ) -> dict:
+    """Policy A (fine-tuned from ``base_policy``) against B (random init) on ``cfg.aircraft``:
+    the second FDM's expert data is flown with ``demo_bridge_config`` and made into a dataset
+    with ``preprocess_config``; A and B train with ``train_config`` (``recipe`` names them)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     py = [sys.executable, "-m", "training"]
 
@@ -60,7 +65,7 @@ def run_transfer(
     res = evaluate.expert_flights(
         aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
         laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
-        workers=workers,
+        workers=workers, bridge_config=demo_bridge_config,
     )  # fmt: skip
     demos, demo_agg = res["runs"], res["aggregate"]
     good = [r["tlog"] for r in demos if r["completed"]]
@@ -125,6 +130,15 @@ def run_transfer(
         })  # fmt: skip
     result = {
         "config": {k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+        "recipe": {
+            "name": recipe,
+            "base_policy": str(base_policy),
+            "base_aircraft": base_aircraft,
+            "train_config": train_config,
+            "preprocess_config": preprocess_config,
+            "demo_bridge_config": demo_bridge_config,
+        },  # fmt: skip
+        "comparison": compare_a_b(curves),
         "fdm_comparison": fdm,
         "expert": {"aggregate": demo_agg, "runs": demos},
         "curves": curves,
@@ -133,6 +147,24 @@ def run_transfer(
     }
     write_json_atomic(out_dir / "transfer.json", result)
     return result
+
+
+def compare_a_b(curves: dict[str, list[dict]]) -> dict:
+    """At the epochs both policies were flown: where A's d-bar is lower than B's (a point
+    where only one completed any pass counts for that one), and waypoints reached in all."""
+    a = {p["epoch"]: p["aggregate"] for p in curves["A"]}
+    b = {p["epoch"]: p["aggregate"] for p in curves["B"]}
+    common = sorted(set(a) & set(b))
+    wins = []
+    for e in common:
+        da, db = a[e].get("d_bar_m"), b[e].get("d_bar_m")
+        da = float("inf") if da is None or da != da else da
+        db = float("inf") if db is None or db != db else db
+        if da < db:
+            wins.append(e)
+    reached = {k: sum(v[e]["waypoints_reached"] for e in common) for k, v in (("A", a), ("B", b))}
+    return {"epochs": common, "a_better_d_bar_at": wins, "a_better_points": len(wins),
+            "points": len(common), "waypoints_reached": reached}  # fmt: skip
 
 
 def _history_at(history: dict, key: str, epoch: int) -> float | None:
