@@ -27,3 +27,9 @@ recipes:
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 3}
   - name: bc_18laps             # BC with DAgger's labelled-data budget: 6 flights x 3 laps
     demo_flights: 6
+  - name: shaped                # + stick shaping on the vehicle (F-16, aileron x0.5, elevator x0.25)
+    aircraft: f16_shaped
+  - name: wide_starts           # + six 1-lap flights starting off track/heading, up to 2.3 d out
+    demo_bridge_config: configs/bridge/ablation/wide_starts.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
