@@ -75,7 +75,11 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
     for recipe in cfg.recipes:
         sets = []
         for j in range(cfg.sets):
-            net, _ = load_policy_file(sd.policy(recipe, j).with_suffix(".policy.npz"))
+            npz = sd.policy(recipe, j).with_suffix(".policy.npz")
+            if not npz.is_file():
+                log.warning("%s set %d: no policy (training failed): not diagnosed", recipe.name, j)
+                continue
+            net, _ = load_policy_file(npz)
             others = [sd.dataset(recipe, k) for k in range(cfg.sets) if k != j]
             with np.load(sd.dataset(recipe, j), allow_pickle=False) as z:
                 lo, hi = z["x"].min(axis=0), z["x"].max(axis=0)

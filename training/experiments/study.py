@@ -247,8 +247,10 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
                 write_json_atomic(marks[key], {"key": keys[key], "commands": jobs[key][0]})
             bar.update(1)
     bar.close()
-    if failed:
-        raise BcpilotError("training failed: " + "; ".join(failed))
+    for line in failed:  # a failed set is a result: its runs count as not completed
+        log.error("training failed: %s", line)
+    if failed and len(failed) == len(jobs):
+        raise BcpilotError("every training failed: " + "; ".join(failed))
 
 
 def _demo_keys(sd: StudyDir, cfg: StudyConfig, k: tuple[str, int]) -> str:
@@ -275,8 +277,19 @@ def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.nd
     return out
 
 
+def _no_policy_record(where: dict, spec) -> dict:
+    """A run that could not be flown because the set has no policy (its training failed)."""
+    return {**where, "name": spec.name, "seed": spec.seed, "exit_code": -3, "completed": False,
+            "exit_reason": "no policy", "failure": f"no policy: training failed (see "
+            f"{Path(spec.out_dir).parent.parent / 'train.log'})", "waypoints_passed": 0, "laps": 0,
+            "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": ""}  # fmt: skip
+
+
 def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     items = eval_specs(cfg, sd)
+    missing = [
+        i for i, (_, s, _) in enumerate(items) if not Path(s.pilot.removeprefix("bc:")).is_file()
+    ]
     shas: dict[str, str] = {}
     keys = []
     for _, spec, _ in items:
@@ -285,7 +298,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         keys.append(_key([asdict(spec), shas[str(npz)]]))
     old = {} if FRESH["on"] or not sd.flights.is_file() else {
         f.get("key"): f for f in read_json(sd.flights)["flights"]}  # fmt: skip
-    todo = [i for i, k in enumerate(keys) if k not in old]
+    todo = [i for i, k in enumerate(keys) if k not in old and i not in missing]
     if len(todo) < len(items):
         log.info("%d of %d flights already flown with the same spec and policy: kept",
                  len(items) - len(todo), len(items))  # fmt: skip
@@ -296,6 +309,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         desc="study flights",
     ) if todo else []  # fmt: skip
     new = dict(zip(todo, runs, strict=True))
+    new.update({i: _no_policy_record(items[i][0], items[i][1]) for i in missing})
     flights = [
         {**where, **(new[i] if i in new else old[keys[i]]), "key": keys[i]}
         for i, (where, _, _) in enumerate(items)
@@ -319,6 +333,7 @@ def failure_kind(run: dict) -> str:
         ("max-sim-s", "time limit"),
         ("time limit", "time limit"),
         ("rollout error", "rollout error"),
+        ("no policy", "training failed"),
         ("wall-clock", "wall-clock timeout"),
     ):
         if key in text:

@@ -4,7 +4,7 @@ vehicle_system: 1            # MAVLink system id of the vehicle
 vehicle_component: 1         # MAV_COMP_ID_AUTOPILOT1
 labels: rc                   # rc: RC_CHANNELS (who flew); shadow: DEBUG_VECT SHADOW; auto: shadow where present
 label_lag_frames: 3          # ABLATION: reaction-time compensation (Isaac & Sammut 2003): label = the stick 3 frames later
-max_label_gap_s: 0.25        # drop a sample whose label is further away than this, s
+max_label_gap_s: 0.35        # ABLATION: the label 3 frames (0.3 s) on must not count as a gap
 reset_backjump_s: 0.0        # ATTITUDE time going back more than this = vehicle reset (new segment), s
 pwm_valid_us: [800, 2200]    # RC values outside (0, 65535 = unused) invalidate a label
 estimator:                   # must match the companion's position filter (flightmath.estimation)
