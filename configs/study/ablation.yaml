@@ -33,3 +33,14 @@ recipes:
     demo_bridge_config: configs/bridge/ablation/wide_starts.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
+  - name: bcpilot               # the combination: wide starts + DART (6 x 1 lap) + clip_inputs
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    train_config: configs/train/bcpilot.yaml
+  - name: bcpilot_dagger        # the combination + 2 DAgger rounds (flights as the demonstrations)
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    train_config: configs/train/bcpilot.yaml
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}

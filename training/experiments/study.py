@@ -296,8 +296,8 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         npz = Path(spec.pilot.removeprefix("bc:"))
         shas.setdefault(str(npz), _file_sha(npz))
         keys.append(_key([asdict(spec), shas[str(npz)]]))
-    old = {} if FRESH["on"] or not sd.flights.is_file() else {
-        f.get("key"): f for f in read_json(sd.flights)["flights"]}  # fmt: skip
+    stored = {} if FRESH["on"] or not sd.flights.is_file() else read_json(sd.flights)
+    old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
     todo = [i for i, k in enumerate(keys) if k not in old and i not in missing]
     if len(todo) < len(items):
         log.info("%d of %d flights already flown with the same spec and policy: kept",
@@ -314,7 +314,11 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         {**where, **(new[i] if i in new else old[keys[i]]), "key": keys[i]}
         for i, (where, _, _) in enumerate(items)
     ]
-    write_json_atomic(sd.flights, {"flights": flights})
+    # Flights this config does not ask for (other recipes, seeds) stay in the file apart, so
+    # a later run that asks for them keeps them; the summary reads "flights" only.
+    current = set(keys)
+    others = [f for k, f in old.items() if k not in current]
+    write_json_atomic(sd.flights, {"flights": flights, "other_flights": others})
 
 
 # ---------------------------------------------------------------------------
