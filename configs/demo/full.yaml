@@ -20,7 +20,8 @@ transfer:
   demo_flights: 2
   demo_laps_per_flight: 3
   epochs: [5, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
-  runs: 3
+  runs: 5                    # seeded runs per checkpoint (the paper: 3)
   max_waypoints: 15
   seed: 2000
   demo_seed: 500
+  base_recipe: bcpilot       # A fine-tunes the study's bcpilot set-0 policy; A and B use its configs

@@ -18,7 +18,13 @@ seeds:
   report: {demo: 20000, train: 20000, eval: 21000}
 seed_range: report
 recipes:
-  - name: paper              # the replication: the paper's preprocessing and training
+  - name: paper              # the replication: the paper's demonstrations, preprocessing, training
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/paper.yaml
     demo_bridge_config: configs/bridge/eval.yaml
+  - name: bcpilot            # the project default (docs/training.md, "The bcpilot recipe")
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/bcpilot.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6          # six 1-lap flights: the paper's six laps, six starts
+    demo_laps_per_flight: 1
