@@ -236,7 +236,7 @@ def run_many(
     workers: int | None = None,
     desc: str = "flights",
     progress: bool = True,
-    on_result: Callable[[dict], None] | None = None,
+    on_result: Callable[[int, dict], None] | None = None,
 ) -> list[dict]:
     """Fly every spec in a process pool; results in spec order. ``expert_xyz_m``: one
     expert trajectory for all specs, or a list with one (or None) per spec."""
@@ -258,7 +258,7 @@ def run_many(
             i = futs[fut]
             results[i] = fut.result()
             if on_result:
-                on_result(results[i])
+                on_result(i, results[i])
             bar.update(1)
             bar.set_postfix_str(f"{specs[i].name}: {results[i]['exit_reason']}")
     bar.close()

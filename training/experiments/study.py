@@ -302,11 +302,25 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     if len(todo) < len(items):
         log.info("%d of %d flights already flown with the same spec and policy: kept",
                  len(items) - len(todo), len(items))  # fmt: skip
+    current = set(keys)
+    others = [f for k, f in old.items() if k not in current]
+    done: dict[int, dict] = {}
+
+    def save_progress(n: int, record: dict) -> None:
+        """Every finished flight is on disk at once: an interrupted stage resumes from it."""
+        done[todo[n]] = record
+        if len(done) % 5 == 0 or len(done) == len(todo):
+            kept = [{**items[i][0], **old[keys[i]], "key": keys[i]} for i in range(len(items))
+                    if keys[i] in old]  # fmt: skip
+            fresh = [{**items[i][0], **r, "key": keys[i]} for i, r in done.items()]
+            write_json_atomic(sd.flights, {"flights": [], "other_flights": others + kept + fresh})
+
     runs = evaluate.run_many(
         [items[i][1] for i in todo],
         expert_xyz_m=[items[i][2] for i in todo],
         workers=cfg.workers,
         desc="study flights",
+        on_result=save_progress,
     ) if todo else []  # fmt: skip
     new = dict(zip(todo, runs, strict=True))
     new.update({i: _no_policy_record(items[i][0], items[i][1]) for i in missing})
@@ -316,8 +330,6 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     ]
     # Flights this config does not ask for (other recipes, seeds) stay in the file apart, so
     # a later run that asks for them keeps them; the summary reads "flights" only.
-    current = set(keys)
-    others = [f for k, f in old.items() if k not in current]
     write_json_atomic(sd.flights, {"flights": flights, "other_flights": others})
 
 
