@@ -73,6 +73,9 @@ class DemoConfig:
     """Seed of the first evaluation run (never used for demonstrations or tuning)."""
     transfer: TransferConfig = TransferConfig()
     """The transfer study."""
+    ablation_studies: tuple[str, ...] = ()
+    """Run folders of ablation studies (``python -m training study --config
+    configs/study/ablation.yaml``, dev seeds) whose tables REPORT.md shows, if they exist."""
     study_config: str | None = "configs/study/default.yaml"
     """The reliability study run as the ``study`` stage (configs/study/*.yaml); null skips it."""
     workers: int | None = None

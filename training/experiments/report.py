@@ -165,6 +165,7 @@ def write_report(rd, cfg) -> Path:
           "are under `01_demos/`, `04_eval/`, `05_transfer/` and `06_study/`. Evaluation seeds start at "
           f"{cfg.eval_seed} and are never used for demonstrations or tuning.", ""]  # fmt: skip
     L += _study_section(rd)
+    L += _ablation_section(cfg)
     L += ["## Results beside the paper (one demonstration set)", "",
           "The rows below are one demonstration set (demo seeds "
           f"{cfg.demo_seed}+) and its one policy, as in the paper; the study above is the "
@@ -249,6 +250,31 @@ def _study_section(rd) -> list[str]:
          "129.21 ± 4.65 m over 9 laps, task 3 215.85 ± 15.72 m, 3 of 3 attempts completed.", "",
          f"![study]({rd.study.name}/study.png)", ""]  # fmt: skip
     return L
+
+
+def _ablation_section(cfg) -> list[str]:
+    """The ablation's rows (dev seeds), merged from the configured study folders."""
+    from .study import markdown_table
+
+    merged: dict = {}
+    sources = []
+    for d in cfg.ablation_studies:
+        p = Path(d) / "study.json"
+        if not p.is_file():
+            continue
+        res = read_json(p)
+        sources.append(f"`{res.get('command') or 'python -m training study'}` ({d})")
+        if not merged:
+            merged = {**res, "recipes": {}}
+        for name, row in res["recipes"].items():
+            merged["recipes"].setdefault(name, row)
+    if not merged:
+        return []
+    return ["## Ablation: one lever at a time (dev seeds)", "",
+            f"{merged['sets']} demonstration sets x {merged['runs_per_task']} seeds per task on the "
+            "**dev** seeds (the seeds every choice was tuned on; the headline above uses the report "
+            "seeds). Rows: docs/training.md, \"The bcpilot recipe\". From: " + "; ".join(sources) + ".", "",
+            *markdown_table(merged), ""]  # fmt: skip
 
 
 def _transfer_section(tr: dict) -> list[str]:
