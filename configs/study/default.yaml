@@ -14,8 +14,8 @@ eval_tasks:
   - {task: task2, laps: 9}
   - {task: task3, waypoints: 10}
 seeds:
-  dev:    {demo: 10000, train: 10000, eval: 11000}
-  report: {demo: 20000, train: 20000, eval: 21000}
+  dev:    {demo: 10000, train: 10000, eval: 11000, dagger: 12000}
+  report: {demo: 20000, train: 20000, eval: 21000, dagger: 22000}
 seed_range: report
 recipes:
   - name: paper              # the replication: the paper's demonstrations, preprocessing, training
@@ -28,3 +28,4 @@ recipes:
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6          # six 1-lap flights: the paper's six laps, six starts
     demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}   # then 2 DAgger rounds, expert as shadow

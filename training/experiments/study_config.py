@@ -30,8 +30,9 @@ class SeedRange:
     """Training seed of set 0 (set j: train + j): split, initial weights, batches, noise."""
     eval: int
     """First evaluation seed (run n of every set and task: eval + n)."""
-    dagger: int = 0
-    """First DAgger flight seed (set j, round r, flight f: dagger + 1000 j + 100 r + f)."""
+    dagger: int | None = None
+    """First DAgger flight seed (set j, round r, flight f: dagger + 1000 j + 100 r + f);
+    needed when a recipe uses DAgger."""
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,11 @@ class StudyConfig:
         names = [r.name for r in self.recipes]
         if len(set(names)) != len(names):
             raise ValueError(f"recipes: names must be unique, got {names}")
+        for rc in self.recipes:
+            for which in ("dev", "report"):
+                if rc.dagger is not None and getattr(self.seeds, which).dagger is None:
+                    raise ValueError(f"recipe {rc.name!r} uses DAgger: seeds.{which}.dagger "
+                                     "(its first flight seed) is needed")  # fmt: skip
         overlap = seeds_used(self, "dev") & seeds_used(self, "report")
         if overlap:
             raise ValueError(
