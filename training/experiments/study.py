@@ -440,6 +440,13 @@ def summarise(cfg: StudyConfig, flights: list[dict], demos: dict[str, list[dict]
         "demo_seeds": {
             j: [cfg.demo_seed0(j) + f for f in range(cfg.demo_flights)] for j in range(cfg.sets)
         },  # fmt: skip
+        "demo_seeds_by_recipe": {
+            r.name: {
+                j: [cfg.demo_seed0(j) + f for f in range(cfg.flights_of(r))]
+                for j in range(cfg.sets)
+            }
+            for r in cfg.recipes
+        },  # fmt: skip
         "train_seeds": [cfg.train_seed(j) for j in range(cfg.sets)],
         "tasks": [to_dict(t) for t in cfg.eval_tasks],
         "recipes": rows,
@@ -497,7 +504,8 @@ def per_set_tables(result: dict) -> list[str]:
                 cells.append(
                     f"{ps['completed']}/{ps['runs']}, {_f(ps['d_bar_completed_m'], unit=' m')}"
                 )
-            seeds = result["demo_seeds"].get(j, result["demo_seeds"].get(str(j)))
+            by = result.get("demo_seeds_by_recipe", {}).get(name) or result["demo_seeds"]
+            seeds = by.get(j, by.get(str(j)))
             L.append(f"| {j} | {', '.join(map(str, seeds))} | {result['train_seeds'][j]} | "
                      + " | ".join(cells) + " |")  # fmt: skip
     return L
