@@ -230,6 +230,16 @@ def _demo_budget(res: dict) -> str:
             "a recipe may change that")  # fmt: skip
 
 
+def _paper(task: str) -> str:
+    p = PAPER[task]
+    tail = (
+        f"{p['laps']} laps"
+        if "laps" in p
+        else f"{p['completed']} of {p['attempts']} attempts completed"
+    )
+    return f"{p['d_bar_m']} ± {p['std_m']} m, {tail}"
+
+
 def _study_section(rd) -> list[str]:
     """The headline: the reliability study's table beside the paper's figures."""
     path = rd.study / "study.json"
@@ -246,8 +256,8 @@ def _study_section(rd) -> list[str]:
          f"Per-set tables and the figure: `{rd.study.name}/STUDY.md`, `{rd.study.name}/study.png`. "
          f"Repeat: `{cmd}`.", "",
          *markdown_table(res), "",
-         "The paper (one human dataset, one policy): task 1 152.49 ± 8.84 m over 9 laps, task 2 "
-         "129.21 ± 4.65 m over 9 laps, task 3 215.85 ± 15.72 m, 3 of 3 attempts completed.", "",
+         f"The paper (one human dataset, one policy): task 1 {_paper('task1')}, task 2 "
+         f"{_paper('task2')}, task 3 {_paper('task3')}.", "",
          f"![study]({rd.study.name}/study.png)", ""]  # fmt: skip
     return L
 

@@ -61,8 +61,10 @@ QUICK_CONFIG = "configs/study/quick.yaml"
 class StudyDir:
     """The run folder's layout."""
 
-    def __init__(self, root: Path) -> None:
+    def __init__(self, root: Path, *, fresh: bool = False) -> None:
         self.root = root
+        self.fresh = fresh
+        """``--fresh``: ignore the work already in the folder."""
         self.flights = root / "flights.json"
         self.result = root / "study.json"
         self.plot = root / "study.png"
@@ -115,10 +117,6 @@ def _file_sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.is_file() else ""
 
 
-#: Set by ``--fresh``: ignore the work already in the run folder.
-FRESH = {"on": False}
-
-
 # ---------------------------------------------------------------------------
 # Stages
 # ---------------------------------------------------------------------------
@@ -141,7 +139,7 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
     keys = {out: _key([asdict(s) for s in v]) for out, v in jobs.items()}
     for out in list(jobs):
         done = out / "demos.json"
-        if not FRESH["on"] and done.is_file() and read_json(done).get("key") == keys[out]:
+        if not sd.fresh and done.is_file() and read_json(done).get("key") == keys[out]:
             log.info("%s: demonstrations already flown (same specs): kept", out)
             del jobs[out]
     specs = [s for v in jobs.values() for s in v]
@@ -225,7 +223,7 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
     keys = {k: _key([c, _demo_keys(sd, cfg, k)]) for k, (c, _) in jobs.items()}
     for k in list(jobs):
         r = next(r for r in cfg.recipes if r.name == k[0])
-        if (not FRESH["on"] and marks[k].is_file() and read_json(marks[k]).get("key") == keys[k]
+        if (not sd.fresh and marks[k].is_file() and read_json(marks[k]).get("key") == keys[k]
                 and sd.policy(r, k[1]).is_file()):  # fmt: skip
             log.info("%s set %d: already trained with the same commands and data: kept", *k)
             del jobs[k]
@@ -296,7 +294,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         npz = Path(spec.pilot.removeprefix("bc:"))
         shas.setdefault(str(npz), _file_sha(npz))
         keys.append(_key([asdict(spec), shas[str(npz)]]))
-    stored = {} if FRESH["on"] or not sd.flights.is_file() else read_json(sd.flights)
+    stored = {} if sd.fresh or not sd.flights.is_file() else read_json(sd.flights)
     old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
     todo = [i for i, k in enumerate(keys) if k not in old and i not in missing]
     if len(todo) < len(items):
@@ -609,12 +607,14 @@ def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
     return path, cfg
 
 
-def run_study(cfg: StudyConfig, root: Path, stages: list[str], command: str) -> dict:
+def run_study(
+    cfg: StudyConfig, root: Path, stages: list[str], command: str, *, fresh: bool = False
+) -> dict:
     """Run ``stages`` of a study into ``root``; returns the stage timings (s)."""
     unknown = [s for s in stages if s not in STAGES]
     if unknown:
         raise BcpilotError(f"unknown stage(s) {unknown}; stages are {list(STAGES)}")
-    sd = StudyDir(root)
+    sd = StudyDir(root, fresh=fresh)
     root.mkdir(parents=True, exist_ok=True)
     write_json_atomic(sd.config, {"config": to_dict(cfg), "command": command})
     timings = read_json(sd.timings) if sd.timings.exists() else {}
@@ -646,10 +646,13 @@ def run(args: argparse.Namespace) -> int:
         root = Path(args.run_dir or default_dir)
         command = "python -m training study " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else [])
         stages = [s.strip() for s in args.stages.split(",") if s.strip()]
-        FRESH["on"] = bool(args.fresh)
         t0 = time.monotonic()
         timings = run_study(
-            cfg, root, stages, command.strip() or f"python -m training study --config {path}"
+            cfg,
+            root,
+            stages,
+            command.strip() or f"python -m training study --config {path}",
+            fresh=bool(args.fresh),
         )
     except BcpilotError as exc:
         log.error("%s", exc)

@@ -39,9 +39,9 @@ def test_dagger_round_trip(tmp_path):
         flown = z1["log_id"] == 1  # the policy's flight: labelled by the shadow
         assert flown.any()
     summary = json.loads((out / "round1" / "dagger_00.summary.json").read_text())
-    assert summary["shadow"] == {"pilot": "expert", "labels": summary["frames"]} or (
-        summary["shadow"]["labels"] >= summary["frames"] - 2
-    )
+    # one label per flown frame (a frame before the first position has no state, no label)
+    assert summary["shadow"]["pilot"] == "expert"
+    assert summary["frames"] - 2 <= summary["shadow"]["labels"] <= summary["frames"]
     assert meta1["config"]["labels"] == "auto"
     demo_counts, flown_counts = (s["counts"] for s in meta1["sources"])
     assert demo_counts["shadow_labels"] == 0 and demo_counts["samples_shadow_labelled"] == 0
