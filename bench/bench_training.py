@@ -84,8 +84,8 @@ def subset(ds: Dataset, n_rows: int) -> Dataset:
     return Dataset(dict(ds.columns, kept=kept), ds.meta)
 
 
-def train_time(ds: Dataset, engine: str, epochs: int) -> dict:
-    overrides = {"engine": engine, "epochs": epochs}
+def train_time(ds: Dataset, engine: str, epochs: int, *, members: int = 1) -> dict:
+    overrides = {"engine": engine, "epochs": epochs, "model": {"members": members}}
     cfg = load_train_config(str(REPO / "configs" / "train" / "paper.yaml"), overrides)
     set_determinism(cfg.threads)
     split = split_dataset(ds, cfg)

@@ -11,6 +11,12 @@ An exported policy is a dict of arrays and metadata (see ``common.policy_file``)
 
 forward: h0 = (clip(x) - mean)/std; h_{l+1} = act(W_l h_l + b_l); y = out(W_L h_L + b_L).
 
+An ensemble has weights (members, out, in) and biases (members, out): every member
+sees the same clipped, standardised input and the policy is the mean of the members'
+bounded outputs, u = mean_m out(net_m(h0)). For speed the members are evaluated as one
+wide network (layer 0 stacked, the others block-diagonal), so an ensemble costs about
+as many numpy calls as one network.
+
 For speed the standardisation is folded into layer 0 (W0' = W0 / std,
 b0' = b0 - W0' mean), which is the same affine map; results agree with the
 unfolded form (and with torch) to ~1e-15.
@@ -59,13 +65,19 @@ class NumpyMLP:
             raise ValueError(f"{len(weights)} weight matrices but {len(biases)} bias vectors")
         self.weights = [np.ascontiguousarray(w, dtype=np.float64) for w in weights]
         self.biases = [np.ascontiguousarray(b, dtype=np.float64) for b in biases]
+        ndim = self.weights[0].ndim
+        if ndim not in (2, 3):
+            raise ValueError(f"layer 0: weight has shape {self.weights[0].shape}: expected "
+                             "(out, in), or (members, out, in) for an ensemble")  # fmt: skip
+        self.members = 1 if ndim == 2 else self.weights[0].shape[0]
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if w.ndim != 2 or b.shape != (w.shape[0],):
+            lead = w.shape[:-2]
+            if w.ndim != ndim or b.shape != (*lead, w.shape[-2]) or lead != self.weights[0].shape[:-2]:
                 raise ValueError(f"layer {i}: weight {w.shape} and bias {b.shape} do not match")
-            if i and w.shape[1] != self.weights[i - 1].shape[0]:
+            if i and w.shape[-1] != self.weights[i - 1].shape[-2]:
                 raise ValueError(
-                    f"layer {i}: expects {w.shape[1]} inputs, layer {i - 1} gives "
-                    f"{self.weights[i - 1].shape[0]}"
+                    f"layer {i}: expects {w.shape[-1]} inputs, layer {i - 1} gives "
+                    f"{self.weights[i - 1].shape[-2]}"
                 )
             if not (np.all(np.isfinite(w)) and np.all(np.isfinite(b))):
                 raise ValueError(f"layer {i}: non-finite weights or biases")
@@ -95,17 +107,27 @@ class NumpyMLP:
             self.input_range = (low, high)
         # A zero std (a constant feature) leaves that feature unscaled.
         self.input_inv_std = 1.0 / np.where(std > 0, std, 1.0)
-        w0 = self.weights[0] * self.input_inv_std  # scales columns: W0 diag(1/std)
-        self._folded = [(w0, self.biases[0] - w0 @ self.input_mean)]
-        self._folded += list(zip(self.weights[1:], self.biases[1:], strict=True))
+        if self.members == 1:
+            w0 = self.weights[0] * self.input_inv_std  # scales columns: W0 diag(1/std)
+            self._folded = [(w0, self.biases[0] - w0 @ self.input_mean)]
+            self._folded += list(zip(self.weights[1:], self.biases[1:], strict=True))
+        else:  # one wide network: layer 0 stacked, the others block-diagonal
+            w0 = (self.weights[0] * self.input_inv_std).reshape(-1, self.n_inputs)
+            self._folded = [(w0, self.biases[0].reshape(-1) - w0 @ self.input_mean)]
+            self._folded += [
+                (_block_diag(w), b.reshape(-1))
+                for w, b in zip(self.weights[1:], self.biases[1:], strict=True)
+            ]
+            # (n_outputs, members * n_outputs): the mean over members of the bounded outputs
+            self._average = np.tile(np.eye(self.n_outputs), self.members) / self.members
 
     @property
     def n_inputs(self) -> int:
-        return self.weights[0].shape[1]
+        return self.weights[0].shape[-1]
 
     @property
     def n_outputs(self) -> int:
-        return self.weights[-1].shape[0]
+        return self.weights[-1].shape[-2]
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """x: (n_inputs,) or (N, n_inputs) -> (n_outputs,) or (N, n_outputs)."""
@@ -116,24 +138,41 @@ class NumpyMLP:
             h = np.minimum(np.maximum(h, self.input_range[0]), self.input_range[1])
         layers = self._folded
         act = self._act
-        if h.ndim == 1:
+        if h.ndim == 1:  # ndarray.dot: less per-call overhead than @ for these sizes
             for w, b in layers[:-1]:
-                h = act(w @ h + b)
+                h = act(w.dot(h) + b)
             w, b = layers[-1]
-            return self._out(w @ h + b)
+            y = self._out(w.dot(h) + b)
+            return y if self.members == 1 else self._average.dot(y)
         for w, b in layers[:-1]:
             h = act(h @ w.T + b)
         w, b = layers[-1]
-        return self._out(h @ w.T + b)
+        y = self._out(h @ w.T + b)
+        return y if self.members == 1 else y @ self._average.T
 
     def reference(self, x: np.ndarray) -> np.ndarray:
         """The forward pass exactly as written in the module docstring (for tests)."""
         h = np.asarray(x, dtype=np.float64)
         if self.input_range is not None:
             h = h.clip(*self.input_range)
-        h = (h - self.input_mean) * self.input_inv_std
+        h0 = (h - self.input_mean) * self.input_inv_std
         last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w.T + b
-            h = self._out(h) if i == last else self._act(h)
-        return h
+        outs = []
+        for m in range(self.members):
+            h = h0
+            for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+                if self.members > 1:
+                    w, b = w[m], b[m]
+                h = h @ w.T + b
+                h = self._out(h) if i == last else self._act(h)
+            outs.append(h)
+        return outs[0] if self.members == 1 else np.mean(outs, axis=0)
+
+
+def _block_diag(w: np.ndarray) -> np.ndarray:
+    """(M, out, in) -> the (M*out, M*in) block-diagonal matrix of the M blocks."""
+    m, n_out, n_in = w.shape
+    out = np.zeros((m * n_out, m * n_in))
+    for k in range(m):
+        out[k * n_out : (k + 1) * n_out, k * n_in : (k + 1) * n_in] = w[k]
+    return out

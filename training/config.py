@@ -108,10 +108,16 @@ class ModelConfig:
     clip_inputs: bool = False
     """Clip each input to the training split's range at inference (kept in the checkpoint;
     the paper does not say: off in paper.yaml)."""
+    members: int = 1
+    """Ensemble size: independently initialised networks trained on the same split, each
+    with its own batch order and input noise, averaged at inference (1: one network, the
+    paper; docs/training.md, "Ensembles")."""
 
     def __post_init__(self) -> None:
         if not self.hidden or any(h < 1 for h in self.hidden):
             raise ValueError(f"hidden widths must be >= 1, got {list(self.hidden)}")
+        if self.members < 1:
+            raise ValueError(f"members must be >= 1, got {self.members}")
 
 
 @dataclass(frozen=True)

@@ -59,14 +59,14 @@ def run(args: argparse.Namespace) -> int:
     except (BcpilotError, DatasetError, ValueError) as exc:
         log.error("%s", exc)
         return 1
-    n_layers = len(model.layers)
+    n_layers = model.n_layers
     if cfg.freeze_all_but_last is not None and cfg.freeze_all_but_last > n_layers:
         log.error("--freeze-all-but-last %d: the network has only %d layers",
                   cfg.freeze_all_but_last, n_layers)  # fmt: skip
         return 1
     cfg_model = to_dict(cfg.model)
-    if [cfg_model["hidden"], cfg_model["activation"], cfg_model["output"]] != [
-        model.args.to_dict()[k] for k in ("hidden", "activation", "output")
+    if [cfg_model[k] for k in ("hidden", "activation", "output", "members")] != [
+        model.args.to_dict()[k] for k in ("hidden", "activation", "output", "members")
     ]:
         log.warning("the config's model section differs from the base network; "
                     "fine-tuning keeps the base architecture %s", model.args.to_dict())  # fmt: skip

@@ -1,6 +1,7 @@
 """The behaviour-cloning loop shared by ``train`` and ``finetune`` (SPEC.md section 5).
 
-Per epoch e = 1..E: lr = lr0 * decay^(e-1); shuffle the training split; add
+Per epoch e = 1..E: lr = lr0 * decay^(e-1); shuffle the training split (for an
+ensemble, once per member); add
 the input noise x~_k = x_k + scale * sigma_k * eps (sigma_k over the training
 split); one pass of minibatch Adam; then score the deployed policy (bounded
 output, no noise) on the training and validation splits. Everything random
@@ -125,10 +126,14 @@ def fit(
     n = len(z_tr)
     t_start = time.perf_counter()
     bar = tqdm(range(1, cfg.epochs + 1), desc="epochs", unit="ep", disable=not progress)
+    members = model.args.members
     for epoch in bar:
         lr = lr_at(epoch, cfg.optim)
-        perm = torch.randperm(n, generator=generator)
-        z, y = z_tr[perm], y_tr[perm]  # (Nt, 12), (Nt, 3) in this epoch's order
+        if members == 1:
+            perm = torch.randperm(n, generator=generator)
+        else:  # each member its own batch order (and below its own noise)
+            perm = torch.stack([torch.randperm(n, generator=generator) for _ in range(members)])
+        z, y = z_tr[perm], y_tr[perm]  # ([M,] Nt, 12), ([M,] Nt, 3) in this epoch's order
         if noise_z is not None:
             z = z + torch.randn(z.shape, generator=generator) * noise_z
         train_loss = engine.train_epoch(z, y, lr)

@@ -7,6 +7,12 @@ input with the stored statistics, run the layers, bound the output
 the training split (also stored). ``raw`` is the network before
 the output bound, which is what the loss sees for ``clip`` (a clipped output
 has no gradient outside [-1, 1]).
+
+With ``members`` > 1 the policy is an ensemble: that many networks of the same
+shape, initialised one after another from the training generator, trained on the
+same split (so they share the normalisation statistics and the input range) with
+their own batch order and input noise, and averaged after each one's output
+bound. ``raw_from_standardised`` then returns (members, N, 3).
 """
 
 from __future__ import annotations
@@ -36,6 +42,12 @@ class ModelArgs:
     """Clip each input to the range of the training split before the network (buffers
     ``input_low`` / ``input_high``): a state beyond anything demonstrated is read as the
     nearest demonstrated value instead of being extrapolated."""
+    members: int = 1
+    """Networks in the ensemble, averaged at inference (1: a single network, the paper)."""
+
+    def __post_init__(self) -> None:
+        if self.members < 1:
+            raise ValueError(f"members must be >= 1, got {self.members}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -44,7 +56,7 @@ class ModelArgs:
 
     @classmethod
     def from_dict(cls, d: dict) -> ModelArgs:
-        return cls(**{**d, "hidden": tuple(d["hidden"])})
+        return cls(**{"members": 1, **d, "hidden": tuple(d["hidden"])})
 
     @property
     def sizes(self) -> list[int]:
@@ -56,7 +68,12 @@ _OUT = {"clip": lambda z: z.clamp(-1.0, 1.0), "tanh": torch.tanh, "linear": lamb
 
 
 class PolicyNet(nn.Module):
-    """x (N, 12) -> u (N, 3). Normalisation statistics are buffers (saved with it)."""
+    """x (N, 12) -> u (N, 3). Normalisation statistics are buffers (saved with it).
+
+    One network keeps its layers in ``layers`` (state_dict keys ``layers.i.*``); an
+    ensemble keeps member m's in ``members[m]`` (``members.m.i.*``).
+    ``member_layers`` lists them either way.
+    """
 
     def __init__(self, args: ModelArgs) -> None:
         super().__init__()
@@ -66,9 +83,14 @@ class PolicyNet(nn.Module):
             raise ValueError(f"unknown output bound {args.output!r}; known: {sorted(_OUT)}")
         self.args = args
         sizes = args.sizes
-        self.layers = nn.ModuleList(
-            nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=False)
-        )
+
+        def stack() -> nn.ModuleList:
+            return nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+
+        if args.members == 1:
+            self.layers = stack()
+        else:
+            self.members = nn.ModuleList(stack() for _ in range(args.members))
         self.register_buffer("input_mean", torch.zeros(args.n_inputs))
         self.register_buffer("input_std", torch.ones(args.n_inputs))
         if args.clip_inputs:
@@ -83,9 +105,20 @@ class PolicyNet(nn.Module):
         if kind not in init:
             raise ValueError(f"unknown init {kind!r}; known: {sorted(init)}")
         with torch.no_grad():
-            for layer in self.layers:
-                init[kind](layer.weight, gain=gain, generator=generator)
-                layer.bias.zero_()
+            for layers in self.member_layers:
+                for layer in layers:
+                    init[kind](layer.weight, gain=gain, generator=generator)
+                    layer.bias.zero_()
+
+    @property
+    def member_layers(self) -> list[nn.ModuleList]:
+        """Each member's linear layers (one entry for a single network)."""
+        return [self.layers] if self.args.members == 1 else list(self.members)
+
+    @property
+    def n_layers(self) -> int:
+        """Linear layers per member."""
+        return len(self.args.sizes) - 1
 
     def set_normalisation(self, mean: np.ndarray, std: np.ndarray) -> None:
         """Store input statistics; a zero std leaves that feature unscaled."""
@@ -110,21 +143,39 @@ class PolicyNet(nn.Module):
         return (x - self.input_mean) / self.input_std
 
     def raw_from_standardised(self, z: torch.Tensor) -> torch.Tensor:
-        """Network output before the bound, from standardised input (N, 12) -> (N, 3)."""
-        h = z
-        for layer in self.layers[:-1]:
-            h = self._act(layer(h))
-        return self.layers[-1](h)
+        """Network output before the bound, from standardised input: (N, 12) -> (N, 3) for
+        one network; for an ensemble (N, 12) or per-member (M, N, 12) -> (M, N, 3)."""
+        if self.args.members == 1:
+            return _mlp(self.layers, z, self._act)
+        zs = z if z.dim() == 3 else z.expand(self.args.members, *z.shape)
+        return torch.stack([_mlp(layers, zm, self._act) for layers, zm in zip(self.member_layers, zs, strict=True)])
 
     def bound(self, y: torch.Tensor) -> torch.Tensor:
         return self._out(y)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """The deployed policy: u = bound(net((clip(x) - mean) / std))."""
-        return self.bound(self.raw_from_standardised(self.standardise(self.clip(x))))
+        """The deployed policy: u = bound(net((clip(x) - mean) / std)), for an ensemble
+        the mean over members of each one's bounded output."""
+        u = self.bound(self.raw_from_standardised(self.standardise(self.clip(x))))
+        return u if self.args.members == 1 else u.mean(dim=0)
 
     def numpy_layers(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """Weights (out, in) and biases as float64 arrays, layer order."""
-        ws = [layer.weight.detach().double().cpu().numpy().copy() for layer in self.layers]
-        bs = [layer.bias.detach().double().cpu().numpy().copy() for layer in self.layers]
+        """Weights (out, in) and biases as float64 arrays, layer order; for an ensemble
+        (members, out, in) and (members, out)."""
+
+        def arr(t: torch.Tensor) -> np.ndarray:
+            return t.detach().double().cpu().numpy().copy()
+
+        if self.args.members == 1:
+            return [arr(la.weight) for la in self.layers], [arr(la.bias) for la in self.layers]
+        per = self.member_layers
+        ws = [np.stack([arr(m[i].weight) for m in per]) for i in range(self.n_layers)]
+        bs = [np.stack([arr(m[i].bias) for m in per]) for i in range(self.n_layers)]
         return ws, bs
+
+
+def _mlp(layers: nn.ModuleList, z: torch.Tensor, act) -> torch.Tensor:
+    h = z
+    for layer in layers[:-1]:
+        h = act(layer(h))
+    return layers[-1](h)

@@ -181,6 +181,7 @@ def new_model(cfg: TrainConfig, split: SplitData, generator: torch.Generator) ->
             activation=m.activation,
             output=m.output,
             clip_inputs=m.clip_inputs,
+            members=m.members,
         )
     )
     model.init_weights(kind=m.init, gain=m.init_gain, generator=generator)

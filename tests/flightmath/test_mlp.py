@@ -106,3 +106,38 @@ def test_rejects_bad_shapes_and_values():
             input_mean=np.zeros(12),
             input_std=np.ones(12),
         )
+
+
+@pytest.mark.parametrize("output", ["clip", "tanh"])
+def test_ensemble_is_the_mean_of_its_members(output):
+    """Weights (M, out, in): the wide block-diagonal evaluation equals the mean of each
+    member's own bounded output, for one state and for a batch, with input clipping."""
+    members = [_random_net(seed, output=output) for seed in (1, 2, 3)]
+    _, _, _, mean, std = members[0]
+    ws = [np.stack([m[1][i] for m in members]) for i in range(len(SIZES) - 1)]
+    bs = [np.stack([m[2][i] for m in members]) for i in range(len(SIZES) - 1)]
+    rng = np.random.default_rng(9)
+    low, high = -np.abs(rng.normal(2, 0.5, 12)), np.abs(rng.normal(2, 0.5, 12))
+    ens = NumpyMLP(ws, bs, activation="tanh", output=output, input_mean=mean, input_std=std,
+                   input_range=(low, high))  # fmt: skip
+    assert ens.members == 3 and (ens.n_inputs, ens.n_outputs) == (12, 3)
+    x = rng.normal(0, 3, (64, 12))
+    clipped = x.clip(low, high)
+    each = [_torch_forward(m[1], m[2], mean, std, clipped, "tanh", output) for m in members]
+    want = np.mean(each, axis=0)
+    np.testing.assert_allclose(ens(x), want, atol=1e-12)
+    np.testing.assert_allclose(ens(x[5]), want[5], atol=1e-12)
+    np.testing.assert_allclose(ens.reference(x), want, atol=1e-12)
+    assert not np.allclose(each[0], each[1])  # the members do differ
+
+
+def test_ensemble_rejects_mismatched_members():
+    (_, ws, bs, mean, std) = _random_net(1)
+    w3 = [np.stack([w, w]) for w in ws]
+    b3 = [np.stack([b, b]) for b in bs]
+    b3[2] = b3[2][:1]  # one member short in layer 2
+    with pytest.raises(ValueError, match="layer 2"):
+        NumpyMLP(w3, b3, activation="tanh", output="clip", input_mean=mean, input_std=std)
+    with pytest.raises(ValueError, match="layer 0"):
+        NumpyMLP([w[None, None] for w in ws], bs, activation="tanh", output="clip",
+                 input_mean=mean, input_std=std)  # fmt: skip

@@ -272,3 +272,81 @@ def test_train_finetune_export_cli(tmp_path, synth_dataset):
     np.testing.assert_array_equal(a(x), b(x))
     r = run("train", str(data), "--out", str(out), "--save-every", "7,x")
     assert r.returncode == 1 and "--save-every" in r.stderr
+
+
+def _ensemble_cfg(members=3, **kw):
+    base = TrainConfig(**kw)
+    return replace(base, model=replace(base.model, members=members))
+
+
+@pytest.mark.parametrize("variant", [{}, {"loss": "mse"}, {"freeze_all_but_last": 2}])
+def test_ensemble_fast_engine_matches_autograd(synth_dataset, variant):
+    """The batched (bmm) engine equals autograd on an ensemble: same batches, same noise."""
+    _, ds = synth_dataset
+    params, hists = {}, {}
+    for engine in ("fast", "autograd"):
+        cfg = _ensemble_cfg(epochs=1, engine=engine, **variant)
+        split, gen, model = _setup(ds, cfg)
+        hists[engine] = fit(model, split, cfg, generator=gen, progress=False)
+        params[engine] = [p.detach().clone() for p in model.parameters()]
+    assert len(params["fast"]) == 3 * 2 * 5  # 3 members x (weight, bias) x 5 layers
+    for a, b in zip(params["fast"], params["autograd"], strict=True):
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-4)
+    np.testing.assert_allclose(hists["fast"]["train_loss"][1:], hists["autograd"]["train_loss"][1:],
+                               rtol=1e-5)  # fmt: skip
+
+
+def test_ensemble_members_train_independently(synth_dataset):
+    """Each member is trained on its own loss: member m of an ensemble ends where a lone
+    network would with m's initial weights and m's batches; the members differ; the
+    deployed policy is their mean; frozen layers stay frozen in every member."""
+    _, ds = synth_dataset
+    cfg = _ensemble_cfg(members=2, epochs=2, engine="autograd")
+    split, gen, model = _setup(ds, cfg)
+    init = [[la.weight.detach().clone() for la in m] for m in model.member_layers]
+    fit(model, split, cfg, generator=gen, progress=False)
+    w = [m[-1].weight.detach() for m in model.member_layers]
+    assert not torch.equal(w[0], w[1]) and not torch.equal(init[0][0], init[1][0])
+    x = torch.as_tensor(split.x_val, dtype=torch.float32)
+    with torch.no_grad():
+        per = model.bound(model.raw_from_standardised(model.standardise(x)))
+        torch.testing.assert_close(model(x), per.mean(0))
+    frozen = _ensemble_cfg(members=2, epochs=1, freeze_all_but_last=1)
+    split, gen, model = _setup(ds, frozen)
+    before = [m[0].weight.detach().clone() for m in model.member_layers]
+    fit(model, split, frozen, generator=gen, progress=False)
+    assert all(torch.equal(b, m[0].weight) for b, m in zip(before, model.member_layers, strict=True))
+
+
+def test_ensemble_checkpoint_and_export_round_trip(tmp_path, synth_dataset):
+    _, ds = synth_dataset
+    cfg = _ensemble_cfg(members=4, epochs=1)
+    cfg = replace(cfg, model=replace(cfg.model, clip_inputs=True))
+    split, gen, model = _setup(ds, cfg)
+    fit(model, split, cfg, generator=gen, progress=False)
+    path = save_checkpoint(tmp_path / "e.pt", model, {"feature_spec": ds.meta["feature_spec"]})
+    loaded, ckpt = load_checkpoint(path)
+    assert ckpt["model_args"]["members"] == 4 and loaded.args.members == 4
+    x = ds.columns["x"]
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(torch.as_tensor(x, dtype=torch.float32)),
+                                   model(torch.as_tensor(x, dtype=torch.float32)))  # fmt: skip
+        ref = loaded.double()(torch.as_tensor(x)).numpy()
+        far = loaded.double()(torch.as_tensor(x * 40)).numpy()
+    net, meta = load_policy_file(policy_path_for(path))
+    assert net.members == 4 and meta["model_args"]["members"] == 4
+    np.testing.assert_allclose(net(x), ref, atol=1e-9)
+    np.testing.assert_allclose(net(x * 40), far, atol=1e-9)
+
+
+def test_single_network_checkpoints_without_members_still_load(tmp_path, synth_dataset):
+    """A checkpoint written before ensembles (no ``members`` in model_args) rebuilds."""
+    _, ds = synth_dataset
+    model = PolicyNet(ModelArgs())
+    path = save_checkpoint(tmp_path / "old.pt", model, {"feature_spec": ds.meta["feature_spec"]},
+                           export=False)  # fmt: skip
+    ckpt = torch.load(path, weights_only=True)
+    del ckpt["model_args"]["members"]
+    torch.save(ckpt, path)
+    loaded, _ = load_checkpoint(path)
+    assert loaded.args.members == 1 and len(loaded.member_layers) == 1
