@@ -543,10 +543,18 @@ def write_markdown(sd: StudyDir, result: dict, command: str) -> Path:
     return sd.markdown
 
 
+def _eval_flights(sd: StudyDir) -> list[dict]:
+    """The eval stage's flights; a clear error where that stage has not run here."""
+    if not sd.flights.is_file():
+        raise BcpilotError(f"{sd.flights}: no evaluation flights in {sd.root}; run the "
+                           "demos, train and eval stages first")  # fmt: skip
+    return read_json(sd.flights)["flights"]
+
+
 def stage_summary(cfg: StudyConfig, sd: StudyDir, command: str = "") -> dict:
     from . import plots  # matplotlib only when plotting
 
-    flights = read_json(sd.flights)["flights"]
+    flights = _eval_flights(sd)
     demos = {r.name: [read_json(sd.demos(r, j) / "demos.json") for j in range(cfg.sets)]
              for r in cfg.recipes}  # fmt: skip
     result = summarise(cfg, flights, demos)
@@ -626,7 +634,7 @@ def run_study(
         elif stage == "diagnose":
             from .diagnose import diagnose
 
-            diagnose(cfg, sd, read_json(sd.flights)["flights"])
+            diagnose(cfg, sd, _eval_flights(sd))
         else:
             {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
         timings[stage] = time.monotonic() - t0
