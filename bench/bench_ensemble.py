@@ -26,8 +26,8 @@ sys.path.insert(0, str(REPO))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-
 from bench_training import subset, train_time  # noqa: E402
+
 from common.trackfile import load_track  # noqa: E402
 from flightmath.mlp import NumpyMLP  # noqa: E402
 from training.config import DatasetConfig  # noqa: E402

@@ -72,7 +72,11 @@ class NumpyMLP:
         self.members = 1 if ndim == 2 else self.weights[0].shape[0]
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             lead = w.shape[:-2]
-            if w.ndim != ndim or b.shape != (*lead, w.shape[-2]) or lead != self.weights[0].shape[:-2]:
+            if (
+                w.ndim != ndim
+                or b.shape != (*lead, w.shape[-2])
+                or lead != self.weights[0].shape[:-2]
+            ):
                 raise ValueError(f"layer {i}: weight {w.shape} and bias {b.shape} do not match")
             if i and w.shape[-1] != self.weights[i - 1].shape[-2]:
                 raise ValueError(

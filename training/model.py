@@ -85,7 +85,9 @@ class PolicyNet(nn.Module):
         sizes = args.sizes
 
         def stack() -> nn.ModuleList:
-            return nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+            return nn.ModuleList(
+                nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=False)
+            )
 
         if args.members == 1:
             self.layers = stack()
@@ -148,7 +150,9 @@ class PolicyNet(nn.Module):
         if self.args.members == 1:
             return _mlp(self.layers, z, self._act)
         zs = z if z.dim() == 3 else z.expand(self.args.members, *z.shape)
-        return torch.stack([_mlp(layers, zm, self._act) for layers, zm in zip(self.member_layers, zs, strict=True)])
+        return torch.stack(
+            [_mlp(layers, zm, self._act) for layers, zm in zip(self.member_layers, zs, strict=True)]
+        )
 
     def bound(self, y: torch.Tensor) -> torch.Tensor:
         return self._out(y)

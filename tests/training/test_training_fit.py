@@ -315,7 +315,9 @@ def test_ensemble_members_train_independently(synth_dataset):
     split, gen, model = _setup(ds, frozen)
     before = [m[0].weight.detach().clone() for m in model.member_layers]
     fit(model, split, frozen, generator=gen, progress=False)
-    assert all(torch.equal(b, m[0].weight) for b, m in zip(before, model.member_layers, strict=True))
+    assert all(
+        torch.equal(b, m[0].weight) for b, m in zip(before, model.member_layers, strict=True)
+    )
 
 
 def test_ensemble_checkpoint_and_export_round_trip(tmp_path, synth_dataset):

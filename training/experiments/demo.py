@@ -33,6 +33,7 @@ from flightmath.metrics import leave_one_out_deviation
 
 from . import evaluate, transfer
 from .demo_config import DemoConfig, load_demo_config
+from .executors import add_executor_arguments, executor_from_args
 
 log = logging.getLogger("training.experiments.demo")
 STAGES = ("demos", "dataset", "train", "eval", "study", "transfer", "report")
@@ -78,6 +79,7 @@ def stage_demos(cfg: DemoConfig, rd: RunDir) -> None:
     res = evaluate.expert_flights(
         aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
         laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=rd.demos, workers=cfg.workers,
+        executor=cfg.executor,
     )  # fmt: skip
     failed = [r for r in res["runs"] if not r["completed"]]
     if failed:
@@ -151,6 +153,7 @@ def stage_eval(cfg: DemoConfig, rd: RunDir) -> None:
             expert_xyz_m=evaluate.expert_positions(rd.dataset, t.task),
             workers=cfg.workers,
             desc=f"policy on {t.task}",
+            executor=cfg.executor,
         )
         agg = evaluate.aggregate(runs, seed=cfg.eval_seed)
         evaluate.print_table(f"policy on {t.task} ({cfg.aircraft})", agg, runs)
@@ -177,6 +180,7 @@ def stage_study(cfg: DemoConfig, rd: RunDir) -> None:
     scfg = load_study_config(cfg.study_config)
     if cfg.workers is not None:
         scfg = replace(scfg, workers=cfg.workers)
+    scfg = replace(scfg, executor=cfg.executor)
     run_study(scfg, rd.study, list(STUDY_STAGES),
               f"python -m training study --config {cfg.study_config} --run-dir {rd.study}")  # fmt: skip
 
@@ -207,7 +211,7 @@ def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
         kw = dict(base_policy=StudyDir(rd.study).policy(rec, 0), base_aircraft=scfg.aircraft_of(rec),
                   train_config=rec.train_config, preprocess_config=rec.preprocess_config,
                   demo_bridge_config=rec.demo_bridge_config, recipe=rec.name)  # fmt: skip
-    transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, **kw)
+    transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, executor=cfg.executor, **kw)
 
 
 def stage_report(cfg: DemoConfig, rd: RunDir) -> None:
@@ -248,15 +252,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"comma-separated stages to run, in order (default all: {','.join(STAGES)})",
     )
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    add_executor_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     cfg_path = args.config or (QUICK_CONFIG if args.quick else FULL_CONFIG)
     cfg = load_demo_config(cfg_path)
     if args.workers is not None:
-        from dataclasses import replace
-
         cfg = replace(cfg, workers=args.workers)
+    try:
+        cfg = replace(cfg, executor=executor_from_args(args, cfg.executor))
+    except BcpilotError as exc:
+        log.error("%s", exc)
+        return 1
     stages = [s.strip() for s in args.stages.split(",") if s.strip()]
     unknown = [s for s in stages if s not in STAGES]
     if unknown:

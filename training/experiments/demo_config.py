@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from common.config import load_config
 
+from .executors import ExecutorConfig
+
 
 @dataclass(frozen=True)
 class EvalTaskConfig:
@@ -80,6 +82,8 @@ class DemoConfig:
     """The reliability study run as the ``study`` stage (configs/study/*.yaml); null skips it."""
     workers: int | None = None
     """Parallel flights (default: the core count)."""
+    executor: ExecutorConfig = ExecutorConfig()
+    """Where the flights (and the study's trainings) run: local (default) or ray."""
 
 
 def load_demo_config(path: str) -> DemoConfig:

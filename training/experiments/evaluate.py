@@ -15,16 +15,13 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from pymavlink import mavutil
-from tqdm import tqdm
 
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
@@ -36,6 +33,7 @@ from flightmath.tracks import Track
 from ..config import DatasetConfig
 from ..logread import read_vehicle_log
 from ..samples import segment_samples
+from .executors import ExecutorConfig, add_executor_arguments, executor_from_args, make_executor
 from .rollout import EpisodeSpec, RolloutError, fly_episode
 
 log = logging.getLogger("training.eval")
@@ -216,17 +214,28 @@ def aggregate(runs: list[dict], *, seed: int = 0) -> dict:
 # ---------------------------------------------------------------------------
 
 
-def _fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
-    track, origin = load_track(spec.track)
+def fly_and_score(spec: EpisodeSpec, expert_xyz_m: np.ndarray | None) -> dict:
+    """Fly one spec here and score it."""
     try:
         record = fly_episode(spec)
     except RolloutError as exc:
-        return {
-            "name": spec.name, "seed": spec.seed, "exit_code": -2, "exit_reason": "rollout error",
-            "completed": False, "failure": str(exc), "waypoints_passed": 0, "laps": 0,
-            "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": "",
-        }  # fmt: skip
+        return failed_flight(spec, "rollout error", str(exc))
+    return score_record(record, expert_xyz_m)
+
+
+def score_record(record: dict, expert_xyz_m: np.ndarray | None) -> dict:
+    """score_run for a rollout record, with its own track."""
+    track, origin = load_track(record["spec"]["track"])
     return score_run(record, track, expert_xyz_m, origin)
+
+
+def failed_flight(spec: EpisodeSpec, reason: str, failure: str) -> dict:
+    """The result of a flight that could not be flown at all (a result, not a crash)."""
+    return {
+        "name": spec.name, "seed": spec.seed, "exit_code": -2, "exit_reason": reason,
+        "completed": False, "failure": failure, "waypoints_passed": 0, "laps": 0,
+        "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": "",
+    }  # fmt: skip
 
 
 def run_many(
@@ -237,32 +246,21 @@ def run_many(
     desc: str = "flights",
     progress: bool = True,
     on_result: Callable[[int, dict], None] | None = None,
+    executor: ExecutorConfig | None = None,
 ) -> list[dict]:
-    """Fly every spec in a process pool; results in spec order. ``expert_xyz_m``: one
-    expert trajectory for all specs, or a list with one (or None) per spec."""
-    workers = max(1, min(workers or os.cpu_count() or 1, len(specs) or 1))
+    """Fly every spec with ``executor`` (default: a process pool here, ``workers``
+    processes); results in spec order. ``expert_xyz_m``: one expert trajectory for all
+    specs, or a list with one (or None) per spec."""
     if expert_xyz_m is None or isinstance(expert_xyz_m, np.ndarray):
         experts = [expert_xyz_m] * len(specs)
     else:
         experts = list(expert_xyz_m)
         if len(experts) != len(specs):
             raise ValueError(f"{len(experts)} expert trajectories for {len(specs)} specs")
-    results: dict[int, dict] = {}
-    bar = tqdm(total=len(specs), desc=desc, unit="flight", disable=not progress, file=sys.stderr)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {
-            pool.submit(_fly_and_score, s, e): i
-            for i, (s, e) in enumerate(zip(specs, experts, strict=True))
-        }
-        for fut in as_completed(futs):
-            i = futs[fut]
-            results[i] = fut.result()
-            if on_result:
-                on_result(i, results[i])
-            bar.update(1)
-            bar.set_postfix_str(f"{specs[i].name}: {results[i]['exit_reason']}")
-    bar.close()
-    return [results[i] for i in range(len(specs))]
+    if not specs:
+        return []
+    ex = make_executor(executor, workers=workers)
+    return ex.flights(specs, experts, desc=desc, progress=progress, on_result=on_result)
 
 
 def evaluation_specs(
@@ -328,13 +326,14 @@ def expert_result(runs: list[dict], *, seed: int) -> dict:
 def expert_flights(
     *, aircraft: str, task: str, flights: int, laps: int, seed0: int, out_dir: Path, workers,
     bridge_config: str | None = EVAL_BRIDGE_CONFIG, companion_config: str | None = None,
+    executor: ExecutorConfig | None = None,
 ) -> dict:  # fmt: skip
     """Fly the synthetic expert ``flights`` times; per-flight scores, aggregate, tlogs."""
     specs = expert_specs(
         aircraft=aircraft, task=task, flights=flights, laps=laps, seed0=seed0, out_dir=out_dir,
         bridge_config=bridge_config, companion_config=companion_config,
     )  # fmt: skip
-    runs = run_many(specs, workers=workers, desc=f"expert demos ({aircraft})")
+    runs = run_many(specs, workers=workers, desc=f"expert demos ({aircraft})", executor=executor)
     res = expert_result(runs, seed=seed0)
     print_table(f"expert demonstrations, {task}, {aircraft}", res["aggregate"], runs)
     return res
@@ -413,6 +412,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
     p.add_argument("--max-sim-s", type=float, default=None, help="sim-time limit per run, s")
+    add_executor_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -437,8 +437,9 @@ def _run(args: argparse.Namespace) -> int:
         max_sim_s=args.max_sim_s, prefix=f"{Path(track_file).stem}_", bridge_config=args.bridge_config,
     )  # fmt: skip
     runs = run_many(
-        specs, expert_xyz_m=expert_positions(args.expert_data, args.task), workers=args.workers
-    )
+        specs, expert_xyz_m=expert_positions(args.expert_data, args.task), workers=args.workers,
+        executor=executor_from_args(args), progress=True,
+    )  # fmt: skip
     agg = aggregate(runs, seed=args.seed)
     result = {
         "model": args.model,

@@ -73,6 +73,20 @@ def _python() -> str:
     return sys.executable
 
 
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    """Linux: the child gets SIGTERM when the process that started it dies (a killed pool
+    worker or Ray task never leaves a bridge or companion behind)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+_PREEXEC = _die_with_parent if sys.platform.startswith("linux") else None
+
+
 def _wait_port(port_file: Path, proc: subprocess.Popen, timeout_s: float, log_path: Path) -> int:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -107,8 +121,10 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
     return proc.returncode
 
 
-def fly_episode(spec: EpisodeSpec) -> dict:
-    """Fly one episode; returns a JSON-able record (see module docstring)."""
+def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
+    """Fly one episode; returns a JSON-able record (see module docstring). The bridge
+    and companion run in ``cwd`` (default: this one), which the spec's relative track and
+    config paths are relative to."""
     out = Path(spec.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stem = out / spec.name
@@ -134,7 +150,8 @@ def fly_episode(spec: EpisodeSpec) -> dict:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     t0 = time.monotonic()
     with open(bridge_log, "wb") as blog:
-        bridge = subprocess.Popen(bridge_cmd, stdout=blog, stderr=subprocess.STDOUT, env=env)
+        bridge = subprocess.Popen(bridge_cmd, stdout=blog, stderr=subprocess.STDOUT, env=env,
+                                  cwd=cwd, preexec_fn=_PREEXEC)  # fmt: skip
     try:
         port = _wait_port(port_file, bridge, 60.0, bridge_log)
         comp_cmd = [
@@ -158,7 +175,8 @@ def fly_episode(spec: EpisodeSpec) -> dict:
         if spec.shadow:
             comp_cmd += ["--shadow", spec.shadow]
         with open(companion_log, "wb") as clog:
-            comp = subprocess.Popen(comp_cmd, stdout=clog, stderr=subprocess.STDOUT, env=env)
+            comp = subprocess.Popen(comp_cmd, stdout=clog, stderr=subprocess.STDOUT, env=env,
+                                    cwd=cwd, preexec_fn=_PREEXEC)  # fmt: skip
             try:
                 code = comp.wait(timeout=spec.wall_timeout_s)
             except subprocess.TimeoutExpired:

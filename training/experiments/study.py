@@ -33,22 +33,19 @@ import hashlib
 import json
 import logging
 import math
-import os
-import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from common.config import to_dict
 from common.errors import BcpilotError
 from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
+from .executors import CommandJob, add_executor_arguments, executor_from_args, make_executor
 from .stats import bootstrap_mean_interval, iqm, wilson_interval
 from .study_config import Recipe, StudyConfig, load_study_config, task_label
 
@@ -144,7 +141,11 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
             del jobs[out]
     specs = [s for v in jobs.values() for s in v]
     runs = (
-        evaluate.run_many(specs, workers=cfg.workers, desc="expert demonstrations") if specs else []
+        evaluate.run_many(
+            specs, workers=cfg.workers, desc="expert demonstrations", executor=cfg.executor
+        )
+        if specs
+        else []  # fmt: skip
     )
     i = 0
     for out, v in jobs.items():
@@ -159,19 +160,6 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
         a = res["aggregate"]
         log.info("%s: %d/%d expert flights completed, d-bar %.1f m", out,
                  a["completed_runs"], a["runs"], a["d_bar_m"])  # fmt: skip
-
-
-def _train_one(cmds: list[list[str]], log_path: Path) -> tuple[int, str]:
-    """Run a set's dataset and train commands in order, output to ``log_path``."""
-    log_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(log_path, "w") as fh:
-        for cmd in cmds:
-            fh.write("$ " + " ".join(cmd) + "\n")
-            fh.flush()
-            code = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT).returncode
-            if code != 0:
-                return code, " ".join(cmd)
-    return 0, ""
 
 
 def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> list[list[str]]:
@@ -216,11 +204,20 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
     ]
 
 
+def train_job(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> CommandJob:
+    """One set's commands, the files they read and the folder they write."""
+    cmds = train_commands(cfg, sd, recipe, j)
+    demos = read_json(sd.demos(recipe, j) / "demos.json")
+    configs = [recipe.train_config, recipe.preprocess_config, recipe.demo_bridge_config]
+    inputs = [r["tlog"] for r in demos["runs"] if r["completed"]] + [c for c in configs if c]
+    return CommandJob(cmds, str(sd.set_dir(recipe, j) / "train.log"), inputs,
+                      [str(sd.set_dir(recipe, j))])  # fmt: skip
+
+
 def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
-    jobs = {(r.name, j): (train_commands(cfg, sd, r, j), sd.set_dir(r, j) / "train.log")
-            for r in cfg.recipes for j in range(cfg.sets)}  # fmt: skip
+    jobs = {(r.name, j): train_job(cfg, sd, r, j) for r in cfg.recipes for j in range(cfg.sets)}
     marks = {k: sd.root / k[0] / f"set{k[1]}" / "train.key.json" for k in jobs}
-    keys = {k: _key([c, _demo_keys(sd, cfg, k)]) for k, (c, _) in jobs.items()}
+    keys = {k: _key([job.commands, _demo_keys(sd, cfg, k)]) for k, job in jobs.items()}
     for k in list(jobs):
         r = next(r for r in cfg.recipes if r.name == k[0])
         if (not sd.fresh and marks[k].is_file() and read_json(marks[k]).get("key") == keys[k]
@@ -229,22 +226,20 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
             del jobs[k]
     if not jobs:
         return
-    workers = max(1, min(cfg.workers or os.cpu_count() or 1, len(jobs)))
+    order = list(jobs)
     failed = []
-    bar = tqdm(total=len(jobs), desc="datasets + training", unit="set", file=sys.stderr,
-               disable=not sys.stderr.isatty())  # fmt: skip
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(_train_one, c, lp): key for key, (c, lp) in jobs.items()}
-        for fut in as_completed(futs):
-            key = futs[fut]
-            code, cmd = fut.result()
-            if code:
-                failed.append(f"{key[0]} set {key[1]}: exit {code} from {cmd}")
-            else:
-                log.info("trained %s set %d", *key)
-                write_json_atomic(marks[key], {"key": keys[key], "commands": jobs[key][0]})
-            bar.update(1)
-    bar.close()
+
+    def landed(i: int, res) -> None:
+        key = order[i]
+        if res.code:
+            failed.append(f"{key[0]} set {key[1]}: exit {res.code} from {res.failed_command}")
+        else:
+            log.info("trained %s set %d", *key)
+            write_json_atomic(marks[key], {"key": keys[key], "commands": jobs[key].commands})
+
+    ex = make_executor(cfg.executor, workers=cfg.workers)
+    ex.commands([jobs[k] for k in order], desc="datasets + training", progress=True,
+                on_result=landed)  # fmt: skip
     for line in failed:  # a failed set is a result: its runs count as not completed
         log.error("training failed: %s", line)
     if failed and len(failed) == len(jobs):
@@ -319,6 +314,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         workers=cfg.workers,
         desc="study flights",
         on_result=save_progress,
+        executor=cfg.executor,
     ) if todo else []  # fmt: skip
     new = dict(zip(todo, runs, strict=True))
     new.update({i: _no_policy_record(items[i][0], items[i][1]) for i in missing})
@@ -591,6 +587,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
     p.add_argument("--fresh", action="store_true",
                    help="redo every stage's work even where the run folder already has it")  # fmt: skip
+    add_executor_arguments(p)
 
 
 def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
@@ -605,6 +602,7 @@ def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
     if args.workers is not None:
         over["workers"] = args.workers
     cfg = load_study_config(path, over)
+    cfg = replace(cfg, executor=executor_from_args(args, cfg.executor))
     if args.recipes:
         want = [r.strip() for r in args.recipes.split(",") if r.strip()]
         have = {r.name: r for r in cfg.recipes}

@@ -17,6 +17,7 @@ from common.config import load_config
 
 from .dagger import DaggerSettings
 from .demo_config import EvalTaskConfig
+from .executors import ExecutorConfig
 
 #: Expert seeds reserved per demonstration set (flights use demo + 100 j + f, f < 100).
 SET_STRIDE = 100
@@ -112,7 +113,10 @@ class StudyConfig:
     recipes: tuple[Recipe, ...] = (Recipe("paper"),)
     """Rows of the study (an ablation has several)."""
     workers: int | None = None
-    """Parallel flights and trainings (default: the core count)."""
+    """Parallel flights and trainings (default: the core count; with Ray, the jobs in
+    flight at once: default all, as the cluster's CPUs allow)."""
+    executor: ExecutorConfig = ExecutorConfig()
+    """Where the flights and trainings run: local (default) or ray (docs/cluster.md)."""
 
     def __post_init__(self) -> None:
         if self.seed_range not in ("dev", "report"):

@@ -24,6 +24,7 @@ from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
 from .demo_config import TransferConfig
+from .executors import ExecutorConfig
 from .fdm_compare import step_responses
 
 log = logging.getLogger("training.experiments.transfer")
@@ -51,6 +52,7 @@ def run_transfer(
     workers: int | None,
     demo_bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
     recipe: str | None = None,
+    executor: ExecutorConfig | None = None,
 ) -> dict:
     """Policy A (fine-tuned from ``base_policy``) against B (random init) on ``cfg.aircraft``:
     the second FDM's expert data is flown with ``demo_bridge_config`` and made into a dataset
@@ -65,7 +67,7 @@ def run_transfer(
     res = evaluate.expert_flights(
         aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
         laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
-        workers=workers, bridge_config=demo_bridge_config,
+        workers=workers, bridge_config=demo_bridge_config, executor=executor,
     )  # fmt: skip
     demos, demo_agg = res["runs"], res["aggregate"]
     good = [r["tlog"] for r in demos if r["completed"]]
@@ -109,7 +111,11 @@ def run_transfer(
         all_specs += specs
         owners += [(name, epoch)] * len(specs)
     runs = evaluate.run_many(
-        all_specs, expert_xyz_m=expert_xyz, workers=workers, desc="transfer flights"
+        all_specs,
+        expert_xyz_m=expert_xyz,
+        workers=workers,
+        desc="transfer flights",
+        executor=executor,
     )
 
     curves: dict[str, list[dict]] = {"A": [], "B": []}

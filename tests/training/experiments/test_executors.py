@@ -1,0 +1,199 @@
+"""The executors: local process pool and Ray (embedded, ``num_cpus=2``).
+
+Ray runs real flights (bridge + companion on 127.0.0.1) end to end and must leave the
+same run folder and per-flight results as the local executor; a task that fails is a
+result; Ctrl-C leaves no bridge or companion behind.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from argparse import Namespace
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from common.errors import BcpilotError, ConfigError
+from training.experiments.evaluate import evaluation_specs, run_many
+from training.experiments.executors import (
+    CommandJob,
+    ExecutorConfig,
+    LocalExecutor,
+    collect_files,
+    executor_from_args,
+    make_workspace,
+    pack_files,
+    rewrite_args,
+    unpack_files,
+    workspace_path,
+)
+
+REPO = Path(__file__).resolve().parents[3]
+ray = pytest.importorskip("ray")  # the cluster extra; make test installs it
+
+#: Per-flight fields that must not depend on where a flight ran.
+SAME = ("name", "seed", "exit_code", "exit_reason", "completed", "waypoints_passed", "laps",
+        "passing_distances_m", "d_bar_m", "sim_s", "alt_min_m", "alt_max_m")  # fmt: skip
+
+
+def test_workspace_paths_and_argument_rewriting(tmp_path):
+    assert workspace_path("runs/x/a.tlog") == "runs/x/a.tlog"
+    assert workspace_path("/data/a.tlog") == "_abs/data/a.tlog"
+    assert workspace_path("../up/a.tlog").startswith("_abs/")
+    cmd = ["py", "-m", "training", "train", "/data/d.npz", "--out", "runs/p.pt", "bc:/m/p.npz"]
+    assert rewrite_args(cmd, ["/data/d.npz", "runs/p.pt", "/m/p.npz"]) == [
+        "py", "-m", "training", "train", "_abs/data/d.npz", "--out", "runs/p.pt", "bc:_abs/m/p.npz",
+    ]  # fmt: skip
+    with pytest.raises(BcpilotError, match="cannot ship"):
+        pack_files([tmp_path / "missing.npz"])
+
+
+def test_files_go_out_and_come_back(tmp_path, monkeypatch):
+    """Shipped inputs appear in a workspace laid out like the driver's folder (with this
+    tree's configs/); what a job wrote under its outputs comes back to the driver's paths."""
+    monkeypatch.chdir(tmp_path)
+    Path("in").mkdir()
+    Path("in/a.txt").write_text("A")
+    absolute = tmp_path / "abs.txt"
+    absolute.write_text("B")
+    root = make_workspace(pack_files(["in/a.txt", str(absolute)]))
+    assert (root / "in/a.txt").read_text() == "A"
+    assert (root / workspace_path(absolute)).read_text() == "B"
+    assert (root / "configs/tracks/task1.yaml").is_file()
+    (root / "out/set0/sub").mkdir(parents=True)
+    (root / "out/set0/sub/p.pt").write_bytes(b"P")
+    (root / "other.txt").write_text("not an output")
+    back = collect_files(root, ["out/set0"])
+    assert back == {"out/set0/sub/p.pt": b"P"}
+    written = unpack_files(back, ["out/set0"])
+    assert written == [Path("out/set0/sub/p.pt")] and Path("out/set0/sub/p.pt").read_bytes() == b"P"
+    with pytest.raises(BcpilotError, match="under none of"):
+        unpack_files({"elsewhere/x": b""}, ["out/set0"])
+
+
+def test_executor_config_and_flags():
+    assert ExecutorConfig().kind == "local"
+    with pytest.raises(ValueError, match="ray_address needs kind: ray"):
+        ExecutorConfig(ray_address="auto")
+    cfg = executor_from_args(Namespace(executor="ray", ray_address="10.0.0.1:6379"))
+    assert (cfg.kind, cfg.ray_address) == ("ray", "10.0.0.1:6379")
+    with pytest.raises(ConfigError, match="--ray-address needs --executor ray"):
+        executor_from_args(Namespace(executor=None, ray_address="auto"))
+    base = ExecutorConfig(kind="ray", ray_address="auto")
+    assert executor_from_args(Namespace(executor=None, ray_address=None), base) == base
+
+
+@pytest.fixture(scope="module")
+def embedded_ray():
+    os.environ.setdefault("RAY_worker_niceness", "0")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def _specs(out_dir, **kw):
+    base = dict(pilot="expert", task="task3", runs=2, seed0=31, waypoints=1)
+    return evaluation_specs(out_dir=out_dir, **{**base, **kw})
+
+
+def test_ray_flies_the_same_flights_into_the_same_run_folder(tmp_path, embedded_ray):
+    local = run_many(_specs(tmp_path / "local"), workers=2, progress=False)
+    far = run_many(_specs(tmp_path / "ray"), workers=2, progress=False,
+                   executor=ExecutorConfig(kind="ray"))  # fmt: skip
+    assert [r["completed"] for r in local] == [True, True]
+    for a, b in zip(local, far, strict=True):
+        assert {k: a.get(k) for k in SAME} == {k: b.get(k) for k in SAME}
+        assert Path(b["tlog"]).parent == tmp_path / "ray"
+    names = {p.name for p in (tmp_path / "local").iterdir()}
+    assert names == {p.name for p in (tmp_path / "ray").iterdir()}
+    assert names == {f"run{k:02d}{s}" for k in range(2)
+                     for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log")}  # fmt: skip
+
+
+def test_ray_reports_failed_flights_and_dead_tasks(tmp_path, embedded_ray):
+    """A flight that cannot start is a failed flight; a job whose worker dies is retried
+    once, then reported with the reason; neither raises."""
+    bad = tmp_path / "bad_bridge.yaml"
+    bad.write_text("no_such_key: 1\n")
+    specs = [replace(s, bridge_config=str(bad)) for s in _specs(tmp_path / "bad", runs=1)]
+    (res,) = run_many(specs, progress=False, executor=ExecutorConfig(kind="ray"))
+    assert not res["completed"] and res["exit_reason"] == "rollout error"
+    assert "no_such_key" in res["failure"]
+    # A command that kills the Ray worker running it (its parent), on every try.
+    kill = [sys.executable, "-c", "import os, signal; os.kill(os.getppid(), signal.SIGKILL)"]
+    ok = [sys.executable, "-c", "import os; os.mkdir('out'); open('out/ok.txt', 'w').write('ok')"]
+    jobs = [CommandJob([kill], str(tmp_path / "k.log")),
+            CommandJob([ok], "logs/ok.log", outputs=["out"])]  # fmt: skip
+    from training.experiments.ray_executor import RayExecutor
+
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        results = RayExecutor(ExecutorConfig(kind="ray")).commands(
+            jobs, desc="jobs", progress=False, on_result=None
+        )
+    finally:
+        os.chdir(cwd)
+    assert results[0].code == -1 and "after 1 retries" in results[0].failed_command
+    assert results[1].code == 0 and (tmp_path / "out/ok.txt").read_text() == "ok"
+    assert (tmp_path / "logs/ok.log").is_file()
+
+
+def test_local_executor_runs_command_jobs(tmp_path):
+    ok = CommandJob([[sys.executable, "-c", "print('hi')"]], str(tmp_path / "a.log"))
+    bad = CommandJob(
+        [[sys.executable, "-c", "raise SystemExit(3)"], ["never"]], str(tmp_path / "b.log")
+    )
+    a, b = LocalExecutor(2).commands([ok, bad], desc="jobs", progress=False, on_result=None)
+    assert a.code == 0 and "hi" in (tmp_path / "a.log").read_text()
+    assert b.code == 3 and "SystemExit(3)" in b.failed_command
+
+
+def _flight_processes(seed: int) -> list[str]:
+    """Command lines of the bridges and companions flying ``seed`` (from /proc)."""
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            args = cmdline.read_bytes().split(b"\0")
+        except OSError:
+            continue
+        text = [a.decode(errors="replace") for a in args]
+        if ("sim_bridge" in text or "companion" in text) and "--seed" in text:
+            if text[text.index("--seed") + 1] == str(seed):
+                found.append(" ".join(text))
+    return found
+
+
+def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
+    seed = 987_650 + os.getpid() % 100  # marks this test's bridges and companions
+    script = textwrap.dedent(f"""
+        import os
+        os.chdir({str(REPO)!r})
+        from training.experiments.evaluate import evaluation_specs, run_many
+        from training.experiments.executors import ExecutorConfig
+        specs = evaluation_specs(pilot="expert", task="task1", out_dir={str(tmp_path)!r},
+                                 runs=2, seed0={seed}, laps=9)
+        run_many(specs, progress=False, executor=ExecutorConfig(kind="ray"))
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and len(_flight_processes(seed)) < 2:
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.5)
+    assert _flight_processes(seed), "the flights never started"
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and _flight_processes(seed):
+        time.sleep(0.5)
+    assert _flight_processes(seed) == []
+    assert proc.returncode != 0  # interrupted, not finished

@@ -1,0 +1,351 @@
+"""Where independent jobs run: this machine's process pool, or a Ray cluster.
+
+Every figure is a batch of independent jobs of two kinds:
+
+``EpisodeSpec``  one flight (a bridge + companion pair, ``rollout.fly_episode``),
+                 scored on the driver (``evaluate.score_run``);
+``CommandJob``   the documented commands of one demonstration set (dataset + train,
+                 or dagger), with the files they read and the folders they write.
+
+An ``Executor`` runs a batch and returns results in job order, calling ``on_result``
+as each lands, with one progress display (a tqdm bar on a terminal, log lines
+otherwise). ``LocalExecutor`` (the default) is a process pool on this machine.
+``RayExecutor`` (``training.experiments.ray_executor``; Ray is imported only when it
+is asked for) runs each job as a Ray task on whichever node it lands on.
+
+No shared filesystem is assumed. A job carries the bytes of the files it names
+(``pack_files``) and runs in a node-local workspace laid out like the driver's working
+directory (the node's own ``configs/`` first, the shipped files over it); the task
+returns what it wrote, and the driver writes it where the local executor would have.
+So the run folder is the same either way.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Literal, Protocol
+
+from tqdm import tqdm
+
+from common.errors import BcpilotError, ConfigError
+
+from .rollout import EpisodeSpec
+
+log = logging.getLogger("training.executors")
+
+#: The repository (or installed tree) this runtime runs from: its configs/ seed a workspace.
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Which executor runs a batch (the ``executor:`` section of a study or demo config)."""
+
+    kind: Literal["local", "ray"] = "local"
+    """local: a process pool on this machine; ray: Ray tasks (embedded or a cluster)."""
+    ray_address: str | None = None
+    """ray only: None starts Ray embedded on this machine with its cores; ``auto`` or
+    HOST:PORT joins a running cluster (``ray start --head``)."""
+    retries: int = 1
+    """ray only: a task whose worker or node dies is run again this many times, then
+    reported as a failed job with the reason."""
+
+    def __post_init__(self) -> None:
+        if self.retries < 0:
+            raise ValueError(f"retries must be >= 0, got {self.retries}")
+        if self.kind == "local" and self.ray_address is not None:
+            raise ValueError("ray_address needs kind: ray")
+
+
+@dataclass(frozen=True)
+class CommandJob:
+    """Commands run in order in one working directory (a set's dataset + training)."""
+
+    commands: list[list[str]]
+    """argv lists; paths in them are relative to the working directory (or absolute)."""
+    log_path: str
+    """Where the commands' output goes."""
+    inputs: list[str] = field(default_factory=list)
+    """Files the commands read (shipped to a remote node)."""
+    outputs: list[str] = field(default_factory=list)
+    """Files or folders the commands write (brought back from a remote node)."""
+
+
+@dataclass(frozen=True)
+class CommandResult:
+    code: int
+    """0, or the exit status of the first command that failed (-1: the job itself failed)."""
+    failed_command: str = ""
+    """That command, or the executor's reason."""
+
+
+class Executor(Protocol):
+    name: str
+
+    def flights(
+        self,
+        specs: Sequence[EpisodeSpec],
+        experts: Sequence,
+        *,
+        desc: str,
+        progress: bool,
+        on_result: Callable[[int, dict], None] | None,
+    ) -> list[dict]: ...
+
+    def commands(
+        self,
+        jobs: Sequence[CommandJob],
+        *,
+        desc: str,
+        progress: bool,
+        on_result: Callable[[int, CommandResult], None] | None,
+    ) -> list[CommandResult]: ...
+
+
+def make_executor(cfg: ExecutorConfig | None = None, *, workers: int | None = None) -> Executor:
+    """The executor a config names; ``workers`` bounds concurrent jobs (default: cores)."""
+    cfg = cfg or ExecutorConfig()
+    if cfg.kind == "local":
+        return LocalExecutor(workers)
+    if cfg.kind == "ray":
+        from .ray_executor import RayExecutor
+
+        return RayExecutor(cfg, workers=workers)
+    raise ConfigError(f"unknown executor {cfg.kind!r}: use local or ray")
+
+
+def executor_from_args(args, base: ExecutorConfig | None = None) -> ExecutorConfig:
+    """``--executor`` / ``--ray-address`` over a config's executor section."""
+    cfg = base or ExecutorConfig()
+    kind = getattr(args, "executor", None) or cfg.kind
+    address = getattr(args, "ray_address", None)
+    if address is not None and kind != "ray":
+        raise ConfigError("--ray-address needs --executor ray")
+    try:
+        return replace(cfg, kind=kind, ray_address=address if address else cfg.ray_address)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+
+
+def add_executor_arguments(p) -> None:
+    p.add_argument("--executor", choices=["local", "ray"], default=None,
+                   help="where jobs run: local process pool (default) or ray")  # fmt: skip
+    p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT",
+                   help="join this Ray cluster (default with --executor ray: start Ray "
+                        "embedded on this machine)")  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# Progress: one display for every executor
+# ---------------------------------------------------------------------------
+
+
+class Progress:
+    """A tqdm bar on a terminal; a log line per finished job otherwise."""
+
+    def __init__(self, total: int, desc: str, unit: str, enabled: bool) -> None:
+        self.total, self.desc, self.done = total, desc, 0
+        self.enabled = enabled
+        self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr,
+                        disable=not (enabled and sys.stderr.isatty()))  # fmt: skip
+
+    def update(self, note: str) -> None:
+        self.done += 1
+        self.bar.update(1)
+        self.bar.set_postfix_str(note)
+        if self.enabled and self.bar.disable:
+            log.info("%s %d/%d: %s", self.desc, self.done, self.total, note)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+# ---------------------------------------------------------------------------
+# Local: a process pool on this machine
+# ---------------------------------------------------------------------------
+
+
+def _workers(workers: int | None, n_jobs: int) -> int:
+    return max(1, min(workers or os.cpu_count() or 1, n_jobs or 1))
+
+
+def fly_and_score(spec: EpisodeSpec, expert_xyz_m) -> dict:
+    from .evaluate import fly_and_score as run
+
+    return run(spec, expert_xyz_m)
+
+
+def run_command_job(job: CommandJob, cwd: str | None = None) -> CommandResult:
+    """Run a job's commands in order, output to its log; stops at the first failure."""
+    log_path = Path(cwd or ".") / job.log_path
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(log_path, "w") as fh:
+        for cmd in job.commands:
+            fh.write("$ " + " ".join(cmd) + "\n")
+            fh.flush()
+            code = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT, cwd=cwd).returncode
+            if code != 0:
+                return CommandResult(code, " ".join(cmd))
+    return CommandResult(0)
+
+
+class LocalExecutor:
+    """Jobs in a process pool on this machine (``workers`` processes, default: cores)."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers
+
+    def flights(self, specs, experts, *, desc, progress, on_result):
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        results: dict[int, dict] = {}
+        bar = Progress(len(specs), desc, "flight", progress)
+        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(specs))) as pool:
+            futs = {pool.submit(fly_and_score, s, e): i
+                    for i, (s, e) in enumerate(zip(specs, experts, strict=True))}  # fmt: skip
+            for fut in as_completed(futs):
+                i = futs[fut]
+                results[i] = fut.result()
+                if on_result:
+                    on_result(i, results[i])
+                bar.update(f"{specs[i].name}: {results[i]['exit_reason']}")
+        bar.close()
+        return [results[i] for i in range(len(specs))]
+
+    def commands(self, jobs, *, desc, progress, on_result):
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        results: dict[int, CommandResult] = {}
+        bar = Progress(len(jobs), desc, "job", progress)
+        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(jobs))) as pool:
+            futs = {pool.submit(run_command_job, j): i for i, j in enumerate(jobs)}
+            for fut in as_completed(futs):
+                i = futs[fut]
+                results[i] = fut.result()
+                if on_result:
+                    on_result(i, results[i])
+                bar.update(f"{jobs[i].log_path}: exit {results[i].code}")
+        bar.close()
+        return [results[i] for i in range(len(jobs))]
+
+
+# ---------------------------------------------------------------------------
+# Shipping files to a node and back (no shared filesystem)
+# ---------------------------------------------------------------------------
+
+
+def workspace_path(path: str | Path) -> str:
+    """Where a driver path lives in a node's workspace: a relative path as it is, an
+    absolute one (or one that climbs out with '..') under ``_abs/``."""
+    p = Path(path)
+    if not p.is_absolute() and ".." not in p.parts:
+        return p.as_posix()
+    return "_abs" + Path(os.path.abspath(p)).as_posix()
+
+
+def rewrite_args(cmd: list[str], paths: Sequence[str]) -> list[str]:
+    """A command with every argument that is one of ``paths`` (or bc:PATH) mapped to
+    its workspace path."""
+    mapping = {str(p): workspace_path(p) for p in paths}
+    out = []
+    for a in cmd:
+        if a in mapping:
+            out.append(mapping[a])
+        elif a.startswith("bc:") and a[3:] in mapping:
+            out.append("bc:" + mapping[a[3:]])
+        else:
+            out.append(a)
+    return out
+
+
+def pack_files(paths: Sequence[str | Path]) -> dict[str, bytes]:
+    """{workspace path: bytes} of every named file (a missing one is a clear error)."""
+    files = {}
+    for p in paths:
+        try:
+            files[workspace_path(p)] = Path(p).read_bytes()
+        except OSError as exc:
+            raise BcpilotError(f"{p}: cannot ship this file to a worker: {exc}") from exc
+    return files
+
+
+def make_workspace(files: dict[str, bytes]) -> Path:
+    """A node-local folder laid out like the driver's working directory: this node's
+    ``configs/`` first, then the shipped files over it."""
+    root = Path(tempfile.mkdtemp(prefix="bcpilot-job-"))
+    if (PACKAGE_ROOT / "configs").is_dir():
+        shutil.copytree(PACKAGE_ROOT / "configs", root / "configs")
+    for rel, data in files.items():
+        dest = root / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        dest.write_bytes(data)
+    return root
+
+
+def collect_files(root: Path, outputs: Sequence[str]) -> dict[str, bytes]:
+    """{workspace path: bytes} of every file under the workspace's ``outputs``."""
+    files = {}
+    for out in outputs:
+        p = root / workspace_path(out)
+        found = [p] if p.is_file() else sorted(q for q in p.rglob("*") if q.is_file())
+        for q in found:
+            files[q.relative_to(root).as_posix()] = q.read_bytes()
+    return files
+
+
+def unpack_files(files: dict[str, bytes], outputs: Sequence[str]) -> list[Path]:
+    """Write a job's returned files where the driver's own paths put them; each file
+    atomically (temp + rename), so an interrupted unpack never leaves a partial file."""
+    back = {workspace_path(o): Path(o) for o in outputs}
+    written = []
+    for rel, data in files.items():
+        dest = None
+        for w, driver in back.items():
+            if rel == w:
+                dest = driver
+            elif rel.startswith(w.rstrip("/") + "/"):
+                dest = driver / rel[len(w.rstrip("/")) + 1 :]
+            if dest is not None:
+                break
+        if dest is None:
+            raise BcpilotError(f"a worker returned {rel}, which is under none of {list(back)}")
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dest.with_name(f".{dest.name}.part")
+        tmp.write_bytes(data)
+        tmp.replace(dest)
+        written.append(dest)
+    return written
+
+
+def spec_files(spec: EpisodeSpec) -> list[str]:
+    """The driver files a flight reads: its track, configs and policy files."""
+    paths = [spec.track, spec.bridge_config, spec.companion_config]
+    for pilot in (spec.pilot, spec.shadow):
+        if pilot and pilot.startswith("bc:"):
+            paths.append(pilot[3:])
+    return [p for p in paths if p]
+
+
+def spec_in_workspace(spec: EpisodeSpec, out_dir: str) -> EpisodeSpec:
+    """The spec with its file paths mapped into a workspace and its artefacts in ``out_dir``."""
+
+    def pilot(p: str | None) -> str | None:
+        return "bc:" + workspace_path(p[3:]) if p and p.startswith("bc:") else p
+
+    def maybe(p: str | None) -> str | None:
+        return workspace_path(p) if p else None
+
+    return replace(spec, out_dir=out_dir, track=workspace_path(spec.track),
+                   bridge_config=maybe(spec.bridge_config),
+                   companion_config=maybe(spec.companion_config),
+                   pilot=pilot(spec.pilot), shadow=pilot(spec.shadow))  # fmt: skip
