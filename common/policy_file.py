@@ -1,6 +1,7 @@
 """The exported policy file the companion flies (numpy only, no torch needed).
 
-Format: a ``.npz`` with arrays ``W0, b0, W1, b1, ...``, ``input_mean``,
+Format: a ``.npz`` with arrays ``W0, b0, W1, b1, ...`` (an ensemble of M networks:
+``W_i`` (M, out, in) and ``b_i`` (M, out), averaged after the output bound), ``input_mean``,
 ``input_std``, optionally ``input_low`` / ``input_high`` (inputs clipped to the
 training range first) and ``meta`` (a JSON string) holding at least::
 

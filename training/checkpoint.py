@@ -4,6 +4,7 @@ A checkpoint (``torch.save`` of plain data, loadable with ``weights_only``):
 
     format        "bcpilot-checkpoint-v1"
     model_args    ModelArgs as a dict: rebuilds the network without training code
+                  (``members`` > 1: an ensemble; absent in older checkpoints: 1)
     state_dict    weights, biases and the input_mean / input_std buffers
     feature_spec  flightmath.features.feature_spec() of the data it learned from
     normalisation {"standardize", "mean", "std"} (also in the buffers)
