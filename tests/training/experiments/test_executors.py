@@ -197,3 +197,30 @@ def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
         time.sleep(0.5)
     assert _flight_processes(seed) == []
     assert proc.returncode != 0  # interrupted, not finished
+
+
+def test_a_tiny_study_gives_the_same_results_on_ray(tmp_path, embedded_ray, monkeypatch):
+    """The study's demonstrations, its dataset + training jobs (files shipped out and
+    back, absolute paths) and its flights on Ray give the local executor's results."""
+    from common.jsonio import read_json
+    from training.experiments.demo_config import EvalTaskConfig
+    from training.experiments.study import StudyDir, run_study
+    from training.experiments.study_config import Recipe, StudyConfig
+
+    monkeypatch.chdir(REPO)
+    base = StudyConfig(sets=1, runs_per_task=1, demo_flights=1, demo_laps_per_flight=1,
+                       eval_tasks=(EvalTaskConfig("task3", waypoints=2),), seed_range="dev",
+                       recipes=(Recipe("paper", epochs=2),))  # fmt: skip
+    out = {}
+    for kind in ("local", "ray"):
+        cfg = replace(base, executor=ExecutorConfig(kind=kind))
+        root = tmp_path / kind
+        run_study(cfg, root, ["demos", "train", "eval"], f"test {kind}")
+        out[kind] = read_json(StudyDir(root).flights)["flights"]
+        sd = StudyDir(root)
+        assert sd.policy(cfg.recipes[0], 0).is_file()
+    (a,), (b,) = out["local"], out["ray"]
+    assert {k: a.get(k) for k in SAME} == {k: b.get(k) for k in SAME}
+    files = {kind: sorted(p.relative_to(tmp_path / kind).as_posix()
+                          for p in (tmp_path / kind / "paper").rglob("*")) for kind in out}  # fmt: skip
+    assert files["local"] == files["ray"]
