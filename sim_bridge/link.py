@@ -65,7 +65,10 @@ class Link:
         self.sock.bind((host, port))
         self.sock.setblocking(False)
         self.address = self.sock.getsockname()
-        self.sender = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        # pymavlink's own send path numbers every message (seq 0..255 per link) and signs
+        # it; it "writes" into a capture buffer that this class then puts on the socket.
+        self._packed = _Capture()
+        self.sender = mavlink2.MAVLink(self._packed, srcSystem=1, srcComponent=1)
         if signing_key is not None:
             s = self.sender.signing
             s.secret_key, s.sign_outgoing, s.link_id = signing_key, True, 0
@@ -181,12 +184,17 @@ class Link:
         go out as one datagram per peer (as ArduPilot's UDP link sends whatever
         its buffer holds): one syscall per frame instead of one per message.
         """
-        buf = msg.pack(self.sender)
-        self.tx_messages += 1
+        buf = self._pack(msg)
         if self._batch is not None:
             self._batch.append(buf)
             return
         self._sendall(buf)
+
+    def _pack(self, msg) -> bytes:
+        """One message as bytes, through pymavlink's send (sequence number, signature)."""
+        self.sender.send(msg)
+        self.tx_messages += 1
+        return self._packed.take()
 
     def begin_batch(self) -> None:
         self._batch = []
@@ -214,9 +222,10 @@ class Link:
                 log.debug("sendto %s: %s", addr, exc)
 
     def send_to(self, msg, peer: Peer) -> None:
-        """Answer one peer only (mission and parameter replies)."""
-        buf = msg.pack(self.sender)
-        self.tx_messages += 1
+        """Answer one peer only (mission and parameter replies). The link's sequence
+        number advances, so other peers see a gap there, as on an ArduPilot channel with
+        several ground stations."""
+        buf = self._pack(msg)
         try:
             self.sock.sendto(buf, peer.addr)
         except OSError as exc:
@@ -224,3 +233,17 @@ class Link:
 
     def close(self) -> None:
         self.sock.close()
+
+
+class _Capture:
+    """The file pymavlink's MAVLink.send writes to: holds the last packed message."""
+
+    def __init__(self) -> None:
+        self._buf = b""
+
+    def write(self, buf: bytes) -> None:
+        self._buf = bytes(buf)
+
+    def take(self) -> bytes:
+        buf, self._buf = self._buf, b""
+        return buf

@@ -46,6 +46,11 @@ recipes:
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
   - name: ensemble              # + an ensemble of 5 networks averaged at inference (variance)
     train_config: configs/train/ablation/ensemble.yaml
+  - name: bcpilot_ensemble      # bcpilot (no DAgger) with an ensemble of 5
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    train_config: configs/train/ablation/bcpilot_ensemble.yaml
   - name: bcpilot_dagger_ensemble   # bcpilot_dagger with an ensemble of 5 in every training
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6

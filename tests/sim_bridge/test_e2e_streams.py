@@ -135,3 +135,16 @@ def test_two_clients_and_out_address():
         a.close()
         b.close()
     sink.close()
+
+
+def test_sequence_numbers_count_every_message(realtime):
+    """Each message the bridge sends carries the next MAVLink sequence number (mod 256),
+    as pymavlink's send numbers them: a ground station counts no link loss."""
+    c = Client(realtime)
+    c.collect(0.3)
+    msgs = c.collect(6.5)
+    seqs = [m.get_seq() for m in msgs if m.get_srcSystem() == 1]
+    assert len(seqs) > 256  # the counter wraps at least once
+    gaps = [(b - a) % 256 for a, b in zip(seqs[:-1], seqs[1:], strict=True)]
+    assert set(gaps) == {1}, sorted(set(gaps))
+    c.close()
