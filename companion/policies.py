@@ -70,6 +70,21 @@ class BCPolicy:
         return self.net(frame.x)
 
 
+def policy_file_for(path: str) -> Path:
+    """A policy file, or a training checkpoint MODEL.pt read as the export training wrote
+    beside it (MODEL.policy.npz); a checkpoint without one is a clear error."""
+    p = Path(path)
+    if p.suffix != ".pt":
+        return p
+    export = p.with_name(p.stem + ".policy.npz")
+    if not export.is_file():
+        raise CheckpointError(
+            f"{p} is a training checkpoint and {export.name} (its numpy export, which the "
+            f"companion flies) is not beside it: run `python -m training export {p}`"
+        )
+    return export
+
+
 def make_policy(spec: str, *, aircraft: str = "f16", expert_config: str | None = None) -> Policy:
     """``neutral``, ``expert`` or ``bc:PATH`` -> a Policy (ConfigError/CheckpointError otherwise)."""
     if spec == "neutral":
@@ -82,5 +97,5 @@ def make_policy(spec: str, *, aircraft: str = "f16", expert_config: str | None =
         path = spec[3:]
         if not path:
             raise ConfigError("--pilot bc:PATH needs a policy file path after 'bc:'")
-        return BCPolicy(path)
+        return BCPolicy(policy_file_for(path))
     raise ConfigError(f"unknown pilot {spec!r}: use expert, neutral or bc:PATH")

@@ -98,3 +98,15 @@ def test_make_policy():
         make_policy("bc:")
     with pytest.raises(ConfigError, match="no expert practice for aircraft 'b52'"):
         make_policy("expert", aircraft="b52")
+
+
+def test_bc_accepts_a_checkpoint_by_its_export(tmp_path):
+    """--pilot bc:MODEL.pt (what `training train` writes) flies MODEL.policy.npz beside it;
+    without that export the error says what to run."""
+    _random_policy_file(tmp_path / "model.policy.npz")
+    (tmp_path / "model.pt").write_bytes(b"a torch checkpoint")
+    policy = make_policy(f"bc:{tmp_path / 'model.pt'}")
+    assert policy.path == tmp_path / "model.policy.npz"
+    (tmp_path / "other.pt").write_bytes(b"a torch checkpoint")
+    with pytest.raises(CheckpointError, match="python -m training export .*other.pt"):
+        make_policy(f"bc:{tmp_path / 'other.pt'}")
