@@ -96,7 +96,9 @@ def build_dataset(
     if not log_paths:
         raise LogFormatError("no logs given")
     parts, sources = [], []
-    for log_id, path in enumerate(tqdm(log_paths, desc="logs", unit="log", disable=not progress)):
+    for log_id, path in enumerate(
+        tqdm(log_paths, desc="logs", unit="log", disable=not (progress and sys.stderr.isatty()))
+    ):
         vlog = read_vehicle_log(
             path,
             vehicle_system=cfg.vehicle_system,

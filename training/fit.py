@@ -12,6 +12,7 @@ deterministically on ``threads`` CPU threads, so a seed gives the same run.
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -125,7 +126,9 @@ def fit(
     record(0, float("nan"), float("nan"), 0.0)
     n = len(z_tr)
     t_start = time.perf_counter()
-    bar = tqdm(range(1, cfg.epochs + 1), desc="epochs", unit="ep", disable=not progress)
+    # A bar on a terminal; in a log (make demo > demo.log), a line every 10 epochs instead.
+    on_tty = progress and sys.stderr.isatty()
+    bar = tqdm(range(1, cfg.epochs + 1), desc="epochs", unit="ep", disable=not on_tty)
     members = model.args.members
     for epoch in bar:
         lr = lr_at(epoch, cfg.optim)
@@ -140,8 +143,9 @@ def fit(
         engine.sync_to_model()
         record(epoch, lr, train_loss, time.perf_counter() - t_start)
         bar.set_postfix(train=f"{train_loss:.4f}", val=f"{history['val_loss'][-1]:.4f}")
-        log.debug("epoch %d lr %.5f train %.5f val %.5f", epoch, lr, train_loss,
-                  history["val_loss"][-1])  # fmt: skip
+        lines = progress and not on_tty and (epoch % 10 == 0 or epoch == cfg.epochs)
+        log.log(logging.INFO if lines else logging.DEBUG, "epoch %d/%d lr %.5f train %.5f val %.5f",
+                epoch, cfg.epochs, lr, train_loss, history["val_loss"][-1])  # fmt: skip
     return history
 
 
