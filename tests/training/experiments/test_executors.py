@@ -224,3 +224,11 @@ def test_a_tiny_study_gives_the_same_results_on_ray(tmp_path, embedded_ray, monk
     files = {kind: sorted(p.relative_to(tmp_path / kind).as_posix()
                           for p in (tmp_path / kind / "paper").rglob("*")) for kind in out}  # fmt: skip
     assert files["local"] == files["ray"]
+
+
+def test_ray_is_imported_only_when_asked_for():
+    code = ("import sys, training.experiments.study, training.experiments.demo, "
+            "training.experiments.evaluate; from training.experiments.executors import "
+            "make_executor; make_executor(); assert 'ray' not in sys.modules, 'ray imported'")  # fmt: skip
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
