@@ -40,6 +40,13 @@ GROUP = {
 }
 
 
+#: Counted and logged but not announced by STATUSTEXT: what every ground station does on
+#: connect (MAVProxy and QGroundControl probe commands and mission types a plane may not
+#: have). Each is still answered (COMMAND_ACK UNSUPPORTED / MISSION_ACK UNSUPPORTED) and
+#: counted in SYS_STATUS errors_count4.
+QUIET = frozenset({"command_unsupported", "mission_unsupported"})
+
+
 class Rejects:
     """Named counters with SYS_STATUS grouping and a compact summary."""
 

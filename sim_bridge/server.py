@@ -27,7 +27,7 @@ from .aircraft import AircraftConfig
 from .clock import ClockSpec, Pacer
 from .commands import CommandHandler
 from .config import BridgeConfig
-from .counters import Rejects
+from .counters import QUIET, Rejects
 from .disturbance import SurfaceDisturbance
 from .inputs import StickInputs
 from .jitter import jitter_initial
@@ -331,10 +331,12 @@ class Bridge:
             if grown:
                 self._last_report_wall = now
                 text = ", ".join(f"{k}={v}" for k, v in sorted(grown.items()))
-                log.warning(
-                    "rejected since last report: %s (totals: %s)", text, self.rejects.summary()
-                )
-                self.link.send(tm.statustext(M.MAV_SEVERITY_WARNING, f"rejected {text}"))
+                loud = ", ".join(f"{k}={v}" for k, v in sorted(grown.items()) if k not in QUIET)
+                log.log(logging.WARNING if loud else logging.INFO,
+                        "rejected since last report: %s (totals: %s)", text,
+                        self.rejects.summary())  # fmt: skip
+                if loud:  # a probe for an unsupported command is answered, not announced
+                    self.link.send(tm.statustext(M.MAV_SEVERITY_WARNING, f"rejected {loud}"))
 
     def close(self) -> None:
         self.link.close()

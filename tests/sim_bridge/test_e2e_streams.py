@@ -148,3 +148,24 @@ def test_sequence_numbers_count_every_message(realtime):
     gaps = [(b - a) % 256 for a, b in zip(seqs[:-1], seqs[1:], strict=True)]
     assert set(gaps) == {1}, sorted(set(gaps))
     c.close()
+
+
+def test_unsupported_commands_are_answered_and_counted_without_statustext(tmp_path):
+    """A ground station's probes on connect get COMMAND_ACK UNSUPPORTED and count in
+    SYS_STATUS errors_count4, but no STATUSTEXT; other rejects are still announced."""
+    cfg = tmp_path / "fast_reports.yaml"
+    cfg.write_text("status_interval_s: 0.3\n")
+    with running_bridge("--clock", "realtime", "--config", str(cfg)) as (proc, port):
+        c = Client(port)
+        for cmd in (M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_DO_FENCE_ENABLE, M.MAV_CMD_NAV_LAND):
+            assert c.command(cmd).result == M.MAV_RESULT_UNSUPPORTED
+        msgs = c.collect(1.5)
+        texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+        assert not any("rejected" in t for t in texts), texts
+        assert c.wait("SYS_STATUS", lambda m: m.errors_count4 >= 3)
+        c.override(ch1=2400)  # out of range: clamped, counted and announced
+        msgs = c.collect(1.5)
+        texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+        assert any("pwm_out_of_range" in t for t in texts), texts
+        assert not any("command_unsupported" in t for t in texts), texts
+        c.close()
