@@ -17,7 +17,8 @@ from .vehicle import VehicleState
 
 M = mavlink2
 UINT16_MAX = 65535
-# gyro, accel, mag, absolute pressure, differential pressure, GPS, RC receiver
+# gyro, accel, mag, absolute pressure, differential pressure, GPS, RC receiver, AHRS:
+# present, enabled and healthy.
 _SENSORS = (
     M.MAV_SYS_STATUS_SENSOR_3D_GYRO
     | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -26,7 +27,13 @@ _SENSORS = (
     | M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
     | M.MAV_SYS_STATUS_SENSOR_GPS
     | M.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
+    | M.MAV_SYS_STATUS_AHRS
 )
+# ArduPilot (GCS_Common.cpp, update_sensor_status_flags) sets the GEOFENCE health bit
+# whenever the fence has not failed, present or not; a vehicle without a fence therefore
+# reports it healthy but neither present nor enabled. A ground station that sees it
+# unhealthy reports a fence breach (MAVProxy does, on connect).
+_HEALTH = _SENSORS | M.MAV_SYS_STATUS_GEOFENCE
 
 
 def _hdg_deg(s: VehicleState) -> float:
@@ -91,7 +98,7 @@ def vfr_hud(s: VehicleState):
 def sys_status(errors: tuple[int, int, int, int], total: int):
     c = [min(UINT16_MAX, e) for e in errors]
     return M.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, _SENSORS, 0, UINT16_MAX, -1, -1, 0, min(UINT16_MAX, total), *c
+        _SENSORS, _SENSORS, _HEALTH, 0, UINT16_MAX, -1, -1, 0, min(UINT16_MAX, total), *c
     )
 
 

@@ -169,3 +169,16 @@ def test_unsupported_commands_are_answered_and_counted_without_statustext(tmp_pa
         assert any("pwm_out_of_range" in t for t in texts), texts
         assert not any("command_unsupported" in t for t in texts), texts
         c.close()
+
+
+def test_sys_status_reports_what_the_vehicle_has_as_healthy(realtime):
+    """Present sensors are enabled and healthy; the fence, which the bridge does not have,
+    is healthy but not present, as ArduPilot reports it (no 'fence breach' in a GCS)."""
+    c = Client(realtime)
+    s = c.wait("SYS_STATUS")
+    present, enabled, health = (s.onboard_control_sensors_present,
+                                s.onboard_control_sensors_enabled, s.onboard_control_sensors_health)  # fmt: skip
+    assert present == enabled and present & health == present
+    assert present & M.MAV_SYS_STATUS_SENSOR_GPS and present & M.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
+    assert health & M.MAV_SYS_STATUS_GEOFENCE and not present & M.MAV_SYS_STATUS_GEOFENCE
+    c.close()
