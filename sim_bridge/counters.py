@@ -6,7 +6,8 @@ them without reading logs:
     errors_count1  link: garbage, bad CRC, truncated, bad signature, unsigned
     errors_count2  authority: input from a non-GCS system id or for another target
     errors_count3  values: out-of-range PWM / MANUAL_CONTROL axes clamped
-    errors_count4  protocol: mission sequence errors, bad parameter names, unsupported commands
+    errors_count4  protocol: mission sequence errors, bad parameter names, unsupported commands,
+                   FTP requests (no file system)
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ GROUP = {
     "param_read_only": 4,
     "param_bad_value": 4,
     "command_unsupported": 4,
+    "ftp_request": 4,
     "command_bad_value": 4,
     "lockstep_timeout": 4,
 }
@@ -44,7 +46,7 @@ GROUP = {
 #: connect (MAVProxy and QGroundControl probe commands and mission types a plane may not
 #: have). Each is still answered (COMMAND_ACK UNSUPPORTED / MISSION_ACK UNSUPPORTED) and
 #: counted in SYS_STATUS errors_count4.
-QUIET = frozenset({"command_unsupported", "mission_unsupported"})
+QUIET = frozenset({"command_unsupported", "mission_unsupported", "ftp_request"})
 
 
 class Rejects:

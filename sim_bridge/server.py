@@ -29,6 +29,7 @@ from .commands import CommandHandler
 from .config import BridgeConfig
 from .counters import QUIET, Rejects
 from .disturbance import SurfaceDisturbance
+from .ftp import FtpServer
 from .inputs import StickInputs
 from .jitter import jitter_initial
 from .link import Link
@@ -105,6 +106,7 @@ class Bridge:
             pinned=LOCKSTEP_FRAME_STREAMS if clock.mode == "lockstep" else frozenset(),
         )
         self.mission = MissionStore(rejects=self.rejects, send_to=self.link.send_to)
+        self.ftp = FtpServer(rejects=self.rejects, send_to=self.link.send_to)
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
         self.realism = Realism(cfg.realism, self.period_s, origin)
@@ -256,7 +258,9 @@ class Bridge:
                 self.streams.request_data_stream(
                     m.req_stream_id, m.req_message_rate, bool(m.start_stop)
                 )
-        elif self.mission.handle(m, peer) or self.params.handle(m, peer):
+        elif (
+            self.mission.handle(m, peer) or self.params.handle(m, peer) or self.ftp.handle(m, peer)
+        ):
             pass
 
     # -- loop ---------------------------------------------------------------

@@ -111,3 +111,29 @@ def test_parameters(bridge):
     assert c.request("SYS_STATUS").errors_count4 >= before + 2
     c.mav.param_set_send(1, 1, b"RC_OVERRIDE_TIME", 3.0, M.MAV_PARAM_TYPE_REAL32)
     c.close()
+
+
+def test_mavlink_ftp_is_answered_at_once_so_a_gcs_falls_back(bridge):
+    """MAVProxy's parameter fetch opens @PARAM/param.pck by FTP first: the bridge, which has
+    no files, answers NAK FileNotFound at once (and ACKs a session reset)."""
+    from pymavlink import mavftp_op as op
+    from pymavlink.mavftp import FtpError
+
+    c = Client(bridge)
+    c.wait("HEARTBEAT")
+    for opcode, want, error in ((op.OP_ResetSessions, op.OP_Ack, None),
+                                (op.OP_OpenFileRO, op.OP_Nack, FtpError.FileNotFound),
+                                (op.OP_ReadFile, op.OP_Nack, FtpError.InvalidSession),
+                                (99, op.OP_Nack, FtpError.UnknownCommand)):  # fmt: skip
+        path = bytearray(b"@PARAM/param.pck") if opcode == op.OP_OpenFileRO else None
+        req = op.FTP_OP(seq=7, session=0, opcode=opcode, size=len(path or b""), req_opcode=0,
+                        burst_complete=0, offset=0, payload=path).pack()  # fmt: skip
+        c.mav.file_transfer_protocol_send(0, 1, 1, list(req + bytearray(251 - len(req))))
+        r = c.wait("FILE_TRANSFER_PROTOCOL", timeout=2.0)
+        body = bytes(r.payload)
+        assert (body[0] | body[1] << 8, body[3], body[5]) == (8, want, opcode)  # seq + 1
+        if error is None:
+            assert body[4] == 0
+        else:
+            assert body[4] == 1 and body[12] == error
+    c.close()
