@@ -41,16 +41,16 @@ _NOT_FOUND = {
 _NO_SESSION = {op.OP_ReadFile, op.OP_BurstReadFile, op.OP_WriteFile}
 
 
-def reply_for(payload: bytes) -> tuple[int, int | None, int, int]:
-    """(reply opcode, error code or None for an ACK, request seq, request opcode)."""
+def reply_for(payload: bytes) -> tuple[int, int | None, int, int, int]:
+    """(reply opcode, error code or None for an ACK, request seq, session, request opcode)."""
     seq, session, opcode, *_ = _HEADER.unpack_from(bytes(payload))
     if opcode in (op.OP_ResetSessions, op.OP_TerminateSession):
-        return op.OP_Ack, None, seq, opcode
+        return op.OP_Ack, None, seq, session, opcode
     if opcode in _NOT_FOUND:
-        return op.OP_Nack, FtpError.FileNotFound, seq, opcode
+        return op.OP_Nack, FtpError.FileNotFound, seq, session, opcode
     if opcode in _NO_SESSION:
-        return op.OP_Nack, FtpError.InvalidSession, seq, opcode
-    return op.OP_Nack, FtpError.UnknownCommand, seq, opcode
+        return op.OP_Nack, FtpError.InvalidSession, seq, session, opcode
+    return op.OP_Nack, FtpError.UnknownCommand, seq, session, opcode
 
 
 class FtpServer:
@@ -68,12 +68,13 @@ class FtpServer:
             return True
         self.rejects.add("ftp_request")
         try:
-            code, error, seq, req = reply_for(m.payload)
+            code, error, seq, session, req = reply_for(m.payload)
         except struct.error:
             log.warning("FILE_TRANSFER_PROTOCOL with a short payload ignored")
             return True
         data = bytearray([int(error)]) if error is not None else None
-        reply = op.FTP_OP(seq=(seq + 1) % 65536, session=0, opcode=code,
+        # As ArduPilot's FTP server: the request's session, its seq + 1, its opcode named.
+        reply = op.FTP_OP(seq=(seq + 1) % 65536, session=session, opcode=code,
                           size=len(data or b""), req_opcode=req, burst_complete=0, offset=0,
                           payload=data)  # fmt: skip
         body = reply.pack()

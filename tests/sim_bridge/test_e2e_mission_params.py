@@ -126,12 +126,12 @@ def test_mavlink_ftp_is_answered_at_once_so_a_gcs_falls_back(bridge):
                                 (op.OP_ReadFile, op.OP_Nack, FtpError.InvalidSession),
                                 (99, op.OP_Nack, FtpError.UnknownCommand)):  # fmt: skip
         path = bytearray(b"@PARAM/param.pck") if opcode == op.OP_OpenFileRO else None
-        req = op.FTP_OP(seq=7, session=0, opcode=opcode, size=len(path or b""), req_opcode=0,
+        req = op.FTP_OP(seq=7, session=42, opcode=opcode, size=len(path or b""), req_opcode=0,
                         burst_complete=0, offset=0, payload=path).pack()  # fmt: skip
         c.mav.file_transfer_protocol_send(0, 1, 1, list(req + bytearray(251 - len(req))))
         r = c.wait("FILE_TRANSFER_PROTOCOL", timeout=2.0)
         body = bytes(r.payload)
-        assert (body[0] | body[1] << 8, body[3], body[5]) == (8, want, opcode)  # seq + 1
+        assert (body[0] | body[1] << 8, body[2], body[3], body[5]) == (8, 42, want, opcode)
         if error is None:
             assert body[4] == 0
         else:
