@@ -83,7 +83,7 @@ class CommandHandler:
 
     def _set_interval(self, p, peer) -> int:
         if not self.b.streams.set_interval_us(int(p[0]), p[1]):
-            self.b.rejects.add("command_bad_value")
+            self.b.rejects.add("message_unavailable")
             return M.MAV_RESULT_DENIED
         return M.MAV_RESULT_ACCEPTED
 
@@ -114,7 +114,7 @@ class CommandHandler:
             ms = int(round(b.t_s * 1000.0))
             self._after.append(b._build(NAME_OF_ID[msg_id], b.state, ms))
         else:
-            b.rejects.add("command_bad_value")
+            b.rejects.add("message_unavailable")
             return M.MAV_RESULT_DENIED
         return M.MAV_RESULT_ACCEPTED
 

@@ -38,15 +38,18 @@ GROUP = {
     "command_unsupported": 4,
     "ftp_request": 4,
     "command_bad_value": 4,
+    "message_unavailable": 4,
     "lockstep_timeout": 4,
 }
 
 
 #: Counted and logged but not announced by STATUSTEXT: what every ground station does on
-#: connect (MAVProxy and QGroundControl probe commands and mission types a plane may not
-#: have). Each is still answered (COMMAND_ACK UNSUPPORTED / MISSION_ACK UNSUPPORTED) and
+#: connect (MAVProxy, MAVSDK and QGroundControl probe commands, mission types and
+#: messages a plane may not have). Each is still answered (COMMAND_ACK UNSUPPORTED / MISSION_ACK UNSUPPORTED) and
 #: counted in SYS_STATUS errors_count4.
-QUIET = frozenset({"command_unsupported", "mission_unsupported", "ftp_request"})
+QUIET = frozenset(
+    {"command_unsupported", "mission_unsupported", "ftp_request", "message_unavailable"}
+)
 
 
 class Rejects:
