@@ -40,7 +40,7 @@ exit codes:
   1 error (config, checkpoint, link, mission) with a message
   2 usage error
   3 vehicle heartbeat lost for 2 s (channels 1-4 released first)
-  4 vehicle reported EMERGENCY (crash / out of envelope)
+  4 vehicle reported EMERGENCY (crash / out of envelope) or CRITICAL (a failsafe)
   5 --max-sim-s reached before the requested track was complete
 
 examples:

@@ -200,6 +200,12 @@ class Companion:
                 log.error("vehicle reports EMERGENCY (crash or out of envelope)")
                 self._end(EXIT_EMERGENCY, "vehicle emergency")
                 return True
+            if msg.system_status == M.MAV_STATE_CRITICAL:
+                # ArduPlane reports CRITICAL while any failsafe is triggered: the vehicle
+                # acts on its own now; stop commanding and hand the sticks back.
+                log.error("vehicle reports CRITICAL (a failsafe is triggered): releasing")
+                self._end(EXIT_EMERGENCY, "vehicle failsafe")
+                return True
         elif hasattr(msg, "time_boot_ms"):
             self.rates.saw(mtype, msg.time_boot_ms)
         return False

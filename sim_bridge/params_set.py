@@ -15,6 +15,9 @@
 | SIM_FLOOR_M       | crash floor above ground, m                      | no       |
 | SIM_WIND_SPD      | steady wind speed, m/s                           | yes      |
 | SIM_WIND_DIR      | direction the wind blows from, deg               | yes      |
+| FS_GCS_ENABL      | GCS failsafe on silence from MAV_GCS_SYSID (0/1) | yes      |
+| FS_GCS_TIMEOUT    | that silence, s                                  | yes      |
+| SIM_FAILSAFE      | force a failsafe: HEARTBEAT reports CRITICAL     | yes      |
 """
 
 from __future__ import annotations
@@ -65,5 +68,8 @@ def build_params(b) -> list[Param]:
         Param("SIM_FLOOR_M", lambda: b.cfg.envelope.floor_m),
         Param("SIM_WIND_SPD", lambda: b.realism.wind_speed_m_s, set_wind_spd, 0, 100),
         Param("SIM_WIND_DIR", lambda: b.realism.wind_from_deg, set_wind_dir, 0, 360),
+        Param("FS_GCS_ENABL", lambda: float(b.failsafe.enabled), lambda v: setattr(b.failsafe, "enabled", bool(v)), 0, 1, True),
+        Param("FS_GCS_TIMEOUT", lambda: b.failsafe.timeout_s, lambda v: setattr(b.failsafe, "timeout_s", v), 2, 120),
+        Param("SIM_FAILSAFE", lambda: float(b.failsafe.forced), lambda v: setattr(b.failsafe, "forced", bool(v)), 0, 1, True),
     ]  # fmt: skip
     return params

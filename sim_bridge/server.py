@@ -29,6 +29,7 @@ from .commands import CommandHandler
 from .config import BridgeConfig
 from .counters import QUIET, Rejects
 from .disturbance import SurfaceDisturbance
+from .failsafe import GcsFailsafe
 from .ftp import FtpServer
 from .inputs import StickInputs
 from .jitter import jitter_initial
@@ -107,6 +108,8 @@ class Bridge:
         )
         self.mission = MissionStore(rejects=self.rejects, send_to=self.link.send_to)
         self.ftp = FtpServer(rejects=self.rejects, send_to=self.link.send_to)
+        self.failsafe = GcsFailsafe()
+        self._failsafe_on = False
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
         self.realism = Realism(cfg.realism, self.period_s, origin)
@@ -169,6 +172,9 @@ class Bridge:
 
     @property
     def system_status(self) -> int:
+        """As ArduPlane's vehicle_system_status: a failsafe (CRITICAL) before a crash."""
+        if self.failsafe.triggered(self.t_s):
+            return M.MAV_STATE_CRITICAL
         if self.vehicle.crashed is not None:
             return M.MAV_STATE_EMERGENCY
         return M.MAV_STATE_STANDBY if self.holding else M.MAV_STATE_ACTIVE
@@ -215,6 +221,15 @@ class Bridge:
         raise KeyError(name)
 
     def _heartbeat(self) -> None:
+        on = self.failsafe.triggered(self.t_s)
+        if on != self._failsafe_on:
+            self._failsafe_on = on
+            text = "GCS failsafe on" if on else "GCS failsafe cleared"
+            if self.failsafe.forced:
+                text = "failsafe on (SIM_FAILSAFE)" if on else "failsafe cleared"
+            (log.warning if on else log.info)("%s at t=%.1f s", text, self.t_s)
+            self.link.send(tm.statustext(M.MAV_SEVERITY_CRITICAL if on else M.MAV_SEVERITY_INFO,
+                                         text))  # fmt: skip
         self.link.send(tm.heartbeat(self.system_status))
         self.last_hb_wall_s = time.monotonic()
 
@@ -246,11 +261,15 @@ class Bridge:
         if t == "RC_CHANNELS_OVERRIDE":
             if self.inputs.on_rc_override(m, self.t_s):
                 self.cmd_pending = True
+                self.failsafe.seen(self.t_s)  # ArduPlane: an accepted override is a GCS heartbeat
         elif t == "MANUAL_CONTROL":
             if self.inputs.on_manual_control(m, self.t_s):
                 self.cmd_pending = True
+                self.failsafe.seen(self.t_s)
         elif t == "HEARTBEAT":
             peer.sysids.add(m.get_srcSystem())
+            if m.get_srcSystem() == self.inputs.gcs_sysid:  # any type or component
+                self.failsafe.seen(self.t_s)
         elif t in ("COMMAND_LONG", "COMMAND_INT"):
             self.commands.on_command(m, peer)
         elif t == "REQUEST_DATA_STREAM":

@@ -254,3 +254,30 @@ def test_max_sim_s_exit_5(tmp_path):
         )  # fmt: skip
     assert r.returncode == 5, r.stderr
     assert "--max-sim-s 3 reached" in r.stdout
+
+
+def test_vehicle_failsafe_critical_ends_in_exit_4_with_sticks_released(tmp_path):
+    """ArduPlane reports MAV_STATE_CRITICAL while a failsafe is triggered; the companion
+    stops commanding, releases the channels and exits 4 ("vehicle failsafe")."""
+    from companion_proc import start_companion
+
+    summary = tmp_path / "f.json"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):
+        comp = start_companion("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert",
+                               "--track", TASK1, "--duration", "300", "--summary", str(summary))  # fmt: skip
+        try:
+            time.sleep(6.0)  # flying by now
+            gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
+                                             source_component=190, dialect="ardupilotmega")  # fmt: skip
+            gcs.mav.param_set_send(1, 1, b"SIM_FAILSAFE", 1.0,
+                                   mavutil.mavlink.MAV_PARAM_TYPE_INT32)  # fmt: skip
+            _, err = comp.communicate(timeout=60)
+        finally:
+            if comp.poll() is None:
+                comp.kill()
+                comp.wait()
+    assert comp.returncode == 4, err
+    assert "CRITICAL" in err
+    s = read_summary(summary)
+    assert s["exit_code"] == 4 and s["exit_reason"] == "vehicle failsafe" and s["channels_released"]
+    assert s["frames"] >= 1  # it had been commanding

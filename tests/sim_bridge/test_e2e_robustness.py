@@ -154,3 +154,28 @@ def test_signals_exit_zero_and_log_the_address(sig):
     assert proc.wait(10) == 0
     assert f"listening on 127.0.0.1:{port} (clock lockstep)" in bridge_stderr(proc)
     stop_bridge(proc)
+
+
+def test_gcs_failsafe_reports_critical_after_silence_as_arduplane(tmp_path):
+    """FS_GCS_ENABL 1: silence from MAV_GCS_SYSID for FS_GCS_TIMEOUT turns HEARTBEAT to
+    MAV_STATE_CRITICAL with a STATUSTEXT; the ground station's next heartbeat clears it.
+    Off by default (ArduPlane's default), so silence alone changes nothing."""
+    from bridge_fixture import running_bridge
+    from mavclient import Client
+    from pymavlink.dialects.v20 import ardupilotmega as M
+
+    with running_bridge("--clock", "realtime") as (_, port):
+        c = Client(port)  # sysid 255 = MAV_GCS_SYSID; its hello is a GCS heartbeat
+        quiet = c.collect(3.0, types=["HEARTBEAT"])
+        assert quiet and all(h.system_status == M.MAV_STATE_ACTIVE for h in quiet)
+        c.mav.param_set_send(1, 1, b"FS_GCS_TIMEOUT", 2.0, M.MAV_PARAM_TYPE_REAL32)
+        c.mav.param_set_send(1, 1, b"FS_GCS_ENABL", 1.0, M.MAV_PARAM_TYPE_INT32)
+        c.hello()
+        msgs = c.collect(4.5)
+        hbs = [m.system_status for m in msgs if m.get_type() == "HEARTBEAT"]
+        texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+        assert hbs[-1] == M.MAV_STATE_CRITICAL and M.MAV_STATE_ACTIVE in hbs, hbs
+        assert "GCS failsafe on" in texts, texts
+        c.hello()
+        c.wait("HEARTBEAT", lambda h: h.system_status == M.MAV_STATE_ACTIVE, timeout=3)
+        c.close()

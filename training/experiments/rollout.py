@@ -27,7 +27,7 @@ EXIT_REASONS = {
     1: "error",
     2: "usage",
     3: "link lost",
-    4: "vehicle emergency (crash / out of envelope)",
+    4: "vehicle emergency (crash / out of envelope) or failsafe",
     5: "time limit before the track was complete",
 }
 
