@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
             hb.system_status,
         )
         outcome = request_rates(
-            conn, config.link.rates_hz, ack_wait_s=config.link.command_ack_wait_s
+            conn, _rates_wanted(config), ack_wait_s=config.link.command_ack_wait_s
         )
         log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
         if track is None:
@@ -274,3 +274,11 @@ def _final_line(code: int, s: dict) -> str:
         if lat["p99"] is not None:
             parts.append(f"latency p50 {lat['p50']:.3f} ms p99 {lat['p99']:.3f} ms")
     return "; ".join(parts)
+
+
+def _rates_wanted(config) -> dict:
+    """The configured streams, plus VFR_HUD (4 Hz) when the airspeed hold needs it."""
+    rates = dict(config.link.rates_hz)
+    if config.airspeed_hold.target_m_s is not None:
+        rates.setdefault("VFR_HUD", 4.0)
+    return rates

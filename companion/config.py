@@ -11,6 +11,7 @@ from pathlib import Path
 
 from common.config import from_dict, load_config
 from flightmath.estimation import EstimatorConfig
+from flightmath.throttle import AirspeedHoldConfig
 
 #: configs/companion, next to this package.
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "companion"
@@ -84,7 +85,11 @@ class CompanionConfig:
     """MAVLink identity, rates and timeouts."""
     throttle: float | None = None
     """Constant throttle on channel 3, 0..1 (PWM 1000 + 1000 t); null sends 65535 so
-    the vehicle keeps its own throttle (the bridge's trimmed constant)."""
+    the vehicle keeps its own throttle (the bridge's trimmed constant; on ArduPlane in
+    MANUAL, the radio's throttle)."""
+    airspeed_hold: AirspeedHoldConfig = field(default_factory=AirspeedHoldConfig)
+    """Hold ``target_m_s`` (VFR_HUD airspeed) with channel 3 (a PI controller,
+    flightmath.throttle); off while the target is null. Excludes ``throttle``."""
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     """Kalman filter noise model (raise the sigmas when the bridge's GPS realism is on)."""
     progress_every_waypoints: int = 1
@@ -93,6 +98,8 @@ class CompanionConfig:
     def __post_init__(self) -> None:
         if self.throttle is not None and not 0.0 <= self.throttle <= 1.0:
             raise ValueError(f"throttle must be in [0, 1] or null, got {self.throttle}")
+        if self.throttle is not None and self.airspeed_hold.target_m_s is not None:
+            raise ValueError("throttle and airspeed_hold.target_m_s both set: choose one")
         if self.progress_every_waypoints < 1:
             raise ValueError("progress_every_waypoints must be >= 1")
 

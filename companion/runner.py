@@ -30,6 +30,7 @@ from common import mav as cmav
 from flightmath.metrics import mean_passing_distance
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import throttle_to_pwm
+from flightmath.throttle import AirspeedHold
 from flightmath.tracks import Track
 
 from .config import CompanionConfig
@@ -116,6 +117,10 @@ class Companion:
         self.clock = clock
         throttle = None if config.throttle is None else throttle_to_pwm(config.throttle)
         self.sender = OverrideSender(conn, throttle_pwm=throttle)
+        hold = config.airspeed_hold
+        self.airspeed_hold = AirspeedHold(hold) if hold.target_m_s is not None else None
+        if self.airspeed_hold is not None:
+            self.sender.ch3 = throttle_to_pwm(hold.trim)
         self.counters = ActionCounters()
         self.rates = RateMonitor()
         self.outcome = Outcome()
@@ -206,6 +211,9 @@ class Companion:
                 log.error("vehicle reports CRITICAL (a failsafe is triggered): releasing")
                 self._end(EXIT_EMERGENCY, "vehicle failsafe")
                 return True
+        elif mtype == "VFR_HUD" and self.airspeed_hold is not None:
+            t_s = (self._last_ms or 0) / 1000.0  # VFR_HUD has no time stamp: the last frame's
+            self.sender.ch3 = throttle_to_pwm(self.airspeed_hold.update(t_s, msg.airspeed))
         elif hasattr(msg, "time_boot_ms"):
             self.rates.saw(mtype, msg.time_boot_ms)
         return False

@@ -14,6 +14,11 @@ link:
   mission_timeout_s: 15.0
   signing_key_file: null
 throttle: null                # null: channel 3 = 65535 (vehicle keeps its trimmed throttle)
+airspeed_hold:                # hold an airspeed with channel 3 instead (a real ArduPlane in MANUAL)
+  target_m_s: null            # VFR_HUD airspeed to hold; null: off
+  trim: 0.6                   # throttle at zero error
+  kp: 0.02                    # throttle per m/s
+  ki: 0.004                   # throttle per m/s per s
 estimator:
   position_sigma_m: 0.05      # raise to the GPS noise when the bridge's realism is on
   velocity_sigma_m_s: 0.05

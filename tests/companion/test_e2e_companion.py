@@ -281,3 +281,35 @@ def test_vehicle_failsafe_critical_ends_in_exit_4_with_sticks_released(tmp_path)
     s = read_summary(summary)
     assert s["exit_code"] == 4 and s["exit_reason"] == "vehicle failsafe" and s["channels_released"]
     assert s["frames"] >= 1  # it had been commanding
+
+
+def test_airspeed_hold_drives_channel_3_towards_the_target(tmp_path):
+    """A vehicle that passes the radio's throttle through (ArduPlane in MANUAL; the bridge
+    with throttle_from_rc): the companion's airspeed hold moves channel 3 and the airspeed
+    towards the target."""
+    bridge_cfg = tmp_path / "thr.yaml"
+    bridge_cfg.write_text("throttle_from_rc: true\n")
+    comp_cfg = tmp_path / "hold.yaml"
+    comp_cfg.write_text("airspeed_hold: {target_m_s: 200.0}\n")
+    tlog = tmp_path / "hold.tlog"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1, "--config", str(bridge_cfg)) as (
+        _b,
+        port,
+    ):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
+            "--duration", "90", "--config", str(comp_cfg), "--record", str(tlog), timeout_s=180,
+        )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    speeds, ch3 = [], []
+    while (m := log.recv_match(type=["VFR_HUD", "RC_CHANNELS"])) is not None:
+        if m.get_srcSystem() != 1:
+            continue
+        if m.get_type() == "VFR_HUD":
+            speeds.append(m.airspeed)
+        else:
+            ch3.append(m.chan3_raw)
+    assert len(set(ch3)) > 5  # the hold moves the throttle, not a constant
+    assert min(ch3[len(ch3) // 2 :]) < 1500  # too fast: less throttle
+    assert abs(speeds[-1] - 200.0) < abs(speeds[0] - 200.0) - 5.0
