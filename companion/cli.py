@@ -22,7 +22,14 @@ from flightmath.mission import track_from_mission
 from flightmath.tracks import Track, TrackError
 
 from .config import load_companion_config
-from .link import attach_recorder, open_link, request_ekf_origin, request_rates, wait_vehicle
+from .link import (
+    attach_recorder,
+    ensure_manual,
+    open_link,
+    request_ekf_origin,
+    request_rates,
+    wait_vehicle,
+)
 from .policies import make_policy
 from .runner import EXIT_ERROR, EXIT_OK, Companion, Goal
 
@@ -42,6 +49,7 @@ exit codes:
   3 vehicle heartbeat lost for 2 s (channels 1-4 released first)
   4 vehicle reported EMERGENCY (crash / out of envelope) or CRITICAL (a failsafe)
   5 --max-sim-s reached before the requested track was complete
+  6 the vehicle left MANUAL while commanding (channels 1-4 released first)
 
 examples:
   python -m companion --connect udp:127.0.0.1:14550 --pilot expert --mission-from-vehicle --laps 6 --record demo.tlog
@@ -94,6 +102,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--seed", type=int, default=0, help="seed of the pilot's randomness (default 0)"
     )
+    ap.add_argument(
+        "--set-manual", action="store_true",
+        help="if the vehicle (ArduPlane) is not in MANUAL, command MANUAL first instead of "
+        "refusing to fly (MAV_CMD_DO_SET_MODE)",
+    )  # fmt: skip
     ap.add_argument(
         "--aircraft",
         default="f16",
@@ -184,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
             recorder = TlogWriter(record_tmp, overwrite=True)
             attach_recorder(conn, recorder)
         hb = wait_vehicle(conn, config.link)
+        hb = ensure_manual(conn, hb, set_manual=args.set_manual,
+                           vehicle_system=config.link.vehicle_system)  # fmt: skip
         log.info(
             "vehicle %d/%d: type %d, autopilot %d, status %d",
             hb.get_srcSystem(),

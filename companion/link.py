@@ -221,3 +221,44 @@ def request_ekf_origin(conn, *, vehicle_system: int, timeout_s: float = 2.0):
         if m is not None and m.get_srcSystem() == vehicle_system:
             return m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0
     return None
+
+
+#: ArduPlane's MANUAL mode number.
+PLANE_MANUAL = 0
+
+
+def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s: float = 3.0):
+    """The vehicle must be an ArduPilot plane in MANUAL before the companion commands it.
+
+    In another mode (AUTO, FBWA, ...) ArduPlane flies itself, and stick mixing applies the
+    overrides on top. Refuses with a LinkError naming the mode, or with ``set_manual``
+    commands MANUAL (MAV_CMD_DO_SET_MODE) and waits for a HEARTBEAT that shows it.
+    A vehicle that is not ArduPilot is passed with a warning: its custom_mode means
+    something else. Returns the HEARTBEAT in MANUAL (or the one given).
+    """
+    if hb.autopilot != M.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        log.warning("vehicle autopilot %d is not ArduPilot: its flight mode is not checked",
+                    hb.autopilot)  # fmt: skip
+        return hb
+    if hb.custom_mode == PLANE_MANUAL:
+        return hb
+    if not set_manual:
+        raise LinkError(
+            f"vehicle is in mode {hb.custom_mode}, not MANUAL (0): in another mode ArduPlane "
+            "flies itself and mixes RC overrides in; switch it to MANUAL, or pass --set-manual"
+        )
+    log.warning("vehicle in mode %d: commanding MANUAL (--set-manual)", hb.custom_mode)
+    deadline = time.monotonic() + timeout_s
+    next_ask = 0.0
+    while time.monotonic() < deadline:
+        if time.monotonic() >= next_ask:
+            conn.mav.command_long_send(vehicle_system, 1, M.MAV_CMD_DO_SET_MODE, 0,
+                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PLANE_MANUAL,
+                                       0, 0, 0, 0, 0)  # fmt: skip
+            next_ask = time.monotonic() + 1.0
+        m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+        if m is not None and m.get_srcSystem() == vehicle_system and m.type != M.MAV_TYPE_GCS:
+            if m.custom_mode == PLANE_MANUAL:
+                log.info("vehicle is in MANUAL")
+                return m
+    raise LinkError(f"vehicle did not switch to MANUAL within {timeout_s:g} s")

@@ -52,6 +52,9 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_HEARTBEAT_LOST, EXIT_EMERGENCY, EXIT_MAX_S
     4,
     5,
 )
+EXIT_MODE_CHANGED = 6
+#: ArduPlane's MANUAL (HEARTBEAT custom_mode): the only mode the companion commands in.
+PLANE_MANUAL = 0
 
 
 @dataclass(frozen=True)
@@ -204,6 +207,12 @@ class Companion:
             if msg.system_status == M.MAV_STATE_EMERGENCY:
                 log.error("vehicle reports EMERGENCY (crash or out of envelope)")
                 self._end(EXIT_EMERGENCY, "vehicle emergency")
+                return True
+            if msg.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA and msg.custom_mode != PLANE_MANUAL:
+                # In another mode ArduPlane flies itself and at most mixes our sticks in
+                # (in AUTO, stick mixing applied the overrides): stop, hand them back.
+                log.error("vehicle left MANUAL (mode %d): releasing the channels", msg.custom_mode)
+                self._end(EXIT_MODE_CHANGED, f"vehicle left MANUAL (mode {msg.custom_mode})")
                 return True
             if msg.system_status == M.MAV_STATE_CRITICAL:
                 # ArduPlane reports CRITICAL while any failsafe is triggered: the vehicle

@@ -23,6 +23,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from common.errors import BcpilotError
 
 from . import telemetry as tm
+from .modes import PLANE_MODES
 from .streams import NAME_OF_ID
 
 log = logging.getLogger("sim_bridge.commands")
@@ -54,6 +55,7 @@ class CommandHandler:
             M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_interval,
             M.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._capabilities,
+            M.MAV_CMD_DO_SET_MODE: self._set_mode,
             CMD_RESET: self._reset,
         }.get(cmd)
         if fn is None:
@@ -81,6 +83,19 @@ class CommandHandler:
             action()
         self._after, self._then = [], []
 
+    def _set_mode(self, p, peer) -> int:
+        """MAV_CMD_DO_SET_MODE: param1 with MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 an
+        ArduPlane mode number; the new mode is in a HEARTBEAT right after the ACK."""
+        if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or int(p[1]) not in PLANE_MODES:
+            self.b.rejects.add("command_bad_value")
+            return M.MAV_RESULT_DENIED
+        b = self.b
+        if int(p[1]) != b.mode:
+            log.info("mode %s -> %s", PLANE_MODES[b.mode], PLANE_MODES[int(p[1])])
+        b.mode = int(p[1])
+        self._after.append(tm.heartbeat(b.system_status, b.mode))
+        return M.MAV_RESULT_ACCEPTED
+
     def _set_interval(self, p, peer) -> int:
         if not self.b.streams.set_interval_us(int(p[0]), p[1]):
             self.b.rejects.add("message_unavailable")
@@ -98,7 +113,7 @@ class CommandHandler:
         msg_id = int(p[0])
         b = self.b
         if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
-            self._after.append(tm.heartbeat(b.system_status))
+            self._after.append(tm.heartbeat(b.system_status, b.mode))
         elif msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             self._capabilities(p, peer)
         elif msg_id == M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:

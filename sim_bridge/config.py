@@ -143,6 +143,10 @@ class BridgeConfig:
     """Per-channel reversal (RCn_REVERSED)."""
     throttle_from_rc: bool = False
     """Obey channel 3 / MANUAL_CONTROL z; false keeps the constant (trimmed) throttle."""
+    initial_mode: int = 0
+    """ArduPlane mode number the vehicle starts in (ArduPlane's INITIAL_MODE; 0 MANUAL).
+    The bridge flies only MANUAL: in any other mode it reports that mode and centres the
+    sticks (docs/sim_bridge.md, "Flight modes")."""
     lockstep_timeout_s: float = 2.0
     """Lockstep: wall-clock wait for the pilot's command before continuing on the last sticks, s."""
     streams: StreamRates = field(default_factory=StreamRates)

@@ -35,6 +35,7 @@ from .inputs import StickInputs
 from .jitter import jitter_initial
 from .link import Link
 from .mission import MissionStore
+from .modes import MODE_MANUAL
 from .params import ParamTable
 from .params_set import build_params
 from .realism import Realism
@@ -109,6 +110,8 @@ class Bridge:
         self.mission = MissionStore(rejects=self.rejects, send_to=self.link.send_to)
         self.ftp = FtpServer(rejects=self.rejects, send_to=self.link.send_to)
         self.failsafe = GcsFailsafe()
+        self.mode = cfg.initial_mode
+        """ArduPlane mode number (HEARTBEAT custom_mode); only MANUAL (0) obeys the sticks."""
         self._failsafe_on = False
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
@@ -230,7 +233,7 @@ class Bridge:
             (log.warning if on else log.info)("%s at t=%.1f s", text, self.t_s)
             self.link.send(tm.statustext(M.MAV_SEVERITY_CRITICAL if on else M.MAV_SEVERITY_INFO,
                                          text))  # fmt: skip
-        self.link.send(tm.heartbeat(self.system_status))
+        self.link.send(tm.heartbeat(self.system_status, self.mode))
         self.last_hb_wall_s = time.monotonic()
 
     def throttle_pwm(self) -> int:
@@ -244,7 +247,10 @@ class Bridge:
             thr = self.inputs.throttle_pwm()
             if thr is not None:
                 v.set_throttle(pwm_to_throttle(thr))
-        v.step_raw(self.disturbance.apply(self.inputs.sticks(), self.t_s), self.steps_per_frame)
+        # Only MANUAL passes the pilot's sticks; the bridge has no autopilot to fly another
+        # mode, so there it centres them.
+        sticks = self.inputs.sticks() if self.mode == MODE_MANUAL else (0.0, 0.0, 0.0)
+        v.step_raw(self.disturbance.apply(sticks, self.t_s), self.steps_per_frame)
         self.frame += 1
         self.holding = False
         self.state = self.realism.observe(v.state())

@@ -106,14 +106,15 @@ def system_time(unix_us: int, ms: int):
     return M.MAVLink_system_time_message(unix_us, ms)
 
 
-def heartbeat(system_status: int):
+def heartbeat(system_status: int, custom_mode: int = 0):
+    """ArduPlane's HEARTBEAT: custom_mode is the mode number (0 MANUAL)."""
     base = (
         M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
         | M.MAV_MODE_FLAG_SAFETY_ARMED
     )
     return M.MAVLink_heartbeat_message(
-        M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base, 0, system_status, 3
+        M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base, custom_mode, system_status, 3
     )
 
 

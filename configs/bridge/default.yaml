@@ -10,6 +10,7 @@ rc_override_timeout_s: 3.0     # RC_OVERRIDE_TIME
 gcs_sysid: 255                 # MAV_GCS_SYSID
 reversed: {aileron: false, elevator: false, throttle: false, rudder: false}
 throttle_from_rc: false        # keep the trimmed constant throttle
+initial_mode: 0                # ArduPlane mode number at start (INITIAL_MODE); 0 = MANUAL
 lockstep_timeout_s: 2.0
 streams:
   ATTITUDE: 10.0

@@ -266,7 +266,12 @@ def test_vehicle_failsafe_critical_ends_in_exit_4_with_sticks_released(tmp_path)
         comp = start_companion("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert",
                                "--track", TASK1, "--duration", "300", "--summary", str(summary))  # fmt: skip
         try:
-            time.sleep(6.0)  # flying by now
+            seen = []
+            while not any("rate requests" in line for line in seen):  # about to fly
+                line = comp.stderr.readline()
+                assert line, "".join(seen)
+                seen.append(line)
+            time.sleep(1.0)
             gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
                                              source_component=190, dialect="ardupilotmega")  # fmt: skip
             gcs.mav.param_set_send(1, 1, b"SIM_FAILSAFE", 1.0,
@@ -313,3 +318,43 @@ def test_airspeed_hold_drives_channel_3_towards_the_target(tmp_path):
     assert len(set(ch3)) > 5  # the hold moves the throttle, not a constant
     assert min(ch3[len(ch3) // 2 :]) < 1500  # too fast: less throttle
     assert abs(speeds[-1] - 200.0) < abs(speeds[0] - 200.0) - 5.0
+
+
+def test_flight_mode_is_checked_before_and_while_commanding(tmp_path):
+    """A vehicle in AUTO: refused with a message naming the mode; --set-manual commands
+    MANUAL and flies; a switch away from MANUAL mid-flight releases the sticks, exit 6."""
+    from companion_proc import start_companion
+
+    auto = tmp_path / "auto.yaml"
+    auto.write_text("initial_mode: 10\n")  # ArduPlane AUTO
+    with running_bridge("--clock", "lockstep", "--mission", TASK1, "--config", str(auto)) as (
+        _b,
+        port,
+    ):
+        base = ("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1)
+        r = run_companion(*base, "--duration", "5", timeout_s=60)
+        assert r.returncode == 1 and "mode 10, not MANUAL" in r.stderr, r.stderr
+        r = run_companion(*base, "--duration", "5", "--set-manual", timeout_s=60)
+        assert r.returncode == 0, r.stderr
+        summary = tmp_path / "m.json"
+        comp = start_companion(*base, "--duration", "300", "--summary", str(summary))
+        try:
+            seen = []
+            while not any("rate requests" in line for line in seen):  # past the mode check
+                line = comp.stderr.readline()
+                assert line, "".join(seen)  # the companion ended before flying
+                seen.append(line)
+            time.sleep(1.0)
+            gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250,
+                                             dialect="ardupilotmega")  # fmt: skip
+            gcs.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                      mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5,
+                                      0, 0, 0, 0, 0)  # fmt: skip
+            _, err = comp.communicate(timeout=60)
+        finally:
+            if comp.poll() is None:
+                comp.kill()
+                comp.wait()
+    assert comp.returncode == 6, "".join(seen) + err
+    s = read_summary(summary)
+    assert s["exit_reason"] == "vehicle left MANUAL (mode 5)" and s["channels_released"]

@@ -29,6 +29,7 @@ EXIT_REASONS = {
     3: "link lost",
     4: "vehicle emergency (crash / out of envelope) or failsafe",
     5: "time limit before the track was complete",
+    6: "vehicle left MANUAL",
 }
 
 
