@@ -13,7 +13,7 @@ eval_tasks:
   - {task: task3, waypoints: 10}   # one pass of the zig-zag
 eval_runs: 5
 study_config: configs/study/default.yaml   # the headline: K = 5 sets x N = 4 seeds, report seeds
-ablation_studies: [runs/ablation-dev, runs/ablation-dev2]   # dev-seed ablation tables shown in REPORT.md when present
+ablation_studies: [runs/ablation-dev, runs/ablation-dev2, runs/ablation-dev-n4]   # dev-seed ablation tables shown in REPORT.md when present
 eval_seed: 1000
 transfer:
   enabled: true
