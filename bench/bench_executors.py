@@ -8,6 +8,8 @@ this one run, by:
 - ``ray`` embedded on this machine (``ray.init`` with its cores), with 1 and 2 tasks in
   flight (``--workers``). Ray's start-up is timed apart: a study pays it once.
 
+Two untimed warm-up flights go first (cold file caches), then the four batches interleaved.
+
 It prints flights per minute for each, the ratio ray / local at the same worker count
 (target: Ray within 10 % of local, ratio >= 0.9), and the scaling from 1 to 2 workers.
 The per-flight results must be identical between executors (checked here too).
@@ -69,6 +71,8 @@ def main(argv=None) -> int:
 
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-exec-") as tmp:
+        # warm-up, not timed: the first flights of a run read JSBSim's files from a cold cache
+        timed("local", 2, Path(tmp) / "warm", argparse.Namespace(flights=2, waypoints=1))
         for workers in (1, 2):  # interleaved: the machine is shared
             for kind in ("local", "ray"):
                 rows.append(timed(kind, workers, Path(tmp) / f"{kind}{workers}", args))
