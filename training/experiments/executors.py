@@ -206,37 +206,30 @@ class LocalExecutor:
         self.workers = workers
 
     def flights(self, specs, experts, *, desc, progress, on_result):
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        results: dict[int, dict] = {}
-        bar = Progress(len(specs), desc, "flight", progress)
-        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(specs))) as pool:
-            futs = {pool.submit(fly_and_score, s, e): i
-                    for i, (s, e) in enumerate(zip(specs, experts, strict=True))}  # fmt: skip
-            for fut in as_completed(futs):
-                i = futs[fut]
-                results[i] = fut.result()
-                if on_result:
-                    on_result(i, results[i])
-                bar.update(f"{specs[i].name}: {results[i]['exit_reason']}")
-        bar.close()
-        return [results[i] for i in range(len(specs))]
+        calls = [(fly_and_score, (s, e)) for s, e in zip(specs, experts, strict=True)]
+        return self._pool(calls, Progress(len(specs), desc, "flight", progress), on_result,
+                          lambda i, r: f"{specs[i].name}: {r['exit_reason']}")  # fmt: skip
 
     def commands(self, jobs, *, desc, progress, on_result):
+        calls = [(run_command_job, (j,)) for j in jobs]
+        return self._pool(calls, Progress(len(jobs), desc, "job", progress), on_result,
+                          lambda i, r: f"{jobs[i].log_path}: exit {r.code}")  # fmt: skip
+
+    def _pool(self, calls, bar: Progress, on_result, note) -> list:
+        """Run ``fn(*args)`` for each call in a process pool; results in call order."""
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        results: dict[int, CommandResult] = {}
-        bar = Progress(len(jobs), desc, "job", progress)
-        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(jobs))) as pool:
-            futs = {pool.submit(run_command_job, j): i for i, j in enumerate(jobs)}
+        results: dict = {}
+        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(calls))) as pool:
+            futs = {pool.submit(fn, *args): i for i, (fn, args) in enumerate(calls)}
             for fut in as_completed(futs):
                 i = futs[fut]
                 results[i] = fut.result()
                 if on_result:
                     on_result(i, results[i])
-                bar.update(f"{jobs[i].log_path}: exit {results[i].code}")
+                bar.update(note(i, results[i]))
         bar.close()
-        return [results[i] for i in range(len(jobs))]
+        return [results[i] for i in range(len(calls))]
 
 
 # ---------------------------------------------------------------------------
