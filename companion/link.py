@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 from common import mav as cmav
 from common.errors import LinkError
+from common.plane_modes import MODE_MANUAL, mode_name
 from common.tlog import TlogWriter
 from flightmath.sticks import OVERRIDE_IGNORE, OVERRIDE_RELEASE, PWM_MAX_US, PWM_MIN_US
 
@@ -223,10 +224,6 @@ def request_ekf_origin(conn, *, vehicle_system: int, timeout_s: float = 2.0):
     return None
 
 
-#: ArduPlane's MANUAL mode number.
-PLANE_MANUAL = 0
-
-
 def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s: float = 3.0):
     """The vehicle must be an ArduPilot plane in MANUAL before the companion commands it.
 
@@ -240,11 +237,11 @@ def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s:
         log.warning("vehicle autopilot %d is not ArduPilot: its flight mode is not checked",
                     hb.autopilot)  # fmt: skip
         return hb
-    if hb.custom_mode == PLANE_MANUAL:
+    if hb.custom_mode == MODE_MANUAL:
         return hb
     if not set_manual:
         raise LinkError(
-            f"vehicle is in mode {hb.custom_mode}, not MANUAL (0): in another mode ArduPlane "
+            f"vehicle is in mode {hb.custom_mode} ({mode_name(hb.custom_mode)}), not MANUAL (0): in another mode ArduPlane "
             "flies itself and mixes RC overrides in; switch it to MANUAL, or pass --set-manual"
         )
     log.warning("vehicle in mode %d: commanding MANUAL (--set-manual)", hb.custom_mode)
@@ -253,12 +250,12 @@ def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s:
     while time.monotonic() < deadline:
         if time.monotonic() >= next_ask:
             conn.mav.command_long_send(vehicle_system, 1, M.MAV_CMD_DO_SET_MODE, 0,
-                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PLANE_MANUAL,
+                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_MANUAL,
                                        0, 0, 0, 0, 0)  # fmt: skip
             next_ask = time.monotonic() + 1.0
         m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
         if m is not None and m.get_srcSystem() == vehicle_system and m.type != M.MAV_TYPE_GCS:
-            if m.custom_mode == PLANE_MANUAL:
+            if m.custom_mode == MODE_MANUAL:
                 log.info("vehicle is in MANUAL")
                 return m
     raise LinkError(f"vehicle did not switch to MANUAL within {timeout_s:g} s")

@@ -27,6 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from common import mav as cmav
+from common.plane_modes import MODE_MANUAL, mode_name
 from flightmath.metrics import mean_passing_distance
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import throttle_to_pwm
@@ -53,8 +54,6 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_HEARTBEAT_LOST, EXIT_EMERGENCY, EXIT_MAX_S
     5,
 )
 EXIT_MODE_CHANGED = 6
-#: ArduPlane's MANUAL (HEARTBEAT custom_mode): the only mode the companion commands in.
-PLANE_MANUAL = 0
 
 
 @dataclass(frozen=True)
@@ -208,10 +207,11 @@ class Companion:
                 log.error("vehicle reports EMERGENCY (crash or out of envelope)")
                 self._end(EXIT_EMERGENCY, "vehicle emergency")
                 return True
-            if msg.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA and msg.custom_mode != PLANE_MANUAL:
+            if msg.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA and msg.custom_mode != MODE_MANUAL:
                 # In another mode ArduPlane flies itself and at most mixes our sticks in
                 # (in AUTO, stick mixing applied the overrides): stop, hand them back.
-                log.error("vehicle left MANUAL (mode %d): releasing the channels", msg.custom_mode)
+                log.error("vehicle left MANUAL for %s: releasing the channels",
+                          mode_name(msg.custom_mode))  # fmt: skip
                 self._end(EXIT_MODE_CHANGED, f"vehicle left MANUAL (mode {msg.custom_mode})")
                 return True
             if msg.system_status == M.MAV_STATE_CRITICAL:

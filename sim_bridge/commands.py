@@ -21,9 +21,9 @@ from dataclasses import replace
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from common.errors import BcpilotError
+from common.plane_modes import PLANE_MODES
 
 from . import telemetry as tm
-from .modes import PLANE_MODES
 from .streams import NAME_OF_ID
 
 log = logging.getLogger("sim_bridge.commands")

@@ -17,6 +17,7 @@ import time
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from common.mav import mission_to_items
+from common.plane_modes import MODE_MANUAL
 from flightmath.geo import GeoOrigin
 from flightmath.mission import track_to_mission
 from flightmath.sticks import pwm_to_throttle, throttle_to_pwm
@@ -35,7 +36,6 @@ from .inputs import StickInputs
 from .jitter import jitter_initial
 from .link import Link
 from .mission import MissionStore
-from .modes import MODE_MANUAL
 from .params import ParamTable
 from .params_set import build_params
 from .realism import Realism

@@ -333,7 +333,7 @@ def test_flight_mode_is_checked_before_and_while_commanding(tmp_path):
     ):
         base = ("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1)
         r = run_companion(*base, "--duration", "5", timeout_s=60)
-        assert r.returncode == 1 and "mode 10, not MANUAL" in r.stderr, r.stderr
+        assert r.returncode == 1 and "mode 10 (AUTO), not MANUAL" in r.stderr, r.stderr
         r = run_companion(*base, "--duration", "5", "--set-manual", timeout_s=60)
         assert r.returncode == 0, r.stderr
         summary = tmp_path / "m.json"

@@ -171,12 +171,14 @@ class RayExecutor:
         self._flight = self.ray.remote(**opts)(remote_flight)
         self._commands = self.ray.remote(**opts)(remote_commands)
 
-    def _run(self, n, submit, finish, fail, bar: Progress) -> None:
-        """Submit jobs 0..n-1 (at most ``workers`` outstanding); ``finish(i, value)`` or
-        ``fail(i, reason)`` for each as it lands. Ctrl-C cancels the rest and re-raises."""
+    def _run(self, n, submit, finish, fail, bar: Progress, on_result, note) -> list:
+        """Submit jobs 0..n-1 (at most ``workers`` outstanding); each lands as
+        ``finish(i, value)`` or ``fail(i, reason)``, is passed to ``on_result`` and shown
+        on ``bar``. Results in job order. Ctrl-C cancels the rest and re-raises."""
         ray = self.ray
         queue = list(range(n))
         pending: dict = {}
+        results: dict = {}
         try:
             while queue or pending:
                 while queue and (self.workers is None or len(pending) < self.workers):
@@ -189,9 +191,12 @@ class RayExecutor:
                         value = ray.get(ref)
                     except Exception as exc:  # the task failed after its retries
                         reason = f"{type(exc).__name__} after {self.retries} retries: "
-                        fail(i, reason + (str(exc).strip().splitlines() or [""])[-1])
+                        results[i] = fail(i, reason + (str(exc).strip().splitlines() or [""])[-1])
                     else:
-                        finish(i, value)
+                        results[i] = finish(i, value)
+                    if on_result:
+                        on_result(i, results[i])
+                    bar.update(note(i, results[i]))
         except BaseException:
             for ref in pending:
                 ray.cancel(ref, force=True)
@@ -199,12 +204,11 @@ class RayExecutor:
             raise
         finally:
             bar.close()
+        return [results[i] for i in range(n)]
 
     def flights(self, specs, experts, *, desc, progress, on_result):
         from .evaluate import failed_flight, score_record
 
-        results: dict[int, dict] = {}
-        bar = Progress(len(specs), desc, "flight", progress)
         cache: dict[str, bytes] = {}
 
         def submit(i):
@@ -216,44 +220,25 @@ class RayExecutor:
             files = {workspace_path(p): cache[p] for p in paths}
             return self._flight.remote(asdict(spec), files)
 
-        def land(i, res):
-            results[i] = res
-            if on_result:
-                on_result(i, res)
-            bar.update(f"{specs[i].name}: {res['exit_reason']}")
-
         def finish(i, out):
             if "rollout_error" in out:
-                land(i, failed_flight(specs[i], "rollout error", out["rollout_error"]))
-            else:
-                land(i, score_record(write_flight(specs[i], out), experts[i]))
+                return failed_flight(specs[i], "rollout error", out["rollout_error"])
+            return score_record(write_flight(specs[i], out), experts[i])
 
-        def fail(i, reason):
-            land(i, failed_flight(specs[i], "executor error", reason))
-
-        self._run(len(specs), submit, finish, fail, bar)
-        return [results[i] for i in range(len(specs))]
+        return self._run(len(specs), submit, finish,
+                         lambda i, reason: failed_flight(specs[i], "executor error", reason),
+                         Progress(len(specs), desc, "flight", progress), on_result,
+                         lambda i, r: f"{specs[i].name}: {r['exit_reason']}")  # fmt: skip
 
     def commands(self, jobs, *, desc, progress, on_result):
-        results: dict[int, CommandResult] = {}
-        bar = Progress(len(jobs), desc, "job", progress)
-
         def submit(i):
             job = jobs[i]
             return self._commands.remote(asdict(job), pack_files(job.inputs), sys.executable)
 
-        def land(i, res):
-            results[i] = res
-            if on_result:
-                on_result(i, res)
-            bar.update(f"{jobs[i].log_path}: exit {res.code}")
-
         def finish(i, out):
             unpack_files(out["files"], [*jobs[i].outputs, jobs[i].log_path])
-            land(i, CommandResult(out["code"], out["failed_command"]))
+            return CommandResult(out["code"], out["failed_command"])
 
-        def fail(i, reason):
-            land(i, CommandResult(-1, reason))
-
-        self._run(len(jobs), submit, finish, fail, bar)
-        return [results[i] for i in range(len(jobs))]
+        return self._run(len(jobs), submit, finish, lambda i, reason: CommandResult(-1, reason),
+                         Progress(len(jobs), desc, "job", progress), on_result,
+                         lambda i, r: f"{jobs[i].log_path}: exit {r.code}")  # fmt: skip

@@ -1,4 +1,8 @@
-"""ArduPlane's flight mode numbers (HEARTBEAT custom_mode, MAV_CMD_DO_SET_MODE param2)."""
+"""ArduPlane's flight mode numbers (HEARTBEAT custom_mode, MAV_CMD_DO_SET_MODE param2).
+
+One table for the bridge, which reports and switches them, and the companion, which
+commands only in MANUAL.
+"""
 
 MODE_MANUAL = 0
 
@@ -9,3 +13,7 @@ PLANE_MODES = {
     14: "AVOID_ADSB", 15: "GUIDED", 17: "QSTABILIZE", 18: "QHOVER", 19: "QLOITER",
     20: "QLAND", 21: "QRTL", 22: "QAUTOTUNE", 23: "QACRO", 24: "THERMAL", 25: "LOITER_ALT_QLAND",
 }  # fmt: skip
+
+
+def mode_name(number: int) -> str:
+    return PLANE_MODES.get(number, f"mode {number}")
