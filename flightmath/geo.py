@@ -1,10 +1,22 @@
-"""Flat, stationary earth around an origin (SPEC.md section 2).
+"""Flat, stationary earth around an origin (SPEC.md section 2), as ArduPilot computes it.
 
 Local frame: x east, y north, z up in metres; z is altitude above mean sea
-level (the origin is at 0 m MSL). The projection is the tangent-plane
-(equirectangular) approximation with WGS-84 radii of curvature at the origin,
-accurate to well under a metre over the tracks' ~100 km extent, and exactly
-invertible, so a waypoint sent as degE7 comes back to within a centimetre.
+level (the origin is at 0 m MSL).
+
+The projection is ArduPilot's own (``Location::get_distance_NE`` and
+``Location::offset`` in libraries/AP_Common/Location.cpp): a sphere's flat-earth
+scaling of ``LOCATION_SCALING_FACTOR`` = 0.011131884502145034 m per 1e-7 degree
+of latitude (1e-7 deg x pi/180 x 6378137 m), with longitude scaled by the cosine
+of the mean of the two latitudes. A real vehicle reports LOCAL_POSITION_NED in
+exactly this convention, from its EKF origin, so the companion's track, its
+position and the logs all use it too; the bridge computes its LOCAL_POSITION_NED
+with it. It differs from a WGS-84 tangent plane by about 0.3 % in latitude
+(15-18 m at 5 km at mid latitudes) -- the discrepancy a WGS-84 track showed
+against ArduPlane SITL.
+
+The two directions are exact inverses (the east scale uses the mean latitude,
+which ``to_geodetic`` knows once the latitude is solved), so a waypoint sent as
+degE7 comes back to within a centimetre.
 """
 
 from __future__ import annotations
@@ -14,8 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-WGS84_A_M = 6378137.0
-WGS84_E2 = 6.69437999014e-3
+LOCATION_SCALING_FACTOR_M = 0.011131884502145034
+"""ArduPilot's metres per 1e-7 degree of latitude (and of longitude at the equator)."""
+_M_PER_DEG = LOCATION_SCALING_FACTOR_M * 1e7
+
+
+def longitude_scale(lat_deg: float) -> float:
+    """ArduPilot's ``longitude_scale``: cos(latitude), floored at 0.01 near the poles."""
+    return max(math.cos(math.radians(lat_deg)), 0.01)
 
 
 @dataclass(frozen=True)
@@ -27,25 +45,19 @@ class GeoOrigin:
     lon_deg: float
     """Origin longitude, degrees."""
 
-    def _radii_m(self) -> tuple[float, float]:
-        s = math.sin(math.radians(self.lat_deg))
-        w = 1.0 - WGS84_E2 * s * s
-        r_north = WGS84_A_M * (1.0 - WGS84_E2) / w**1.5  # meridional
-        r_east = WGS84_A_M / math.sqrt(w) * math.cos(math.radians(self.lat_deg))
-        return r_north, r_east
-
     def to_local(self, lat_deg: float, lon_deg: float, alt_m: float) -> np.ndarray:
         """(lat, lon, alt MSL) -> local (east, north, up) metres."""
-        r_north, r_east = self._radii_m()
-        east = math.radians(lon_deg - self.lon_deg) * r_east
-        north = math.radians(lat_deg - self.lat_deg) * r_north
+        north = (lat_deg - self.lat_deg) * _M_PER_DEG
+        dlon = (lon_deg - self.lon_deg + 180.0) % 360.0 - 180.0
+        east = dlon * _M_PER_DEG * longitude_scale(0.5 * (lat_deg + self.lat_deg))
         return np.array([east, north, alt_m])
 
     def to_geodetic(self, enu_m: np.ndarray) -> tuple[float, float, float]:
         """Local (east, north, up) metres -> (lat deg, lon deg, alt m MSL)."""
-        r_north, r_east = self._radii_m()
-        lat = self.lat_deg + math.degrees(float(enu_m[1]) / r_north)
-        lon = self.lon_deg + math.degrees(float(enu_m[0]) / r_east)
+        lat = self.lat_deg + float(enu_m[1]) / _M_PER_DEG
+        scale = longitude_scale(0.5 * (lat + self.lat_deg))
+        lon = self.lon_deg + float(enu_m[0]) / (_M_PER_DEG * scale)
+        lon = (lon + 180.0) % 360.0 - 180.0
         return lat, lon, float(enu_m[2])
 
 
