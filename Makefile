@@ -8,7 +8,7 @@ STAMP := .venv/.installed
 $(STAMP): setup.cfg pyproject.toml
 	test -x $(PY) || python3 -m venv .venv
 	$(PY) -m pip install --upgrade pip >/dev/null
-	$(PY) -m pip install -e '.[test,cluster]'
+	$(PY) -m pip install -e '.[test,cluster,gym]'
 	touch $(STAMP)
 
 demo: $(STAMP)
