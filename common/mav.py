@@ -7,6 +7,7 @@ transfer, rate requests, signing) behind small typed functions.
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from pathlib import Path
@@ -20,6 +21,7 @@ from .errors import LinkError
 
 os.environ.setdefault("MAVLINK20", "1")
 
+log = logging.getLogger("common.mav")
 mav = mavlink2
 VEHICLE_SYSID = 1
 VEHICLE_COMPID = mavlink2.MAV_COMP_ID_AUTOPILOT1
@@ -110,14 +112,40 @@ def mission_to_items(mission: MissionWaypoints, target_system: int, target_compo
     return items
 
 
-def items_to_mission(items: list) -> MissionWaypoints:
-    """Inverse of ``mission_to_items`` for items received from a vehicle.
+#: Altitude frames of a mission item: absolute (MSL) or relative to home.
+_ABSOLUTE_FRAMES = (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT)
+_RELATIVE_FRAMES = (
+    mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
+_TERRAIN_FRAMES = (
+    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+)
+#: How many times an endless DO_JUMP loop that does not start at the first waypoint is
+#: unrolled into an open track (a lead-in cannot be flown as a closed track).
+UNROLLED_LOOPS = 20
 
-    Accepts MISSION_ITEM_INT or the older MISSION_ITEM. Seq 0 is home. A
-    DO_JUMP to seq 1 marks the track closed; other commands are ignored.
+
+def items_to_mission(items: list, *, unrolled_loops: int = UNROLLED_LOOPS) -> MissionWaypoints:
+    """The track a vehicle's mission describes (MISSION_ITEM_INT or the older MISSION_ITEM).
+
+    As ArduPlane serves a mission (docs/companion.md, "Missions from the vehicle"):
+
+    - seq 0 is the vehicle's home (where it armed), absolute altitude;
+    - NAV_WAYPOINT items are the track's waypoints; their altitude frame is honoured:
+      GLOBAL(_INT) is above mean sea level, GLOBAL_RELATIVE_ALT(_INT) is above home;
+      terrain frames are refused (bcpilot has no terrain model), as is any other frame;
+    - every other NAV command (NAV_TAKEOFF, loiters, NAV_LAND ...) and DO command is
+      skipped, with a log line;
+    - DO_JUMP (param1 = target seq, param2 = repeat count, -1 = for ever) is followed as
+      ArduPilot's mission sequencer does: an endless jump back to the first waypoint makes
+      the track closed (laps); any other jump is unrolled into an open track (finite
+      repeats exactly, an endless loop with a lead-in ``unrolled_loops`` times).
     """
     if not items:
         raise LinkError("mission is empty: no home item")
+    items = sorted(items, key=lambda it: it.seq)
 
     def latlon(it):
         if it.get_type() == "MISSION_ITEM_INT":
@@ -125,14 +153,77 @@ def items_to_mission(items: list) -> MissionWaypoints:
         return float(it.x), float(it.y)
 
     home_lat, home_lon = latlon(items[0])
-    wps, closed = [], False
-    for it in items[1:]:
+    home_alt = float(items[0].z) if items[0].frame in _ABSOLUTE_FRAMES else 0.0
+
+    def altitude_msl(it) -> float:
+        if it.frame in _ABSOLUTE_FRAMES:
+            return float(it.z)
+        if it.frame in _RELATIVE_FRAMES:
+            return float(it.z) + home_alt
+        if it.frame in _TERRAIN_FRAMES:
+            raise LinkError(
+                f"mission item {it.seq}: altitude frame {_frame_name(it.frame)} (above terrain) "
+                "is not supported; upload the mission with absolute (GLOBAL) or relative-to-home "
+                "(GLOBAL_RELATIVE_ALT) altitudes"
+            )
+        raise LinkError(
+            f"mission item {it.seq}: frame {_frame_name(it.frame)} is not a global frame; "
+            "waypoints need latitude/longitude (GLOBAL or GLOBAL_RELATIVE_ALT)"
+        )
+
+    by_seq = {it.seq: it for it in items}
+    skipped: dict[str, int] = {}
+    route: list[int] = []  # seqs of NAV_WAYPOINT items, in flying order
+    jumps_left: dict[int, int] = {}
+    closed = False
+    seq, limit = 1, max(len(items), 1) * (unrolled_loops + 2) * 2
+    while seq in by_seq and len(route) < limit:
+        it = by_seq[seq]
         if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT:
-            lat, lon = latlon(it)
-            wps.append((lat, lon, float(it.z)))
-        elif it.command == mavlink2.MAV_CMD_DO_JUMP and int(it.param1) == 1:
-            closed = True
-    return MissionWaypoints(home_lat, home_lon, tuple(wps), closed)
+            route.append(seq)
+            seq += 1
+            continue
+        if it.command == mavlink2.MAV_CMD_DO_JUMP:
+            target, repeat = int(it.param1), int(it.param2)
+            if target not in by_seq or target < 1:
+                raise LinkError(
+                    f"mission item {seq}: DO_JUMP to seq {target}, which does not exist"
+                )
+            first_wp = next((s for s in sorted(by_seq) if s >= 1 and
+                             by_seq[s].command == mavlink2.MAV_CMD_NAV_WAYPOINT), None)  # fmt: skip
+            if repeat < 0 and route and _first_waypoint_at_or_after(by_seq, target) == first_wp \
+                    and route[0] == first_wp and seq not in jumps_left:  # fmt: skip
+                closed = True  # an endless loop over the whole track: laps
+                break
+            left = jumps_left.setdefault(seq, unrolled_loops if repeat < 0 else repeat)
+            if left > 0:
+                jumps_left[seq] = left - 1
+                seq = target
+            else:
+                seq += 1
+            continue
+        name = mavlink2.enums["MAV_CMD"].get(it.command)
+        key = name.name if name is not None else str(it.command)
+        skipped[key] = skipped.get(key, 0) + 1
+        seq += 1
+    for key, n in skipped.items():
+        log.info("mission: skipped %d %s item(s): only NAV_WAYPOINT items are flown", n, key)
+    if jumps_left and not closed:
+        log.info("mission: DO_JUMP unrolled into an open track of %d waypoints", len(route))
+    wps = tuple((*latlon(by_seq[s]), altitude_msl(by_seq[s])) for s in route)
+    return MissionWaypoints(home_lat, home_lon, wps, closed, home_alt_m=home_alt)
+
+
+def _first_waypoint_at_or_after(by_seq: dict, seq: int) -> int | None:
+    for s in sorted(by_seq):
+        if s >= seq and by_seq[s].command == mavlink2.MAV_CMD_NAV_WAYPOINT:
+            return s
+    return None
+
+
+def _frame_name(frame: int) -> str:
+    e = mavlink2.enums["MAV_FRAME"].get(frame)
+    return e.name if e is not None else str(frame)
 
 
 def download_mission(conn, *, timeout_s: float = 10.0, retries: int = 3) -> list:
@@ -224,3 +315,19 @@ def is_shadow(msg) -> bool:
         return False
     name = msg.name.decode(errors="replace") if isinstance(msg.name, bytes) else str(msg.name)
     return name.rstrip("\x00") == SHADOW_NAME
+
+
+# ---------------------------------------------------------------------------
+# The companion's own record of what it flew with (in its tlog)
+# ---------------------------------------------------------------------------
+
+#: NAMED_VALUE_FLOAT.name of the leg length d (m) the companion's state uses (eq. 11):
+#: a downloaded mission cannot say it, so the dataset builder reads it from here.
+LEG_M_NAME = "BC_LEG_M"
+
+
+def leg_m_message(time_boot_ms: int, leg_m: float) -> mavlink2.MAVLink_named_value_float_message:
+    """NAMED_VALUE_FLOAT ``BC_LEG_M``: the leg length d in metres."""
+    return mavlink2.MAVLink_named_value_float_message(
+        int(time_boot_ms), LEG_M_NAME.encode(), float(leg_m)
+    )

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
+import math
 import os
 import signal
 import sys
@@ -17,7 +19,7 @@ from common.errors import BcpilotError, ConfigError
 from common.jsonio import write_json_atomic
 from common.tlog import TlogWriter
 from common.trackfile import load_track
-from flightmath.geo import local_origin_offset
+from flightmath.geo import GeoOrigin, local_origin_offset
 from flightmath.mission import track_from_mission
 from flightmath.tracks import Track, TrackError
 
@@ -89,7 +91,16 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument(
         "--mission-from-vehicle",
         action="store_true",
-        help="download the vehicle's mission (home = seq 0 is the local origin)",
+        help="download the vehicle's mission (seq 0 = home, where it armed; the local frame "
+        "is the vehicle's EKF origin, as its LOCAL_POSITION_NED)",
+    )
+    ap.add_argument(
+        "--leg-m",
+        type=float,
+        metavar="M",
+        help="the track's nominal leg length d in metres, which scales the distance input "
+        "(eq. 11); default: the track file's, or for a vehicle's mission the shortest leg "
+        "between its waypoints. It is recorded in the tlog (NAMED_VALUE_FLOAT BC_LEG_M)",
     )
     goal = ap.add_mutually_exclusive_group()
     goal.add_argument("--laps", type=int, metavar="N", help="laps of a closed track (default 1)")
@@ -144,15 +155,21 @@ def _goal(args, track: Track) -> Goal:
     return Goal(waypoints=laps * track.n_waypoints, max_sim_s=args.max_sim_s)
 
 
-def _ned_origin_offset(conn, vehicle_system: int, origin) -> np.ndarray:
-    """The vehicle's LOCAL_POSITION_NED origin in the track frame (MAVLINK.md: ArduPilot
-    reports local positions from its EKF origin, not from home)."""
+def _ekf_origin(conn, vehicle_system: int):
+    """GPS_GLOBAL_ORIGIN (MAVLINK.md: ArduPilot reports local positions from its EKF
+    origin, not from home), or None with a warning."""
     ekf = request_ekf_origin(conn, vehicle_system=vehicle_system)
     if ekf is None:
         log.warning(
             "vehicle did not report GPS_GLOBAL_ORIGIN: assuming LOCAL_POSITION_NED is "
             "relative to the track origin at 0 m MSL"
         )
+    return ekf
+
+
+def _ned_origin_offset(ekf, origin) -> np.ndarray:
+    """The vehicle's LOCAL_POSITION_NED origin in the track frame."""
+    if ekf is None:
         return np.zeros(3)
     offset = local_origin_offset(origin, *ekf)
     log.info("EKF origin %.7f, %.7f, %.1f m: %.1f m E, %.1f m N, %.1f m up of the track origin",
@@ -187,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         config = load_companion_config(args.config)
         policy = make_policy(args.pilot, aircraft=args.aircraft)
         shadow = make_policy(args.shadow, aircraft=args.aircraft) if args.shadow else None
+        if args.leg_m is not None and not (args.leg_m > 0 and math.isfinite(args.leg_m)):
+            raise ConfigError(f"--leg-m must be > 0, got {args.leg_m}")
         track, origin = load_track(args.track) if args.track else (None, None)
         goal = _goal(args, track) if track is not None else None  # fail before connecting
         conn = open_link(args.connect, config.link)
@@ -211,9 +230,14 @@ def main(argv: list[str] | None = None) -> int:
             conn, _rates_wanted(config), ack_wait_s=config.link.command_ack_wait_s
         )
         log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
+        ekf = _ekf_origin(conn, config.link.vehicle_system)
         if track is None:
             items = cmav.download_mission(conn, timeout_s=config.link.mission_timeout_s)
-            track, origin = track_from_mission(cmav.items_to_mission(items))
+            track, origin = track_from_mission(
+                cmav.items_to_mission(items),
+                frame_origin=GeoOrigin(ekf[0], ekf[1]) if ekf is not None else None,
+                leg_m=args.leg_m,
+            )
             log.info(
                 "mission from vehicle: %d waypoints, %s, d = %.0f m, origin %.6f, %.6f",
                 track.n_waypoints,
@@ -222,8 +246,12 @@ def main(argv: list[str] | None = None) -> int:
                 origin.lat_deg,
                 origin.lon_deg,
             )
+        elif args.leg_m is not None:
+            track = dataclasses.replace(track, leg_m=args.leg_m)
         goal = goal or _goal(args, track)
-        ned_offset = _ned_origin_offset(conn, config.link.vehicle_system, origin)
+        ned_offset = _ned_origin_offset(ekf, origin)
+        # d is not in a downloaded mission: record it for the dataset builder.
+        conn.mav.send(cmav.leg_m_message(0, track.leg_m))
         comp = Companion(
             conn,
             config=config,

@@ -3,8 +3,10 @@
 A track lives in the local frame (x east, y north, z up, metres). It starts at
 ``start_enu`` heading for ``waypoints_enu[0]``. ``leg_m`` is the nominal leg
 length d used to normalise the waypoint distance in the state (eq. 11); it is
-also the length of the first leg (start -> first waypoint) on every task, which
-is how a track rebuilt from a downloaded mission recovers it.
+the length of the first leg (start -> first waypoint) on every task. A track
+rebuilt from a downloaded mission cannot know the start point (home is where the
+vehicle armed), so there d is given or taken from the waypoints
+(``flightmath.mission``).
 """
 
 from __future__ import annotations

@@ -8,6 +8,11 @@ MISSION_ACK OPERATION_CANCELLED and the old mission kept. Download:
 MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST_INT / MISSION_REQUEST
 -> MISSION_ITEM_INT / MISSION_ITEM. Items are stored and served; the bridge
 does not fly them. Protocol timers are wall-clock (they belong to the link).
+
+As on ArduPlane (``AP_Mission::read_cmd_from_storage``), item 0 is always served
+as the vehicle's home -- where it armed, which for the bridge is the point on the
+ground below the episode's start -- whatever was uploaded as item 0, and a vehicle
+with no mission still reports one item (home).
 """
 
 from __future__ import annotations
@@ -59,6 +64,11 @@ class MissionStore:
         self.items: list = []
         self.upload: _Upload | None = None
         self.generation = 0
+        self.home: tuple[float, float, float] | None = None
+        """(lat deg, lon deg, alt m MSL) served as item 0; None: item 0 as uploaded."""
+
+    def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
+        self.home = (float(lat_deg), float(lon_deg), float(alt_m))
 
     def preload(self, items: list) -> None:
         self.items = [self._normalise(it, i) for i, it in enumerate(items)]
@@ -166,7 +176,7 @@ class MissionStore:
     # -- download -----------------------------------------------------------
     def _on_request_list(self, m, peer) -> None:
         mtype = getattr(m, "mission_type", _MISSION)
-        n = len(self.items) if mtype == _MISSION else 0
+        n = self._count() if mtype == _MISSION else 0
         self.send_to(
             M.MAVLink_mission_count_message(m.get_srcSystem(), m.get_srcComponent(), n, mtype),
             peer,
@@ -174,11 +184,11 @@ class MissionStore:
 
     def _on_request(self, m, peer) -> None:
         src = (m.get_srcSystem(), m.get_srcComponent())
-        if getattr(m, "mission_type", _MISSION) != _MISSION or not 0 <= m.seq < len(self.items):
+        if getattr(m, "mission_type", _MISSION) != _MISSION or not 0 <= m.seq < self._count():
             self.rejects.add("mission_bad_sequence")
             self._ack(peer, *src, M.MAV_MISSION_INVALID_SEQUENCE)
             return
-        it = self.items[m.seq]
+        it = self.item(m.seq)
         if m.get_type() == "MISSION_REQUEST":  # the old float form
             out = M.MAVLink_mission_item_message(
                 src[0], src[1], it.seq, it.frame, it.command, 0, it.autocontinue,
@@ -200,6 +210,19 @@ class MissionStore:
         self._ack(peer, m.get_srcSystem(), m.get_srcComponent(), M.MAV_MISSION_ACCEPTED)
 
     # -- helpers ------------------------------------------------------------
+    def _count(self) -> int:
+        return max(len(self.items), 1) if self.home is not None else len(self.items)
+
+    def item(self, seq: int):
+        """Item ``seq`` as served: item 0 is home once the vehicle has one."""
+        if seq == 0 and self.home is not None:
+            lat, lon, alt = self.home
+            return M.MAVLink_mission_item_int_message(
+                0, 0, 0, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_NAV_WAYPOINT, 0, 1,
+                0, 0, 0, 0, int(round(lat * 1e7)), int(round(lon * 1e7)), alt, _MISSION,
+            )  # fmt: skip
+        return self.items[seq]
+
     def _ack(self, peer, sysid: int, compid: int, result: int, mtype: int = _MISSION) -> None:
         self.send_to(M.MAVLink_mission_ack_message(sysid, compid, result, mtype), peer)
 

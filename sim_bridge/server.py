@@ -156,6 +156,9 @@ class Bridge:
         if self.pacer is not None:
             self.pacer.rebase()
         self.state = self.realism.observe(self.vehicle.state())
+        # ArduPlane's home is where it armed: here, the ground below the start.
+        truth = self.vehicle.state()
+        self.mission.set_home(truth.lat_deg, truth.lon_deg, truth.alt_m - truth.alt_agl_m)
         if publish:
             self.publish()
 

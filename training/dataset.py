@@ -43,8 +43,13 @@ def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, GeoO
     mission_track = mission_origin = None
     if vlog.mission_items:
         try:
+            # The companion's frame: the vehicle's EKF origin, and the d it flew with.
+            ekf = vlog.ekf_origin
             mission_track, mission_origin = track_from_mission(
-                items_to_mission(vlog.mission_items), name=f"mission:{vlog.path.name}"
+                items_to_mission(vlog.mission_items),
+                name=f"mission:{vlog.path.name}",
+                frame_origin=GeoOrigin(ekf[0], ekf[1]) if ekf is not None else None,
+                leg_m=vlog.leg_m,
             )
         except (LinkError, TrackError) as exc:
             if track_file is None:
@@ -70,6 +75,9 @@ def track_for_log(vlog: VehicleLog, track_file: str | None) -> tuple[Track, GeoO
         "n_waypoints": track.n_waypoints,
         "closed": track.closed,
         "leg_m": track.leg_m,
+        "leg_m_source": "track file"
+        if track_file is not None
+        else ("the companion's BC_LEG_M" if vlog.leg_m is not None else "shortest mission leg"),
         "waypoints_enu_m": track.waypoints_enu.round(3).tolist(),
         "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg},
         "ekf_origin": vlog.ekf_origin,

@@ -35,7 +35,7 @@ import numpy as np
 from pymavlink import mavutil
 
 from common.errors import LogFormatError
-from common.mav import is_shadow
+from common.mav import LEG_M_NAME, is_shadow
 from flightmath.geo import local_origin_offset
 
 TELEMETRY_TYPES = ("LOCAL_POSITION_NED", "ATTITUDE", "RC_CHANNELS")
@@ -77,6 +77,12 @@ class VehicleLog:
     ekf_origin: tuple[float, float, float] | None = None
     """GPS_GLOBAL_ORIGIN (lat deg, lon deg, alt m MSL): the origin of LOCAL_POSITION_NED,
     as the companion or recorder asked the vehicle for it; None if the log has none."""
+    leg_m: float | None = None
+    """The leg length d the companion flew with (its NAMED_VALUE_FLOAT ``BC_LEG_M``), or
+    None (then d comes from the mission's waypoints)."""
+    params: dict[str, float] = field(default_factory=dict)
+    """The vehicle's parameters as the log saw them (PARAM_VALUE, last value of each):
+    the RCn_* that map its RC_CHANNELS back to sticks."""
 
     def ned_origin_offset(self, track_origin) -> np.ndarray | None:
         """Where this log's LOCAL_POSITION_NED origin lies in the track frame (None: the
@@ -113,7 +119,9 @@ def read_vehicle_log(
         conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    wanted = TELEMETRY_TYPES + MISSION_TYPES + ("GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL")
+    wanted = TELEMETRY_TYPES + MISSION_TYPES + (
+        "GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT", "PARAM_VALUE",
+    )  # fmt: skip
     counts = dict.fromkeys(
         (
             "messages_read",
@@ -133,6 +141,8 @@ def read_vehicle_log(
     items: dict[int, object] = {}
     mission_count = None
     ekf_origin = None
+    leg_m = None
+    params: dict[str, float] = {}
     complete_mission = None
     src = (vehicle_system, vehicle_component)
     reader = _indexed_messages if hasattr(conn, "offsets") else _parsed_messages
@@ -155,11 +165,16 @@ def read_vehicle_log(
                     counts["shadow_labels"] += 1
                     seg.shadow_time_boot_ms.append(last_att_ms)
                     seg.shadow_u.append((msg.y / 1000.0, -msg.x / 1000.0, msg.r / 1000.0))
+                elif mtype == "NAMED_VALUE_FLOAT" and _text(msg.name) == LEG_M_NAME:
+                    leg_m = float(msg.value)
                 else:
                     counts["other_source"] += 1
                 continue
-            if mtype in ("DEBUG_VECT", "MANUAL_CONTROL"):
+            if mtype in ("DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT"):
                 continue  # not telemetry
+            if mtype == "PARAM_VALUE":
+                params[_text(msg.param_id)] = float(msg.param_value)
+                continue
             if mtype in MISSION_TYPES:
                 if mtype == "MISSION_COUNT":
                     mission_count, items = msg.count, {}
@@ -207,7 +222,16 @@ def read_vehicle_log(
         mission_items=complete_mission,
         counts=counts,
         ekf_origin=ekf_origin,
+        leg_m=leg_m,
+        params=params,
     )
+
+
+def _text(field) -> str:
+    """A MAVLink char[] field as str (pymavlink gives bytes or str)."""
+    if isinstance(field, bytes):
+        field = field.decode(errors="replace")
+    return str(field).rstrip("\x00")
 
 
 BAD, TRUNCATED = object(), object()  # markers for frames that did not decode

@@ -47,9 +47,12 @@ def test_expert_one_lap_of_task1_in_lockstep(tmp_path):
         conn = cmav.connect(f"udpout:127.0.0.1:{port}")
         conn.mav.heartbeat_send(6, 8, 0, 0, 0)
         cmav.wait_heartbeat(conn, timeout_s=10)
-        downloaded, _ = track_from_mission(cmav.items_to_mission(cmav.download_mission(conn)))
+        # in the companion's frame: the EKF origin (the bridge's is the track file's origin)
+        from_file, file_origin = load_track(TASK1)
+        downloaded, _ = track_from_mission(
+            cmav.items_to_mission(cmav.download_mission(conn)), frame_origin=file_origin
+        )
         conn.close()
-    from_file, _ = load_track(TASK1)
     np.testing.assert_allclose(downloaded.waypoints_enu, from_file.waypoints_enu, atol=0.05)
     assert downloaded.closed and abs(downloaded.leg_m - from_file.leg_m) < 0.05
 
@@ -85,6 +88,10 @@ def test_expert_one_lap_of_task1_in_lockstep(tmp_path):
             if f is not None and f.passed is not None:
                 passes.append(round(f.passed.min_distance_m, 3))
     assert passes == dists
+    # d is in the tlog for the dataset builder: a mission cannot carry it
+    from training.logread import read_vehicle_log
+
+    assert read_vehicle_log(tlog).leg_m == pytest.approx(15000.0, abs=0.05)
 
 
 @pytest.mark.parametrize(

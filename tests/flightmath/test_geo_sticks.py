@@ -67,7 +67,7 @@ def test_geo_track_and_bridge_position_agree_at_20km():
     mission = track_to_mission(track, o)
     items = mav.mission_to_items(mission, 1, 1)
     back, origin = track_from_mission(mav.items_to_mission(items))
-    for wp_enu, it in zip(back.waypoints_enu, items[1:]):
+    for wp_enu, it in zip(back.waypoints_enu, items[1:-1], strict=True):  # last: DO_JUMP
         state = _state_at(origin, it.x / 1e7, it.y / 1e7, it.z)
         msg = local_position_ned(state, 0)
         pos_enu = np.array([msg.y, msg.x, -msg.z])
@@ -125,7 +125,7 @@ def test_mission_round_trip_gives_identical_local_waypoints(track):
         tuple((round(a * 1e7) / 1e7, round(b * 1e7) / 1e7, c) for a, b, c in m.waypoints_lla),
         m.closed,
     )
-    back, o2 = track_from_mission(m)
+    back, o2 = track_from_mission(m, leg_m=track.leg_m)
     assert o2 == o and back.closed == track.closed
     np.testing.assert_allclose(back.waypoints_enu, track.waypoints_enu, atol=0.02)
-    assert abs(back.leg_m - track.leg_m) < 0.02
+    assert back.leg_m == track.leg_m

@@ -42,16 +42,17 @@ def test_upload_round_trip_and_clear(bridge):
     assert upload_mission(c.conn, items) == M.MAV_MISSION_ACCEPTED
     back = download_mission(c.conn)
     assert len(back) == len(items)
-    for a, b in zip(items, back, strict=True):
+    for a, b in zip(items[1:], back[1:], strict=True):
         assert (a.seq, a.command, a.x, a.y, a.z) == (b.seq, b.command, b.x, b.y, b.z)
     # the old float MISSION_REQUEST form is served too
     c.mav.mission_request_send(1, 1, 2)
     it = c.wait("MISSION_ITEM")
-    assert it.seq == 2 and it.x == pytest.approx(items[2].x / 1e7, abs=1e-6)
+    # float32 degrees: one ULP at 59 deg is 3.8e-6
+    assert it.seq == 2 and it.x == pytest.approx(items[2].x / 1e7, abs=4e-6)
     c.mav.mission_clear_all_send(1, 1)
     assert c.wait("MISSION_ACK").type == M.MAV_MISSION_ACCEPTED
     c.mav.mission_request_list_send(1, 1)
-    assert c.wait("MISSION_COUNT").count == 0
+    assert c.wait("MISSION_COUNT").count == 1  # ArduPlane: home is always item 0
     # put task 1 back for the other tests
     t1, o1 = load_track("configs/tracks/task1.yaml")
     assert upload_mission(c.conn, mission_to_items(track_to_mission(t1, o1), 1, 1)) == 0
@@ -136,4 +137,29 @@ def test_mavlink_ftp_is_answered_at_once_so_a_gcs_falls_back(bridge):
             assert body[4] == 0
         else:
             assert body[4] == 1 and body[12] == error
+    c.close()
+
+
+def test_item_0_is_the_vehicles_home_whatever_was_uploaded(bridge):
+    """ArduPlane serves item 0 as home (where it armed; the bridge: the ground below the
+    episode's start), not the uploaded item 0 (issue 9 item 2)."""
+    c = Client(bridge)
+    t1, o1 = load_track("configs/tracks/task1.yaml")
+    items = mission_to_items(track_to_mission(t1, o1), 1, 1)
+    items[0].x += int(0.3 * 1e7)  # an uploaded "home" 33 km north
+    items[0].z = 1234.0
+    assert upload_mission(c.conn, items) == M.MAV_MISSION_ACCEPTED
+    c.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                            M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0, 0, 0, 0, 0, 0)  # fmt: skip
+    pos = c.wait("GLOBAL_POSITION_INT")
+    home = download_mission(c.conn)[0]
+    assert home.frame == M.MAV_FRAME_GLOBAL_INT and home.command == M.MAV_CMD_NAV_WAYPOINT
+    # the start (1524 m up, jittered about the track origin), on the ground
+    assert (
+        abs(home.x - o1.lat_deg * 1e7) < 0.05 * 1e7 and abs(home.y - o1.lon_deg * 1e7) < 0.05 * 1e7
+    )
+    assert home.z == pytest.approx((pos.alt - pos.relative_alt) / 1000.0, abs=1.0)
+    track, _ = track_from_mission(items_to_mission(download_mission(c.conn)))
+    assert track.leg_m == pytest.approx(15000.0, abs=0.05)  # from the waypoints, not home
+    upload_mission(c.conn, mission_to_items(track_to_mission(t1, o1), 1, 1))
     c.close()

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from common.errors import BcpilotError
+from common.trackfile import load_track
 
 #: Companion exit codes (docs/ARCHITECTURE.md).
 EXIT_REASONS = {
@@ -122,6 +123,13 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
     return proc.returncode
 
 
+def _leg_m(track_file: str, cwd: str | None) -> float:
+    path = Path(track_file)
+    if cwd is not None and not path.is_absolute():
+        path = Path(cwd) / path
+    return load_track(str(path))[0].leg_m
+
+
 def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
     """Fly one episode; returns a JSON-able record (see module docstring). The bridge
     and companion run in ``cwd`` (default: this one), which the spec's relative track and
@@ -160,6 +168,8 @@ def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
             "--connect", f"udpout:127.0.0.1:{port}",
             "--pilot", spec.pilot,
             "--mission-from-vehicle",
+            # the track's nominal d (task 3: 10 km, not its shortest leg of 11 km)
+            "--leg-m", repr(_leg_m(spec.track, cwd)),
             "--aircraft", spec.aircraft,
             "--seed", str(spec.seed),
             "--record", str(tlog),
