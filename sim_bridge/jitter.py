@@ -33,9 +33,13 @@ class InitialJitter:
     back_m: float = 0.0
     """Start up to this much farther back along the initial heading (uniform in [0, back_m]):
     farther from the first waypoint than the track's leg, m."""
+    alt_limit_m: float = 0.0
+    """Clip the altitude offset to +-alt_limit_m (0 = no clip), m: keeps every start inside
+    the evaluation's altitude band (600 m), where a flight that starts outside ends at once."""
 
     def __post_init__(self) -> None:
-        for name in ("position_m", "alt_m", "heading_deg", "airspeed_kcas", "back_m"):
+        for name in ("position_m", "alt_m", "heading_deg", "airspeed_kcas", "back_m",
+                     "alt_limit_m"):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"initial_jitter.{name} must be >= 0, got {v}")
@@ -54,9 +58,10 @@ def jitter_initial(
     rng = np.random.default_rng([seed, 0x1C])  # stream apart from the realism noise
     d_east, d_north, d_alt, d_hdg, d_kcas = rng.standard_normal(5)
     enu = origin.to_local(ic.lat_deg, ic.lon_deg, ic.alt_m)
-    enu = enu + np.array(
-        [d_east * jitter.position_m, d_north * jitter.position_m, d_alt * jitter.alt_m]
-    )
+    dz = d_alt * jitter.alt_m
+    if jitter.alt_limit_m > 0:
+        dz = float(np.clip(dz, -jitter.alt_limit_m, jitter.alt_limit_m))
+    enu = enu + np.array([d_east * jitter.position_m, d_north * jitter.position_m, dz])
     if jitter.back_m > 0:  # drawn last: the other draws of a seed stay as they were
         back = rng.uniform(0.0, jitter.back_m)
         hdg = math.radians(ic.heading_deg)

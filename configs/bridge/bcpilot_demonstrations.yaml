@@ -10,6 +10,7 @@
 initial_jitter:
   position_m: 2000.0     # std dev per horizontal axis, m
   alt_m: 300.0           # std dev, m
+  alt_limit_m: 550.0     # clipped: every start inside the 600 m altitude band
   heading_deg: 25.0      # std dev, deg
   airspeed_kcas: 5.0     # std dev, knots
   back_m: 20000.0        # up to 20 km farther back along the initial heading, m

@@ -59,3 +59,20 @@ def test_back_m_starts_farther_back_along_the_heading_and_keeps_the_other_draws(
         )
         d = eb - ea  # heading 0 (north): only south, by U(0, 20 km)
         assert abs(d[0]) < 1.0 and -20000.0 <= d[1] <= 0.0
+
+
+def test_alt_limit_clips_only_the_altitude_offset():
+    """bcpilot's demonstrations: sigma 300 m, clipped at 550 m, so no start lies outside
+    the 600 m altitude band (unclipped, 2 of 30 flights of five dev sets ended at t = 0)."""
+    wide = InitialJitter(position_m=2000.0, alt_m=300.0, heading_deg=25.0)
+    clipped = InitialJitter(position_m=2000.0, alt_m=300.0, heading_deg=25.0, alt_limit_m=550.0)
+    seen_clip = False
+    for seed in range(200):
+        a, b = jitter_initial(IC, wide, seed, ORIGIN), jitter_initial(IC, clipped, seed, ORIGIN)
+        assert abs(b.alt_m - IC.alt_m) <= 550.0 + 1e-6
+        assert (a.lat_deg, a.lon_deg, a.heading_deg) == (b.lat_deg, b.lon_deg, b.heading_deg)
+        if abs(a.alt_m - IC.alt_m) > 550.0:
+            seen_clip = True
+        else:
+            assert a.alt_m == b.alt_m
+    assert seen_clip
