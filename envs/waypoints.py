@@ -27,7 +27,6 @@ sanitiser: out-of-range sticks are clipped, non-finite ones replaced by neutral)
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -41,33 +40,17 @@ from companion.config import load_companion_config
 from companion.safety import ActionCounters, action_to_pwm, sanitize_action
 from flightmath.pipeline import Frame, StatePipeline
 from sim_bridge.aircraft import load_aircraft
-from training.experiments.evaluate import EVAL_BRIDGE_CONFIG, TASKS
+from training.experiments.evaluate import EVAL_BRIDGE_CONFIG
 
 from .backend import Backend, Telemetry, bridge_config_data, load_bridge_config
 from .reward import RewardConfig, WaypointReward, departure
 from .spaces import action_space, observation_space, to_observation
+from .tasks import REPO, repo_path, track_file
 
-#: The repository root: task, aircraft and bridge config paths are relative to it.
-REPO = Path(__file__).resolve().parent.parent
 BACKENDS = ("inprocess", "mavlink")
 #: Episode seeds the bridge's reset command carries exactly (a float32 param).
 SEED_MODULUS = 2**24
 DEFAULT_MAX_STEPS = 10_000
-
-
-def track_file(task: str) -> Path:
-    """A task name (task1..3) or a track file -> the track file."""
-    if task in TASKS:
-        return REPO / TASKS[task]
-    if Path(task).is_file():
-        return Path(task)
-    raise ConfigError(f"unknown task {task!r}: use one of {sorted(TASKS)} or a track file path")
-
-
-def _repo_path(path: str | None) -> str | None:
-    if path is None or Path(path).is_file() or not (REPO / path).is_file():
-        return path
-    return str(REPO / path)
 
 
 class WaypointsEnv(gym.Env):
@@ -106,7 +89,7 @@ class WaypointsEnv(gym.Env):
         self.task, self.aircraft, self.backend_name = task, aircraft, backend
         self.track_file = track_file(task)
         self.track, origin = load_track(self.track_file)
-        bridge_file = _repo_path(bridge_config)
+        bridge_file = repo_path(bridge_config)
         cfg = load_bridge_config(bridge_file)  # both backends: validated, file and key named
         if cfg.initial_mode != MODE_MANUAL:
             raise ConfigError(f"{bridge_file}: initial_mode {cfg.initial_mode}: the environment "

@@ -93,7 +93,9 @@ def epoch_path(out: Path, epoch: int) -> Path:
 def data_provenance(path: str | Path, ds: Dataset, split: SplitData) -> dict:
     return {
         "dataset": str(path),
-        "dataset_sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+        "dataset_sha256": ds.meta["minari"]["sha256"]
+        if "minari" in ds.meta
+        else hashlib.sha256(Path(path).read_bytes()).hexdigest(),
         "dataset_counts": ds.meta.get("counts"),
         "sources": [
             {"path": s["path"], "sha256": s["sha256"], "track": s["track"]["name"]}
@@ -101,6 +103,13 @@ def data_provenance(path: str | Path, ds: Dataset, split: SplitData) -> dict:
         ],
         "split": split.info,
     }
+
+
+def load_training_data(data: str) -> Dataset:
+    """A dataset file, or a Minari dataset: ``minari:ID`` or its folder (training.minari_io)."""
+    from .minari_io import is_minari_source, minari_to_dataset
+
+    return minari_to_dataset(data) if is_minari_source(data) else load_dataset(data)
 
 
 def run_fit(
@@ -190,7 +199,8 @@ def new_model(cfg: TrainConfig, split: SplitData, generator: torch.Generator) ->
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("data", help="dataset file from `python -m training dataset`")
+    p.add_argument("data", help="dataset file from `python -m training dataset`, or a Minari "
+                   "dataset: minari:ID (in MINARI_DATASETS_PATH) or its folder")  # fmt: skip
     add_common_arguments(p)
 
 
@@ -198,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         cfg = config_from_args(args)
         save_epochs = parse_epochs(args.save_every, cfg.epochs)
-        ds = load_dataset(args.data)
+        ds = load_training_data(args.data)
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
         gen = torch.Generator().manual_seed(cfg.seed)
