@@ -27,6 +27,7 @@ sanitiser: out-of-range sticks are clipped, non-finite ones replaced by neutral)
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -109,7 +110,8 @@ class WaypointsEnv(gym.Env):
             from .mavlink import MavlinkBackend
 
             self.backend = MavlinkBackend(
-                aircraft=aircraft, track_file=self.track_file.resolve(),
+                aircraft=str(Path(aircraft).resolve()) if Path(aircraft).is_file() else aircraft,
+                track_file=self.track_file.resolve(),
                 bridge_config=bridge_config_data(bridge_file), period_s=cfg.control_period_s,
                 cwd=REPO,
             )  # fmt: skip

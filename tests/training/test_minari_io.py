@@ -5,6 +5,7 @@ import json
 import os
 
 import gymnasium as gym
+import minari
 import numpy as np
 import pytest
 
@@ -15,8 +16,6 @@ from training.checkpoint import load_checkpoint
 from training.config import DatasetConfig, MirrorConfig, ResampleConfig
 from training.dataset import build_dataset
 from training.minari_io import MinariIOError, export, minari_to_dataset
-
-minari = pytest.importorskip("minari")
 
 
 @pytest.fixture
