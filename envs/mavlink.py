@@ -7,8 +7,9 @@
             LOCAL_POSITION_NED ... ATTITUDE of the next frame (ATTITUDE closes a frame)
 
 One bridge serves every episode of an environment: ``reset`` is the bridge's episode
-reset, not a restart. The bridge runs in its own process group-less child with
-``PR_SET_PDEATHSIG`` (it dies with the process that started it) and ``close`` stops it
+reset, not a restart. The bridge is a child process started with ``PR_SET_PDEATHSIG``
+(it dies with the process that started it, e.g. a killed vector-env worker), and
+``close`` (or the environment's garbage collection, or the interpreter's exit) stops it
 and waits for it, so no bridge outlives its environment. Its log goes to a temporary
 folder, whose tail is quoted in any error.
 """
@@ -89,10 +90,14 @@ class MavlinkBackend:
             "--log-level", "WARNING",
         ]  # fmt: skip
         self.conn = None
-        with open(self.log_path, "wb") as log:
-            self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd,
-                                         env=dict(os.environ, PYTHONUNBUFFERED="1"),
-                                         preexec_fn=_PREEXEC)  # fmt: skip
+        try:
+            with open(self.log_path, "wb") as log:
+                self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd,
+                                             env=dict(os.environ, PYTHONUNBUFFERED="1"),
+                                             preexec_fn=_PREEXEC)  # fmt: skip
+        except OSError:
+            shutil.rmtree(self._folder, ignore_errors=True)
+            raise
         self._finalizer = weakref.finalize(self, _stop, self.proc, None, self._folder)
         try:
             port = _wait_port(port_file, self.proc, START_TIMEOUT_S, self.log_path)
@@ -174,7 +179,7 @@ class MavlinkBackend:
                 self._next_hb = now + self.link_cfg.gcs_heartbeat_period_s
             if now >= deadline or self.proc.poll() is not None:
                 why = (f"exited with code {self.proc.returncode}" if self.proc.poll() is not None
-                       else f"sent nothing for {FRAME_TIMEOUT_S:g} s")  # fmt: skip
+                       else f"did not send it within {FRAME_TIMEOUT_S:g} s")  # fmt: skip
                 raise LinkError(f"waiting for {waiting_for}: the bridge {why}; bridge log:\n"
                                 f"{_tail(self.log_path)}")  # fmt: skip
             m = self.conn.recv_match(blocking=True, timeout=0.1)

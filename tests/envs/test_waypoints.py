@@ -2,6 +2,7 @@
 termination, clean shutdown (real JSBSim; the MAVLink backend a real bridge over UDP)."""
 
 import os
+import signal
 import warnings
 
 import gymnasium as gym
@@ -10,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import envs
-from common.errors import ConfigError
+from common.errors import ConfigError, LinkError
 from envs.spaces import observation_space
 
 pytestmark = pytest.mark.slow
@@ -118,3 +119,15 @@ def test_close_leaves_no_bridge_behind():
 def test_bad_arguments_say_what_is_wrong(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         gym.make(envs.ENV_ID, **kwargs)
+
+
+def test_a_bridge_that_dies_is_a_clear_link_error():
+    env = gym.make(envs.ENV_ID, backend="mavlink")
+    try:
+        env.reset(seed=0)
+        os.kill(env.unwrapped.bridge_pid, signal.SIGKILL)
+        with pytest.raises(LinkError, match="the bridge exited with code -9"):
+            for _ in range(50):  # frames already in flight may still arrive
+                env.step(np.zeros(3, np.float32))
+    finally:
+        env.close()
