@@ -28,6 +28,7 @@ from .link import (
     attach_recorder,
     ensure_manual,
     open_link,
+    read_rc_calibration,
     request_ekf_origin,
     request_rates,
     wait_vehicle,
@@ -231,6 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
         ekf = _ekf_origin(conn, config.link.vehicle_system)
+        rc_cal = read_rc_calibration(conn, vehicle_system=config.link.vehicle_system)
         if track is None:
             items = cmav.download_mission(conn, timeout_s=config.link.mission_timeout_s)
             track, origin = track_from_mission(
@@ -261,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
             rng=np.random.default_rng(args.seed),
             ned_origin_enu_m=ned_offset,
             shadow=shadow,
+            rc_cal=rc_cal,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp

@@ -21,7 +21,13 @@ from common import mav as cmav
 from common.errors import LinkError
 from common.plane_modes import MODE_MANUAL, mode_name
 from common.tlog import TlogWriter
-from flightmath.sticks import OVERRIDE_IGNORE, OVERRIDE_RELEASE, PWM_MAX_US, PWM_MIN_US
+from flightmath.sticks import (
+    OVERRIDE_IGNORE,
+    OVERRIDE_RELEASE,
+    PWM_MAX_US,
+    PWM_MIN_US,
+    RcCalibration,
+)
 
 from .config import LinkConfig
 
@@ -222,6 +228,52 @@ def request_ekf_origin(conn, *, vehicle_system: int, timeout_s: float = 2.0):
         if m is not None and m.get_srcSystem() == vehicle_system:
             return m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0
     return None
+
+
+def read_params(conn, names: list[str], *, vehicle_system: int, timeout_s: float = 3.0) -> dict:
+    """The named parameters (PARAM_REQUEST_READ by name, re-asked every 0.5 s), as far as
+    the vehicle answers within ``timeout_s``. The PARAM_VALUE answers land in the tlog."""
+    got: dict[str, float] = {}
+    deadline = time.monotonic() + timeout_s
+    next_ask = 0.0
+    while (left := deadline - time.monotonic()) > 0 and len(got) < len(names):
+        if time.monotonic() >= next_ask:
+            for n in names:
+                if n not in got:
+                    conn.mav.param_request_read_send(vehicle_system, 1, n.encode(), -1)
+            next_ask = time.monotonic() + 0.5
+        m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=min(0.2, left))
+        if m is not None and m.get_srcSystem() == vehicle_system:
+            pid = (
+                m.param_id.decode(errors="replace") if isinstance(m.param_id, bytes) else m.param_id
+            )
+            pid = pid.rstrip("\x00")
+            if pid in names:
+                got[pid] = float(m.param_value)
+    return got
+
+
+def read_rc_calibration(conn, *, vehicle_system: int, timeout_s: float = 3.0) -> RcCalibration:
+    """The vehicle's RCn_MIN/TRIM/MAX/REVERSED for channels 1-4, through which sticks map to
+    PWM as ArduPlane applies them to override values. A vehicle that answers none keeps the
+    project's 1000/1500/2000 (with a warning); an impossible calibration is a LinkError."""
+    names = RcCalibration.param_names()
+    got = read_params(conn, names, vehicle_system=vehicle_system, timeout_s=timeout_s)
+    if not got:
+        log.warning("vehicle did not answer RCn_MIN/TRIM/MAX/REVERSED: sticks map to "
+                    "1000-2000 us around 1500, not reversed")  # fmt: skip
+    elif len(got) < len(names):
+        log.warning("vehicle did not report %s: ArduPilot defaults used for those",
+                    ", ".join(n for n in names if n not in got))  # fmt: skip
+    try:
+        cal = RcCalibration.from_params(got)
+    except ValueError as exc:
+        raise LinkError(f"the vehicle's RC calibration is unusable: {exc}") from exc
+    for n, c in zip(("aileron", "elevator", "throttle", "rudder"), (1, 2, 3, 4), strict=True):
+        ch = cal.channel(c)
+        log.info("RC%d (%s): min %g, trim %g, max %g us%s", c, n, ch.min_us, ch.trim_us,
+                 ch.max_us, ", reversed" if ch.reversed else "")  # fmt: skip
+    return cal
 
 
 def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s: float = 3.0):

@@ -30,7 +30,7 @@ from common import mav as cmav
 from common.plane_modes import MODE_MANUAL, mode_name
 from flightmath.metrics import mean_passing_distance
 from flightmath.pipeline import StatePipeline
-from flightmath.sticks import throttle_to_pwm
+from flightmath.sticks import RcCalibration, throttle_to_pwm
 from flightmath.throttle import AirspeedHold
 from flightmath.tracks import Track
 
@@ -106,8 +106,10 @@ class Companion:
         progress_bar: bool = False,
         ned_origin_enu_m: np.ndarray | None = None,
         shadow: Policy | None = None,
+        rc_cal: RcCalibration | None = None,
     ) -> None:
         self.conn = conn
+        self.rc_cal = rc_cal or RcCalibration()
         self.shadow = shadow
         self.shadow_labels = 0
         self.ned_origin_enu_m = ned_origin_enu_m
@@ -266,7 +268,7 @@ class Companion:
             u, why = sanitize_action(raw, self.counters)
             if why:
                 log.warning("%s: replaced by neutral", why)
-        pwm = action_to_pwm(u)
+        pwm = action_to_pwm(u, self.rc_cal)
         self.sender.send(pwm)
         self._last_send_s = now
         self.outcome.latencies_s.append(time.perf_counter() - t_recv)

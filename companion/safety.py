@@ -14,7 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightmath.features import N_ACTIONS
-from flightmath.sticks import stick_to_pwm
+from flightmath.sticks import RcCalibration
+
+_DEFAULT_CAL = RcCalibration()
 
 
 @dataclass
@@ -54,9 +56,10 @@ def sanitize_action(u: object, counters: ActionCounters) -> tuple[np.ndarray, st
     return arr, None
 
 
-def action_to_pwm(u: np.ndarray) -> tuple[int, int, int]:
-    """Sanitised [aileron, elevator, rudder] -> PWM for channels 1, 2, 4."""
-    return stick_to_pwm(float(u[0])), stick_to_pwm(float(u[1])), stick_to_pwm(float(u[2]))
+def action_to_pwm(u: np.ndarray, cal: RcCalibration = _DEFAULT_CAL) -> tuple[int, int, int]:
+    """Sanitised [aileron, elevator, rudder] -> PWM for channels 1, 2, 4, through the
+    vehicle's RCn_MIN / RCn_TRIM / RCn_MAX / RCn_REVERSED (``cal``)."""
+    return cal.sticks_to_pwm(u)
 
 
 class Watchdog:

@@ -9,9 +9,11 @@ released channel is neutral too.
 
 from __future__ import annotations
 
+import dataclasses
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from flightmath.sticks import PWM_MAX_US, PWM_MIN_US, PWM_TRIM_US, pwm_to_stick
+from flightmath.sticks import PWM_MAX_US, PWM_MIN_US, PWM_TRIM_US, RcCalibration
 
 from .counters import Rejects
 
@@ -37,6 +39,8 @@ class StickInputs:
         self.gcs_sysid = gcs_sysid
         self.vehicle_sysid = vehicle_sysid
         self.timeout_s = timeout_s
+        self.cal = RcCalibration()
+        """RCn_MIN/TRIM/MAX/REVERSED, applied as ArduPlane applies them to override values."""
         self.reversed = reversed_
         self.pwm: list[int | None] = [None] * N_SLOTS
         self.t_set: list[float] = [0.0] * N_SLOTS
@@ -125,13 +129,30 @@ class StickInputs:
             out[2] = throttle_pwm_us
         return out
 
+    @property
+    def reversed(self) -> tuple[bool, bool, bool, bool]:
+        """RC1..RC4_REVERSED."""
+        return tuple(self.cal.channel(n).reversed for n in (1, 2, 3, 4))
+
+    @reversed.setter
+    def reversed(self, flags) -> None:
+        chans = [dataclasses.replace(self.cal.channel(n), reversed=bool(f))
+                 for n, f in zip((1, 2, 3, 4), flags, strict=True)]  # fmt: skip
+        self.cal = RcCalibration(*chans)
+
+    def set_calibration(self, n: int, **fields) -> None:
+        """Change channel n's min_us / trim_us / max_us (ValueError if impossible)."""
+        chans = [self.cal.channel(k) for k in (1, 2, 3, 4)]
+        chans[n - 1] = dataclasses.replace(chans[n - 1], **fields)
+        self.cal = RcCalibration(*chans)
+
     def sticks(self) -> tuple[float, float, float]:
-        """u = (aileron, elevator, rudder) from channels 1, 2, 4 with RCn_REVERSED."""
-        p = self.pwm
-        rev = self.reversed
-        a = 0.0 if p[0] is None else pwm_to_stick(p[0], rev[0])
-        e = 0.0 if p[1] is None else pwm_to_stick(p[1], rev[1])
-        r = 0.0 if p[3] is None else pwm_to_stick(p[3], rev[3])
+        """u = (aileron, elevator, rudder) from channels 1, 2, 4 through RCn_MIN, RCn_TRIM,
+        RCn_MAX and RCn_REVERSED (a released channel is neutral)."""
+        p, c = self.pwm, self.cal
+        a = 0.0 if p[0] is None else c.aileron.to_stick(p[0])
+        e = 0.0 if p[1] is None else c.elevator.to_stick(p[1])
+        r = 0.0 if p[3] is None else c.rudder.to_stick(p[3])
         return (a, e, r)
 
     def throttle_pwm(self) -> int | None:
@@ -139,7 +160,7 @@ class StickInputs:
         v = self.pwm[2]
         if v is None:
             return None
-        return 3000 - v if self.reversed[2] else v
+        return 3000 - v if self.cal.throttle.reversed else v
 
 
 MSG_OVERRIDE = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE

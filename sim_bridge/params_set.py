@@ -6,6 +6,7 @@
 | MAV_GCS_SYSID     | the only system whose stick inputs are obeyed    | yes      |
 | RC_OVERRIDE_TIME  | override timeout, s (-1 = never)                 | yes      |
 | RC1..RC4_REVERSED | channel reversal 0/1 (aileron, elevator, throttle, rudder) | yes |
+| RC1..RC4_MIN, _TRIM, _MAX | RC input calibration, us (default 1000/1500/2000; ArduPlane's own default 1100/1500/1900): sticks are read through them as ArduPlane's MANUAL mode reads overrides | yes |
 | SIM_RATE_HZ       | JSBSim step rate, Hz                             | no       |
 | SIM_CTRL_PERIOD   | control frame period, s                          | no       |
 | SIM_SPEEDUP       | clock speed (0 = lockstep)                       | no       |
@@ -36,6 +37,12 @@ def build_params(b) -> list[Param]:
 
         return f
 
+    def set_cal(n: int, key: str):
+        def f(v: float) -> None:
+            inp.set_calibration(n, **{key: float(v)})  # ValueError: min < trim < max
+
+        return f
+
     def set_wind_spd(v: float) -> None:
         b.realism.wind_speed_m_s = v
         b.realism.apply_wind(b.vehicle)
@@ -58,6 +65,10 @@ def build_params(b) -> list[Param]:
         params.append(
             Param(f"RC{i + 1}_REVERSED", lambda i=i: float(inp.reversed[i]), set_rev(i), 0, 1, True)
         )
+    for n in (1, 2, 3, 4):
+        for key, attr in (("MIN", "min_us"), ("TRIM", "trim_us"), ("MAX", "max_us")):
+            params.append(Param(f"RC{n}_{key}", lambda n=n, a=attr: getattr(inp.cal.channel(n), a),
+                                set_cal(n, attr), 800, 2200, True))  # fmt: skip
     params += [
         Param("SIM_RATE_HZ", lambda: b.cfg.fdm_rate_hz),
         Param("SIM_CTRL_PERIOD", lambda: b.period_s),

@@ -26,6 +26,7 @@ from common.trackfile import load_track
 from flightmath.features import feature_spec
 from flightmath.geo import GeoOrigin
 from flightmath.mission import track_from_mission
+from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track, TrackError
 
 from .config import DatasetConfig, load_dataset_config
@@ -117,11 +118,16 @@ def build_dataset(
         require_telemetry(vlog, vehicle_system=cfg.vehicle_system)
         track, origin, track_info = track_for_log(vlog, track_file)
         ned_offset = vlog.ned_origin_offset(origin)
+        try:  # labels map back through the RCn_* the vehicle reported (in the tlog)
+            rc_cal = RcCalibration.from_params(vlog.params)
+        except ValueError as exc:
+            raise LogFormatError(f"{path}: the vehicle's RC calibration in the log: {exc}") from exc
         counts = dict(vlog.counts)
         for seg_id, seg in enumerate(vlog.segments):
             ss = segment_samples(
-                seg, track, cfg, log_id=log_id, segment_id=seg_id, ned_origin_enu_m=ned_offset
-            )
+                seg, track, cfg, log_id=log_id, segment_id=seg_id, ned_origin_enu_m=ned_offset,
+                rc_cal=rc_cal,
+            )  # fmt: skip
             parts.append(ss.columns)
             for k, v in ss.counts.items():
                 counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v

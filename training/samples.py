@@ -8,7 +8,8 @@ is the shadow pilot's DEBUG_VECT SHADOW for that very frame (DAgger); otherwise
 the label of x_k is the stick the vehicle reported in RC_CHANNELS:
 ``label_lag_frames = n >= 1`` takes the n-th RC_CHANNELS with time_boot_ms > t_k
 (the bridge reports u_{k-1} at frame k, so n = 1 gives u_k), n = 0 the last
-one at or before t_k. PWM -> stick by ``flightmath.sticks.pwm_to_stick``.
+one at or before t_k. PWM -> stick through the vehicle's RC calibration as recorded in
+the log (``flightmath.sticks.RcCalibration``; 1000/1500/2000 when the log has none).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 from flightmath.features import N_FEATURES
 from flightmath.pipeline import StatePipeline
-from flightmath.sticks import pwm_to_stick
+from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track
 
 from .config import DatasetConfig
@@ -64,6 +65,7 @@ def segment_samples(
     log_id: int,
     segment_id: int,
     ned_origin_enu_m: np.ndarray | None = None,
+    rc_cal: RcCalibration | None = None,
 ) -> SegmentSamples:
     """Run one segment through a fresh pipeline and label its frames (``ned_origin_enu_m``:
     see ``VehicleLog.ned_origin_offset``)."""
@@ -90,7 +92,7 @@ def segment_samples(
     frame_ms = np.array([f[0] for f in frames], dtype=np.int64)
     shadow = cfg.labels == "shadow" or (cfg.labels == "auto" and len(segment.shadow_time_boot_ms))
     labeller = _shadow_labels if shadow else _rc_labels
-    u_all, label_ms, labelled, valid = labeller(segment, frame_ms, cfg)
+    u_all, label_ms, labelled, valid = labeller(segment, frame_ms, cfg, rc_cal or RcCalibration())
     use = labelled & valid
 
     sel = np.flatnonzero(use)
@@ -134,7 +136,7 @@ def _dedupe_last(ms: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.nda
     return ms, values
 
 
-def _shadow_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
+def _shadow_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig, _cal=None):
     """(u, label stamp ms, labelled, valid) per frame from the shadow pilot's answers."""
     sh_ms, sh_u = _dedupe_last(
         np.asarray(segment.shadow_time_boot_ms, dtype=np.int64),
@@ -150,8 +152,9 @@ def _shadow_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
     return np.where(valid[:, None], u, 0.0), frame_ms, labelled, valid
 
 
-def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
-    """(u, label stamp ms, labelled, valid) per frame from RC_CHANNELS (module docstring)."""
+def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig, cal: RcCalibration):
+    """(u, label stamp ms, labelled, valid) per frame from RC_CHANNELS (module docstring),
+    mapped back to sticks through the vehicle's RCn_MIN/TRIM/MAX/REVERSED (``cal``)."""
     rc_ms = np.asarray(segment.rc_time_boot_ms, dtype=np.int64)
     rc_ms, rc_pwm = _dedupe_last(
         rc_ms, np.asarray(segment.rc_pwm_us, dtype=np.int64).reshape(-1, 3)
@@ -170,7 +173,7 @@ def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig):
     gap_ok = np.abs(rc_ms[idx_c] - frame_ms) <= cfg.max_label_gap_s * 1000.0
     pwm = rc_pwm[idx_c]
     valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
-    u = np.vectorize(pwm_to_stick, otypes=[float])(pwm).reshape(-1, 3)
+    u = cal.pwm_to_sticks(pwm)
     return u, rc_ms[idx_c], ok & gap_ok, valid
 
 
