@@ -21,6 +21,7 @@ from common.tlog import TlogWriter
 from common.trackfile import load_track
 from flightmath.geo import GeoOrigin, local_origin_offset
 from flightmath.mission import track_from_mission
+from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track, TrackError
 
 from .config import load_companion_config
@@ -28,7 +29,8 @@ from .link import (
     attach_recorder,
     ensure_manual,
     open_link,
-    read_rc_calibration,
+    rc_calibration,
+    read_params,
     request_ekf_origin,
     request_rates,
     wait_vehicle,
@@ -53,6 +55,9 @@ exit codes:
   4 vehicle reported EMERGENCY (crash / out of envelope) or CRITICAL (a failsafe)
   5 --max-sim-s reached before the requested track was complete
   6 the vehicle left MANUAL while commanding (channels 1-4 released first)
+  7 envelope protection: bank, pitch or altitude beyond the config's limits; the recovery
+    mode (FBWA) was commanded and channels 1-4 released (on by default against a real-time
+    vehicle, off in lockstep: envelope.protect)
 
 examples:
   python -m companion --connect udp:127.0.0.1:14550 --pilot expert --mission-from-vehicle --laps 6 --record demo.tlog
@@ -178,6 +183,18 @@ def _ned_origin_offset(ekf, origin) -> np.ndarray:
     return offset
 
 
+def _protect_envelope(setting: str, params: dict) -> bool:
+    """envelope.protect: auto is on unless the vehicle is a lockstep simulation (the
+    bridge's SIM_SPEEDUP 0), where the evaluation must measure the policy alone."""
+    if setting != "auto":
+        on = setting == "on"
+    else:
+        on = params.get("SIM_SPEEDUP") != 0.0
+    log.info("envelope protection %s (envelope.protect: %s%s)", "on" if on else "off", setting,
+             ", lockstep vehicle" if params.get("SIM_SPEEDUP") == 0.0 else "")  # fmt: skip
+    return on
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(
@@ -232,7 +249,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
         ekf = _ekf_origin(conn, config.link.vehicle_system)
-        rc_cal = read_rc_calibration(conn, vehicle_system=config.link.vehicle_system)
+        params = read_params(conn, [*RcCalibration.param_names(), "SIM_SPEEDUP"],
+                             vehicle_system=config.link.vehicle_system)  # fmt: skip
+        rc_cal = rc_calibration(params)
+        protect = _protect_envelope(config.envelope.protect, params)
         if track is None:
             items = cmav.download_mission(conn, timeout_s=config.link.mission_timeout_s)
             track, origin = track_from_mission(
@@ -264,6 +284,7 @@ def main(argv: list[str] | None = None) -> int:
             ned_origin_enu_m=ned_offset,
             shadow=shadow,
             rc_cal=rc_cal,
+            protect_envelope=protect,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from common.config import from_dict, load_config
+from common.plane_modes import PLANE_MODES
 from flightmath.estimation import EstimatorConfig
 from flightmath.throttle import AirspeedHoldConfig
 
@@ -78,6 +79,43 @@ class LinkConfig:
 
 
 @dataclass(frozen=True)
+class EnvelopeConfig:
+    """Envelope protection (docs/companion.md, "Envelope protection")."""
+
+    protect: str = "auto"
+    """on: at the first breach, command ``recovery_mode``, release the sticks and exit 7;
+    off: only count breaches; auto (default): on against a real-time vehicle, off against
+    a lockstep simulation (the bridge's SIM_SPEEDUP 0: the evaluation), so that the
+    metrics measure the policy, not the protection. Breaches are counted either way."""
+    max_bank_deg: float = 85.0
+    """|roll| beyond this is a breach, deg."""
+    max_pitch_deg: float = 45.0
+    """|pitch| beyond this is a breach, deg."""
+    alt_band_m: float = 600.0
+    """Farther than this from the track's mean waypoint altitude is a breach, m (the
+    evaluation's altitude band)."""
+    recovery_mode: str | None = "FBWA"
+    """ArduPlane mode commanded at a protected breach (MAV_CMD_DO_SET_MODE); FBWA levels the
+    wings with the sticks released. null: release only (the radio, or the vehicle's RC
+    failsafe, takes over)."""
+
+    def __post_init__(self) -> None:
+        if self.protect not in ("auto", "on", "off"):
+            raise ValueError(f"envelope.protect must be auto, on or off, got {self.protect!r}")
+        for name, hi in (("max_bank_deg", 180.0), ("max_pitch_deg", 90.0)):
+            v = getattr(self, name)
+            if not 0.0 < v <= hi:
+                raise ValueError(f"envelope.{name} must be in (0, {hi:g}], got {v}")
+        if not self.alt_band_m > 0:
+            raise ValueError(f"envelope.alt_band_m must be > 0, got {self.alt_band_m}")
+        if self.recovery_mode is not None and self.recovery_mode not in PLANE_MODES.values():
+            raise ValueError(
+                f"envelope.recovery_mode {self.recovery_mode!r} is not an ArduPlane mode "
+                f"({', '.join(sorted(PLANE_MODES.values()))})"
+            )
+
+
+@dataclass(frozen=True)
 class CompanionConfig:
     """Everything the companion process needs besides its command line."""
 
@@ -94,6 +132,8 @@ class CompanionConfig:
     """Kalman filter noise model (raise the sigmas when the bridge's GPS realism is on)."""
     progress_every_waypoints: int = 1
     """Log every n-th waypoint pass (1 = all)."""
+    envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
+    """Bank, pitch and altitude limits and what happens beyond them."""
 
     def __post_init__(self) -> None:
         if self.throttle is not None and not 0.0 <= self.throttle <= 1.0:

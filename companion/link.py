@@ -253,12 +253,13 @@ def read_params(conn, names: list[str], *, vehicle_system: int, timeout_s: float
     return got
 
 
-def read_rc_calibration(conn, *, vehicle_system: int, timeout_s: float = 3.0) -> RcCalibration:
-    """The vehicle's RCn_MIN/TRIM/MAX/REVERSED for channels 1-4, through which sticks map to
-    PWM as ArduPlane applies them to override values. A vehicle that answers none keeps the
-    project's 1000/1500/2000 (with a warning); an impossible calibration is a LinkError."""
+def rc_calibration(params: dict) -> RcCalibration:
+    """The vehicle's RCn_MIN/TRIM/MAX/REVERSED for channels 1-4 (from ``read_params``),
+    through which sticks map to PWM as ArduPlane applies them to override values. A vehicle
+    that reported none keeps the project's 1000/1500/2000 (with a warning); an impossible
+    calibration is a LinkError."""
     names = RcCalibration.param_names()
-    got = read_params(conn, names, vehicle_system=vehicle_system, timeout_s=timeout_s)
+    got = {k: v for k, v in params.items() if k in names}
     if not got:
         log.warning("vehicle did not answer RCn_MIN/TRIM/MAX/REVERSED: sticks map to "
                     "1000-2000 us around 1500, not reversed")  # fmt: skip
@@ -274,6 +275,12 @@ def read_rc_calibration(conn, *, vehicle_system: int, timeout_s: float = 3.0) ->
         log.info("RC%d (%s): min %g, trim %g, max %g us%s", c, n, ch.min_us, ch.trim_us,
                  ch.max_us, ", reversed" if ch.reversed else "")  # fmt: skip
     return cal
+
+
+def command_mode(conn, vehicle_system: int, mode: int) -> None:
+    """MAV_CMD_DO_SET_MODE to ArduPlane mode number ``mode`` (fire and forget)."""
+    conn.mav.command_long_send(vehicle_system, 1, M.MAV_CMD_DO_SET_MODE, 0,
+                               M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode, 0, 0, 0, 0, 0)  # fmt: skip
 
 
 def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s: float = 3.0):
@@ -301,9 +308,7 @@ def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s:
     next_ask = 0.0
     while time.monotonic() < deadline:
         if time.monotonic() >= next_ask:
-            conn.mav.command_long_send(vehicle_system, 1, M.MAV_CMD_DO_SET_MODE, 0,
-                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_MANUAL,
-                                       0, 0, 0, 0, 0)  # fmt: skip
+            command_mode(conn, vehicle_system, MODE_MANUAL)
             next_ask = time.monotonic() + 1.0
         m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
         if m is not None and m.get_srcSystem() == vehicle_system and m.type != M.MAV_TYPE_GCS:

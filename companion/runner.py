@@ -27,7 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from common import mav as cmav
-from common.plane_modes import MODE_MANUAL, mode_name
+from common.plane_modes import MODE_MANUAL, PLANE_MODES, mode_name
 from flightmath.metrics import mean_passing_distance
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import RcCalibration, throttle_to_pwm
@@ -35,9 +35,9 @@ from flightmath.throttle import AirspeedHold
 from flightmath.tracks import Track
 
 from .config import CompanionConfig
-from .link import OverrideSender, RateMonitor, send_gcs_heartbeat
+from .link import OverrideSender, RateMonitor, command_mode, send_gcs_heartbeat
 from .policies import NEUTRAL, Policy
-from .safety import ActionCounters, Watchdog, action_to_pwm, sanitize_action
+from .safety import ActionCounters, EnvelopeMonitor, Watchdog, action_to_pwm, sanitize_action
 
 log = logging.getLogger("companion")
 M = cmav.mav
@@ -54,6 +54,7 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_HEARTBEAT_LOST, EXIT_EMERGENCY, EXIT_MAX_S
     5,
 )
 EXIT_MODE_CHANGED = 6
+EXIT_ENVELOPE = 7
 
 
 @dataclass(frozen=True)
@@ -107,9 +108,12 @@ class Companion:
         ned_origin_enu_m: np.ndarray | None = None,
         shadow: Policy | None = None,
         rc_cal: RcCalibration | None = None,
+        protect_envelope: bool = False,
     ) -> None:
         self.conn = conn
         self.rc_cal = rc_cal or RcCalibration()
+        self.protect_envelope = protect_envelope
+        self.envelope = EnvelopeMonitor(config.envelope, float(np.mean(track.waypoints_enu[:, 2])))
         self.shadow = shadow
         self.shadow_labels = 0
         self.ned_origin_enu_m = ned_origin_enu_m
@@ -255,6 +259,8 @@ class Companion:
         frame = self.pipeline.on_attitude_ms(
             ms, msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed
         )
+        if frame is not None and self._envelope_breached(frame, msg):
+            return True
         if frame is None:
             self.outcome.frames_without_state += 1
             u = NEUTRAL
@@ -283,6 +289,24 @@ class Companion:
         if frame is not None and frame.passed is not None:
             self._progress(frame.passed)
         return self._goal_reached()
+
+    def _envelope_breached(self, frame, msg) -> bool:
+        """Count breaches; with protection on, the first one ends the flight: command the
+        recovery mode, release the sticks, exit 7."""
+        new = self.envelope.check(frame.t_s, msg.roll, msg.pitch, float(frame.position_enu[2]))
+        if not new:
+            return False
+        if not self.protect_envelope:
+            log.warning("envelope: %s (protection off: counted only)", "; ".join(new))
+            return False
+        mode = self.config.envelope.recovery_mode
+        log.error("envelope: %s: %s and releasing the sticks", "; ".join(new),
+                  f"commanding {mode}" if mode else "no recovery mode")  # fmt: skip
+        if mode is not None:
+            number = next(k for k, v in PLANE_MODES.items() if v == mode)
+            command_mode(self.conn, self._vehicle, number)
+        self._end(EXIT_ENVELOPE, f"envelope protection: {new[0]}")
+        return True
 
     def _shadow_label(self, frame, ms: int) -> None:
         """The shadow pilot's answer to this frame, as DEBUG_VECT SHADOW (not flown)."""
@@ -400,6 +424,16 @@ class Companion:
                 "replaced_bad_shape": self.counters.replaced_bad_shape,
                 "replaced_exception": self.counters.replaced_exception,
                 "clipped": self.counters.clipped,
+            },
+            "envelope": {
+                "protect": self.protect_envelope,
+                "limits": {
+                    "max_bank_deg": self.config.envelope.max_bank_deg,
+                    "max_pitch_deg": self.config.envelope.max_pitch_deg,
+                    "alt_band_m": self.config.envelope.alt_band_m,
+                },
+                "events": dict(self.envelope.events),
+                "first": self.envelope.first,
             },
             "stale_events": self.watchdog.stale_events if hasattr(self, "watchdog") else 0,
             "rates_hz": {k: round(self.rates.rate_hz(k), 2) for k in sorted(self.rates.count)},

@@ -97,3 +97,42 @@ class Watchdog:
 
     def silence_s(self, now_s: float) -> float:
         return now_s - self.last_attitude_s if math.isfinite(self.last_attitude_s) else math.inf
+
+
+class EnvelopeMonitor:
+    """Bank, pitch and altitude limits (``EnvelopeConfig``): counts each entry into a
+    breach, per limit, and remembers the first one."""
+
+    KINDS = ("bank", "pitch", "altitude")
+
+    def __init__(self, cfg, track_mean_alt_m: float) -> None:
+        self.cfg = cfg
+        self.track_mean_alt_m = float(track_mean_alt_m)
+        self.events = dict.fromkeys(self.KINDS, 0)
+        self.first: dict | None = None
+        self._outside: set[str] = set()
+
+    def check(self, t_s: float, roll_rad: float, pitch_rad: float, alt_m: float) -> list[str]:
+        """New breaches on this frame, described (empty when inside, or still outside)."""
+        c = self.cfg
+        values = {
+            "bank": (math.degrees(abs(roll_rad)), c.max_bank_deg, "deg"),
+            "pitch": (math.degrees(abs(pitch_rad)), c.max_pitch_deg, "deg"),
+            "altitude": (abs(alt_m - self.track_mean_alt_m), c.alt_band_m, "m from the track"),
+        }
+        new = []
+        for kind, (v, limit, unit) in values.items():
+            if not math.isfinite(v):
+                continue
+            if v > limit:
+                if kind not in self._outside:
+                    self._outside.add(kind)
+                    self.events[kind] += 1
+                    text = f"{kind} {v:.0f} {unit} beyond the limit of {limit:g}"
+                    new.append(text)
+                    if self.first is None:
+                        self.first = {"kind": kind, "value": round(v, 2), "limit": limit,
+                                      "t_s": round(float(t_s), 2), "text": text}  # fmt: skip
+            else:
+                self._outside.discard(kind)
+        return new

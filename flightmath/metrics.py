@@ -11,6 +11,15 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+#: The evaluation's altitude band: a flight more than this from the waypoints' mean
+#: altitude has left the task (training.experiments.evaluate; the companion's envelope).
+ALT_BAND_M = 600.0
+
+
+def altitude_offset_m(alt_m, track) -> np.ndarray:
+    """Altitude minus the track's mean waypoint altitude, m (the altitude band's test)."""
+    return np.asarray(alt_m, dtype=float) - float(np.mean(track.waypoints_enu[:, 2]))
+
 
 def mean_passing_distance(min_distances_m: np.ndarray) -> float:
     """d-bar (eq. 12), metres. NaN when no waypoint was passed."""

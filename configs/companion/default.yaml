@@ -24,3 +24,9 @@ estimator:
   velocity_sigma_m_s: 0.05
   accel_sigma_m_s2: 30.0
 progress_every_waypoints: 1
+envelope:                     # envelope protection (docs/companion.md, "Envelope protection")
+  protect: auto               # auto: on against a real-time vehicle, off in lockstep (evaluation); on | off
+  max_bank_deg: 85.0
+  max_pitch_deg: 45.0
+  alt_band_m: 600.0           # from the track's mean waypoint altitude (the evaluation's band)
+  recovery_mode: FBWA         # commanded at a protected breach, then the sticks are released; null: release only

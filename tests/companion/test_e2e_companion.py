@@ -227,9 +227,7 @@ def test_signal_releases_channels_once_and_exits_0(tmp_path, sig):
     assert len(overrides) >= 5
 
 
-def test_diving_bc_policy_ends_in_emergency_exit_4(tmp_path):
-    """A policy file that pushes the stick fully forward: the vehicle crashes, says
-    EMERGENCY, and the companion exits 4 after releasing the channels."""
+def _diving_policy(tmp_path):
     zero = [np.zeros((20, 12)), np.zeros((3, 20))]
     save_policy_file(
         tmp_path / "dive.npz",
@@ -241,16 +239,54 @@ def test_diving_bc_policy_ends_in_emergency_exit_4(tmp_path):
         input_std=np.ones(12),
         meta={"feature_spec": feature_spec()},
     )
+    return tmp_path / "dive.npz"
+
+
+def test_diving_bc_policy_ends_in_emergency_exit_4(tmp_path):
+    """A policy file that pushes the stick fully forward: the vehicle crashes, says
+    EMERGENCY, and the companion exits 4 after releasing the channels. In lockstep the
+    envelope protection is off by default (the evaluation), but the breaches are counted."""
     summary = tmp_path / "d.json"
     with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):
         r = run_companion(
-            "--connect", f"udp:127.0.0.1:{port}", "--pilot", f"bc:{tmp_path / 'dive.npz'}",
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", f"bc:{_diving_policy(tmp_path)}",
             "--track", TASK1, "--duration", "300", "--summary", str(summary), timeout_s=120,
         )  # fmt: skip
     assert r.returncode == 4, r.stderr
     assert "EMERGENCY" in r.stderr
     s = read_summary(summary)
     assert s["exit_code"] == 4 and s["channels_released"] and s["sim_s"] < 120
+    env = s["envelope"]
+    assert env["protect"] is False and env["events"]["pitch"] >= 1
+    assert env["first"]["kind"] == "pitch"
+    assert "protection off: counted only" in r.stderr
+
+
+def test_envelope_protection_commands_fbwa_releases_and_exits_7(tmp_path):
+    """With envelope.protect on, the first breach commands the recovery mode (FBWA), the
+    sticks are released and the companion exits 7; the bridge reports FBWA."""
+    cfg = tmp_path / "protect.yaml"
+    cfg.write_text("envelope: {protect: 'on', max_pitch_deg: 20.0}\n")
+    summary, tlog = tmp_path / "p.json", tmp_path / "p.tlog"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", f"bc:{_diving_policy(tmp_path)}",
+            "--track", TASK1, "--duration", "300", "--summary", str(summary),
+            "--config", str(cfg), "--record", str(tlog), timeout_s=120,
+        )  # fmt: skip
+        conn = cmav.connect(f"udpout:127.0.0.1:{port}", source_system=250)
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+        hb = cmav.wait_heartbeat(conn, timeout_s=10)
+        conn.close()
+    assert r.returncode == 7, r.stderr
+    s = read_summary(summary)
+    assert s["exit_reason"].startswith("envelope protection: pitch")
+    assert s["envelope"]["protect"] is True and s["envelope"]["events"]["pitch"] == 1
+    assert s["channels_released"]
+    assert hb.custom_mode == 5  # FBWA
+    sent = [m for m in _read_tlog(tlog) if m.get_type() == "COMMAND_LONG"
+            and m.command == cmav.mav.MAV_CMD_DO_SET_MODE]  # fmt: skip
+    assert len(sent) == 1 and sent[0].param2 == 5
 
 
 def test_max_sim_s_exit_5(tmp_path):

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -44,3 +45,34 @@ def test_watchdog():
     w.heartbeat(1.0)
     assert not w.heartbeat_lost(2.9) and w.heartbeat_lost(3.1)
     assert w.stale_events == 1 and math.isclose(w.silence_s(1.0), 0.2)
+
+
+def test_envelope_monitor_counts_each_entry_once_per_limit():
+    from companion.config import EnvelopeConfig
+    from companion.safety import EnvelopeMonitor
+
+    mon = EnvelopeMonitor(EnvelopeConfig(max_bank_deg=60, max_pitch_deg=30, alt_band_m=500), 1524)
+    r = math.radians
+    assert mon.check(0.0, r(10), r(2), 1524) == []
+    new = mon.check(0.1, r(70), r(2), 1524)
+    assert new == ["bank 70 deg beyond the limit of 60"]
+    assert mon.check(0.2, r(-75), r(2), 1524) == []  # still outside: one event
+    assert mon.check(0.3, r(20), r(-35), 2100) == ["pitch 35 deg beyond the limit of 30",
+                                                   "altitude 576 m from the track beyond the limit of 500"]  # fmt: skip
+    mon.check(0.4, r(-61), r(0), 1524)  # bank again, after coming back
+    assert mon.events == {"bank": 2, "pitch": 1, "altitude": 1}
+    assert mon.first["kind"] == "bank" and mon.first["t_s"] == 0.1
+    assert mon.check(0.5, math.nan, r(0), 1524) == []  # a bad sample is no breach
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [({"protect": "yes"}, "protect"), ({"max_bank_deg": 0}, "max_bank_deg"),
+     ({"max_pitch_deg": 91}, "max_pitch_deg"), ({"alt_band_m": -1}, "alt_band_m"),
+     ({"recovery_mode": "HOVER"}, "not an ArduPlane mode")],
+)  # fmt: skip
+def test_envelope_config_rejects_nonsense(kw, match):
+    from companion.config import EnvelopeConfig
+
+    with pytest.raises(ValueError, match=match):
+        EnvelopeConfig(**kw)

@@ -27,7 +27,13 @@ from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 from common.trackfile import load_track
 from flightmath.geo import GeoOrigin
-from flightmath.metrics import bootstrap_std, mean_passing_distance, trajectory_deviation
+from flightmath.metrics import (
+    ALT_BAND_M,
+    altitude_offset_m,
+    bootstrap_std,
+    mean_passing_distance,
+    trajectory_deviation,
+)
 from flightmath.tracks import Track
 
 from ..config import DatasetConfig
@@ -40,7 +46,7 @@ log = logging.getLogger("training.eval")
 
 #: A flight that strays this far from the waypoints' altitude has departed controlled
 #: flight, even if it still passes waypoints by crossing their finish lines.
-DEPARTURE_ALT_BAND_M = 600.0
+DEPARTURE_ALT_BAND_M = ALT_BAND_M
 #: A pass reaches its waypoint when the minimum distance is within this, m. The paper's
 #: policies passed 130-220 m away on average; a pass farther away is the sequencer's
 #: finish-line crossing (``flightmath.sequencer``), so it is reported apart as a miss.
@@ -157,7 +163,7 @@ def score_run(
     if len(pos):
         out["alt_min_m"] = float(pos[:, 2].min())
         out["alt_max_m"] = float(pos[:, 2].max())
-        band = np.abs(pos[:, 2] - track.waypoints_enu[:, 2].mean())
+        band = np.abs(altitude_offset_m(pos[:, 2], track))
         if band.max() > DEPARTURE_ALT_BAND_M:
             i = int(np.argmax(band > DEPARTURE_ALT_BAND_M))
             out["departure"] = (
