@@ -29,6 +29,7 @@ import yaml
 
 from common import mav as cmav
 from common.errors import LinkError
+from common.procs import PREEXEC, stop_process, tail_text, wait_port
 from companion.config import LinkConfig
 from companion.link import (
     OverrideSender,
@@ -38,7 +39,6 @@ from companion.link import (
     wait_vehicle,
 )
 from sim_bridge.commands import CMD_RESET
-from training.experiments.rollout import _PREEXEC, _tail, _wait_port, stop_process
 
 from .backend import Telemetry
 
@@ -94,13 +94,13 @@ class MavlinkBackend:
             with open(self.log_path, "wb") as log:
                 self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd,
                                              env=dict(os.environ, PYTHONUNBUFFERED="1"),
-                                             preexec_fn=_PREEXEC)  # fmt: skip
+                                             preexec_fn=PREEXEC)  # fmt: skip
         except OSError:
             shutil.rmtree(self._folder, ignore_errors=True)
             raise
         self._finalizer = weakref.finalize(self, _stop, self.proc, None, self._folder)
         try:
-            port = _wait_port(port_file, self.proc, START_TIMEOUT_S, self.log_path)
+            port = wait_port(port_file, self.proc, START_TIMEOUT_S, self.log_path, error=LinkError)
             self.conn = open_link(f"udpout:127.0.0.1:{port}", self.link_cfg)
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _stop, self.proc, self.conn, self._folder)
@@ -134,7 +134,7 @@ class MavlinkBackend:
             if m.get_type() == "COMMAND_ACK" and m.command == CMD_RESET:
                 if m.result != M.MAV_RESULT_ACCEPTED:
                     raise LinkError(f"the bridge refused the episode reset (seed {seed}): "
-                                    f"MAV_RESULT {m.result}; bridge log:\n{_tail(self.log_path)}")  # fmt: skip
+                                    f"MAV_RESULT {m.result}; bridge log:\n{tail_text(self.log_path)}")  # fmt: skip
                 break
         self.frame, self._crash = 0, None
         return self._frame(0)
@@ -181,7 +181,7 @@ class MavlinkBackend:
                 why = (f"exited with code {self.proc.returncode}" if self.proc.poll() is not None
                        else f"did not send it within {FRAME_TIMEOUT_S:g} s")  # fmt: skip
                 raise LinkError(f"waiting for {waiting_for}: the bridge {why}; bridge log:\n"
-                                f"{_tail(self.log_path)}")  # fmt: skip
+                                f"{tail_text(self.log_path)}")  # fmt: skip
             m = self.conn.recv_match(blocking=True, timeout=0.1)
             if m is not None and m.get_srcSystem() == vehicle and m.get_type() != "BAD_DATA":
                 if m.get_type() != "HEARTBEAT" or m.type not in (

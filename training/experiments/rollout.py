@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -20,6 +19,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from common.errors import BcpilotError
+from common.procs import PREEXEC, stop_process, tail_text, wait_port
 from common.trackfile import load_track
 
 #: Companion exit codes (docs/ARCHITECTURE.md).
@@ -75,54 +75,6 @@ def _python() -> str:
     return sys.executable
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
-    """Linux: the child gets SIGTERM when the process that started it dies (a killed pool
-    worker or Ray task never leaves a bridge or companion behind)."""
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
-_PREEXEC = _die_with_parent if sys.platform.startswith("linux") else None
-
-
-def _wait_port(port_file: Path, proc: subprocess.Popen, timeout_s: float, log_path: Path) -> int:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            raise RolloutError(
-                f"bridge exited with code {proc.returncode} before listening; see {log_path}:\n"
-                + _tail(log_path)
-            )
-        if port_file.exists():
-            text = port_file.read_text().strip()
-            if text.isdigit():
-                return int(text)
-        time.sleep(0.02)
-    raise RolloutError(f"bridge did not report its port within {timeout_s:g} s; see {log_path}")
-
-
-def _tail(path: Path, n: int = 15) -> str:
-    try:
-        return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
-    except OSError:
-        return ""
-
-
-def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
-
-
 def _leg_m(track_file: str, cwd: str | None) -> float:
     path = Path(track_file)
     if cwd is not None and not path.is_absolute():
@@ -160,9 +112,9 @@ def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
     t0 = time.monotonic()
     with open(bridge_log, "wb") as blog:
         bridge = subprocess.Popen(bridge_cmd, stdout=blog, stderr=subprocess.STDOUT, env=env,
-                                  cwd=cwd, preexec_fn=_PREEXEC)  # fmt: skip
+                                  cwd=cwd, preexec_fn=PREEXEC)  # fmt: skip
     try:
-        port = _wait_port(port_file, bridge, 60.0, bridge_log)
+        port = wait_port(port_file, bridge, 60.0, bridge_log, error=RolloutError)
         comp_cmd = [
             _python(), "-m", "companion",
             "--connect", f"udpout:127.0.0.1:{port}",
@@ -187,7 +139,7 @@ def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
             comp_cmd += ["--shadow", spec.shadow]
         with open(companion_log, "wb") as clog:
             comp = subprocess.Popen(comp_cmd, stdout=clog, stderr=subprocess.STDOUT, env=env,
-                                    cwd=cwd, preexec_fn=_PREEXEC)  # fmt: skip
+                                    cwd=cwd, preexec_fn=PREEXEC)  # fmt: skip
             try:
                 code = comp.wait(timeout=spec.wall_timeout_s)
             except subprocess.TimeoutExpired:
@@ -216,5 +168,7 @@ def fly_episode(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
         record["summary"] = json.loads(summary.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         record["summary"] = None
-        record["summary_error"] = f"{summary}: {exc}; companion log tail:\n{_tail(companion_log)}"
+        record["summary_error"] = (
+            f"{summary}: {exc}; companion log tail:\n{tail_text(companion_log)}"
+        )
     return record
