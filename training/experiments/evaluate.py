@@ -139,6 +139,8 @@ def score_run(
         "d_bar_m": mean_passing_distance(dists),
         "wall_s": record["wall_s"],
         "tlog": record["tlog"],
+        # envelope breaches the companion counted (protection is off in lockstep evaluation)
+        "envelope_events": (summary.get("envelope") or {}).get("events"),
     }
     missed = len(dists) - count_reached(dists)
     if out["completed"] and missed:

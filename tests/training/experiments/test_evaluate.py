@@ -76,3 +76,21 @@ def test_far_passes_are_not_reached():
     assert count_reached([10.0, REACHED_M, REACHED_M + 1, 17000.0, None]) == 2
     agg = aggregate([_run("a", [50.0, 60.0, 16000.0])], seed=0)
     assert agg["waypoints_passed"] == 3 and agg["waypoints_reached"] == 2
+
+
+def test_score_run_carries_the_companions_envelope_events(tmp_path):
+    from common.trackfile import load_track
+    from training.experiments.evaluate import score_run
+
+    track, origin = load_track("configs/tracks/task1.yaml")
+    events = {"bank": 2, "pitch": 0, "altitude": 1}
+    record = {
+        "spec": {"name": "x", "seed": 3},
+        "exit_code": 4,
+        "exit_reason": "vehicle emergency",
+        "wall_s": 1.0,
+        "tlog": str(tmp_path / "missing.tlog"),
+        "summary": {"passes": [], "envelope": {"protect": False, "events": events}},
+    }
+    out = score_run(record, track, None, origin)
+    assert out["envelope_events"] == events and not out["completed"]
