@@ -140,8 +140,9 @@ def run_stages(args: argparse.Namespace) -> None:
                                            "--workers", str(args.workers)], ok=(0, 1))  # fmt: skip
     if "summary" in todo:
         res = summarise(run, go.timings, args)
+        res["table"] = markdown_table(res)  # REPORT.md shows it as it is
         write_json_atomic(run / "baselines.json", res)
-        text = "\n".join(markdown_table(res)) + "\n"
+        text = "\n".join(res["table"]) + "\n"
         with atomic_write(run / "BASELINES.md", "w") as fh:
             fh.write(text)
         print(text)
@@ -156,29 +157,31 @@ def training_time(name: str, run: Path, timings: dict) -> dict:
     """Wall time of what produced the policy: for BC the optimisation loop; for DAgger the
     whole loop (flights, relabelling, every round's training)."""
     if name.startswith("imitation"):
-        rec = read_json(layout(run)[slug(name).replace(" ", "_")])
-        return {"train_wall_s": rec["train_wall_s"], "measured": "the training code's own timer"}
-    if name == "bcpilot BC":
-        hist = read_json(run / "bcpilot_dagger" / "round0" / "policy.history.json")
-        return {
-            "train_wall_s": hist["time_s"][-1],
-            "measured": "the training loop (history time_s)",
-        }
-    if "bcpilot" in timings:
+        path, key, how = layout(run)[slug(name)], "train_wall_s", "the training code's own timer"
+    elif name == "bcpilot BC":
+        path = run / "bcpilot_dagger" / "round0" / "policy.history.json"
+        key, how = "time_s", "the training loop (the history's time_s)"
+    elif "bcpilot" in timings:
         return {"train_wall_s": timings["bcpilot"], "measured": "the dagger command's wall time"}
-    return {"train_wall_s": None, "measured": "not timed"}
+    else:
+        return {"train_wall_s": None, "measured": "not timed"}
+    if not path.is_file():
+        return {"train_wall_s": None, "measured": f"{path} is missing"}
+    value = read_json(path)[key]
+    return {"train_wall_s": value[-1] if isinstance(value, list) else value, "measured": how}
 
 
 def summarise(run: Path, timings: dict, args: argparse.Namespace) -> dict:
     rows = []
     for name in policies(run):
-        t = training_time(name, run, timings)
+        t = None
         for task, _flag, value in TASKS:
             path = run / "eval" / slug(name) / f"eval_{task}.json"
             if not path.is_file():
                 continue
             runs = read_json(path)["runs"]
             done = [r for r in runs if r["completed"]]
+            t = t or training_time(name, run, timings)
             rows.append({
                 "policy": name, "task": task, "goal": f"{value} {'laps' if task != 'task3' else 'waypoints'}",
                 "runs": len(runs), "completed": len(done),

@@ -15,7 +15,7 @@ bcpilot's policy file, so the companion flies it (``--pilot bc:P.policy.npz``) a
     export  the SB3 policy's deterministic action (its Gaussian's mean, clipped to
             [-1, 1]) -> P.policy.npz (``baselines.sb3_export``)
 
-Writes P.policy.npz, P.sb3.zip (the SB3 policy, ``FeedForward32Policy.load``),
+Writes P.policy.npz, P.sb3.pt (the SB3 policy, ``policy.save``; ``load_sb3`` reads it),
 P.train.json (recipe, data, wall times, per-round counts) and P.imitation/ (imitation's
 CSV log). Every file is written whole or not at all.
 """
@@ -45,6 +45,7 @@ from imitation.algorithms import bc as imitation_bc
 from imitation.algorithms import dagger as imitation_dagger
 from imitation.data import rollout, types
 from imitation.util import logger as imitation_logger
+from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from common.errors import BcpilotError
@@ -231,20 +232,20 @@ def train_dagger(
 
 
 def output_paths(out: str) -> dict[str, Path]:
-    """P.policy.npz -> its companions P.sb3.zip, P.train.json, P.imitation/."""
+    """P.policy.npz -> its companions P.sb3.pt, P.train.json, P.imitation/."""
     p = Path(out)
     if not p.name.endswith(".npz"):
         raise BcpilotError(
             f"--out {out}: a policy file ends in .npz (e.g. imitation_bc.policy.npz)"
         )
     stem = p.name.removesuffix(".npz").removesuffix(".policy")
-    return {"policy": p, "sb3": p.with_name(stem + ".sb3.zip"),
+    return {"policy": p, "sb3": p.with_name(stem + ".sb3.pt"),
             "result": p.with_name(stem + ".train.json"), "log": p.with_name(stem + ".imitation")}  # fmt: skip
 
 
 def save_sb3(policy, path: Path) -> None:
     """SB3's own save (``policy.save``), through a temporary file and a rename."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".zip", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         policy.save(tmp)
@@ -253,6 +254,18 @@ def save_sb3(policy, path: Path) -> None:
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+def load_sb3(path: str | Path):
+    """The SB3 policy ``save_sb3`` wrote, as an ``ActorCriticPolicy``. SB3 2.2's own
+    ``load`` predates torch 2.6's ``weights_only`` default and is refused by this torch
+    (the file is this program's own, so it is unpickled in full: never load one from
+    elsewhere this way), and ``FeedForward32Policy`` (an ActorCriticPolicy with net_arch
+    [32, 32]) cannot be rebuilt from its saved arguments, which hold net_arch already."""
+    saved = torch.load(path, map_location="cpu", weights_only=False)
+    policy = ActorCriticPolicy(**saved["data"])
+    policy.load_state_dict(saved["state_dict"])
+    return policy
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -348,7 +361,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         run(args)
-    except (BcpilotError, ValueError) as exc:
+    except (BcpilotError, ValueError, OSError) as exc:
         log.error("%s", exc)
         return 1
     return 0

@@ -14,6 +14,7 @@ eval_tasks:
 eval_runs: 5
 study_config: configs/study/default.yaml   # the headline: K = 5 sets x N = 4 seeds, report seeds
 ablation_studies: [runs/ablation-dev, runs/ablation-dev2, runs/ablation-dev-n4]   # dev-seed ablation tables shown in REPORT.md when present
+baselines: runs/baselines/baselines.json   # the imitation library beside bcpilot (docs/training.md), shown when present
 eval_seed: 1000
 transfer:
   enabled: true

@@ -78,6 +78,9 @@ class DemoConfig:
     ablation_studies: tuple[str, ...] = ()
     """Run folders of ablation studies (``python -m training study --config
     configs/study/ablation.yaml``, dev seeds) whose tables REPORT.md shows, if they exist."""
+    baselines: str | None = None
+    """``baselines.json`` of ``python -m baselines.compare`` (the imitation library's BC and
+    DAgger beside bcpilot's, one demonstration set) whose table REPORT.md shows, if it exists."""
     study_config: str | None = "configs/study/default.yaml"
     """The reliability study run as the ``study`` stage (configs/study/*.yaml); null skips it."""
     workers: int | None = None

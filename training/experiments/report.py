@@ -166,6 +166,7 @@ def write_report(rd, cfg) -> Path:
           f"{cfg.eval_seed} and are never used for demonstrations or tuning.", ""]  # fmt: skip
     L += _study_section(rd)
     L += _ablation_section(cfg)
+    L += _baselines_section(cfg)
     L += ["## Results beside the paper (one demonstration set)", "",
           "The rows below are one demonstration set (demo seeds "
           f"{cfg.demo_seed}+) and its one policy, as in the paper; the study above is the "
@@ -285,6 +286,20 @@ def _ablation_section(cfg) -> list[str]:
             "**dev** seeds (the seeds every choice was tuned on; the headline above uses the report "
             "seeds). Rows: docs/training.md, \"The bcpilot recipe\". From: " + "; ".join(sources) + ".", "",
             *markdown_table(merged), ""]  # fmt: skip
+
+
+def _baselines_section(cfg) -> list[str]:
+    """The imitation library's rows beside ours (``python -m baselines.compare``), if run."""
+    path = Path(cfg.baselines) if cfg.baselines else None
+    if path is None or not path.is_file():
+        return []
+    res = read_json(path)
+    return ["## Baselines: the imitation library (one demonstration set)", "",
+            f"HumanCompatibleAI's `imitation` (BC, DAgger with our expert) beside bcpilot's BC and "
+            f"DAgger on one demonstration set ({res['demonstrations']}), evaluation seeds "
+            f"{res['eval_seeds']}, flown by the companion; {res['date']}, {res['machine']}. "
+            f"Not the K x N study. Repeat: `{res['command']}` (docs/training.md).", "",
+            *res["table"], ""]  # fmt: skip
 
 
 def _transfer_section(tr: dict) -> list[str]:
