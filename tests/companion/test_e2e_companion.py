@@ -117,13 +117,19 @@ def test_expert_flies_the_other_tasks_and_the_second_aircraft(tmp_path, aircraft
 
 
 def test_same_flags_fly_in_speedup(tmp_path):
-    """No flag changes between clock modes: the companion reacts to frames, not wall time."""
+    """No flag changes between clock modes: the companion reacts to frames, not wall time.
+
+    A speedup bridge flies on its own until the companion connects (at 20x, tens of
+    seconds with centred sticks), and envelope protection is on against any vehicle that
+    is not lockstep, so it would take over at the first frame: it is turned off here."""
     summary = tmp_path / "x.json"
+    cfg = tmp_path / "noprotect.yaml"
+    cfg.write_text("envelope: {protect: 'off'}\n")
     with running_bridge("--clock", "speedup:20", "--mission", TASK1) as (_proc, port):
         t0 = time.monotonic()
         r = run_companion(
             "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
-            "--duration", "30", "--summary", str(summary), timeout_s=60,
+            "--duration", "30", "--summary", str(summary), "--config", str(cfg), timeout_s=60,
         )  # fmt: skip
         wall_s = time.monotonic() - t0
     assert r.returncode == 0, r.stderr

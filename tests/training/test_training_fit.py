@@ -182,7 +182,7 @@ def test_clip_inputs_to_the_training_range_round_trip(tmp_path, synth_dataset):
     far = split.x_train[:50].copy()
     far[:, 11] = 2.4  # task 3's distance input, beyond the pentagon's
     at_edge = far.copy()
-    at_edge[:, 11] = hi[11]
+    at_edge[:, 11] = np.float32(hi[11])  # the bound as the checkpoint stores it (float32)
     np.testing.assert_allclose(net(far), net(at_edge), atol=1e-12)
     with torch.no_grad():
         ref = loaded.double()(torch.as_tensor(far)).numpy()
