@@ -256,14 +256,19 @@ def eval_specs(cfg: StudyConfig, sd: StudyDir) -> list[tuple[dict, object, np.nd
     out = []
     for recipe in cfg.recipes:
         for j in range(cfg.sets):
-            pilot = evaluate.pilot_arg(str(sd.policy(recipe, j)))
+            # the export the companion flies; it may be missing (a failed training): those
+            # runs become "no policy" results in stage_eval
+            policy = sd.policy(recipe, j)
+            npz = policy.with_suffix(".policy.npz") if policy.suffix == ".pt" else policy
+            pilot = f"bc:{npz}"
+            dataset = sd.dataset(recipe, j)
             for t in cfg.eval_tasks:
                 specs = evaluate.evaluation_specs(
                     pilot=pilot, task=t.task, out_dir=sd.set_dir(recipe, j) / "eval" / t.task,
                     runs=1, seed0=0, aircraft=cfg.aircraft_of(recipe), laps=t.laps,
                     waypoints=t.waypoints if t.laps is None else None, prefix=f"{t.task}_",
                 )  # fmt: skip
-                expert = evaluate.expert_positions(sd.dataset(recipe, j), t.task)
+                expert = evaluate.expert_positions(dataset if dataset.is_file() else None, t.task)
                 for n, seed in enumerate(cfg.eval_seeds()):
                     spec = replace(specs[0], name=f"{t.task}_{n:02d}", seed=seed)
                     out.append(({"recipe": recipe.name, "set": j, "task": t.task}, spec, expert))

@@ -102,3 +102,28 @@ def test_study_cli_help():
     out = subprocess.run([sys.executable, "-m", "training", "study", "--help"],
                          capture_output=True, text=True, timeout=60)  # fmt: skip
     assert out.returncode == 0 and "--seeds" in out.stdout and "--fresh" in out.stdout
+
+
+def test_a_set_whose_training_failed_gets_specs_not_an_error(tmp_path, monkeypatch):
+    """A DAgger set with no policy (its training failed or was stopped) must not stop the
+    eval stage: its flights are specified, and stage_eval records them as "no policy"."""
+    from pathlib import Path
+
+    from training.experiments.dagger import DaggerSettings
+    from training.experiments.demo_config import EvalTaskConfig
+    from training.experiments.study import StudyDir, eval_specs
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[3])
+    dagger = DaggerSettings(rounds=1, flights_per_round=1, laps_per_flight=1)
+    cfg = StudyConfig(
+        sets=2,
+        runs_per_task=2,
+        seed_range="dev",
+        eval_tasks=(EvalTaskConfig("task3", waypoints=2),),
+        recipes=(Recipe("dg", dagger=dagger),),
+    )
+    items = eval_specs(cfg, StudyDir(tmp_path))
+    assert len(items) == 4
+    assert all(s.pilot.startswith("bc:") and s.pilot.endswith("policy.policy.npz")
+               for _, s, _ in items)  # fmt: skip
+    assert not any(Path(s.pilot[3:]).is_file() for _, s, _ in items)
