@@ -156,9 +156,10 @@ def train_bc(recipe: Recipe, demos, *, seed: int, log_dir: Path, epochs: int | N
     ``epochs`` passes over them)."""
     trainer = make_bc(recipe, demos, rng=np.random.default_rng(seed), log_dir=log_dir)
     length = {"n_epochs": epochs} if epochs else {"n_batches": recipe.bc_batches}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     trainer.train(**length, progress_bar=sys.stderr.isatty())
-    return trainer.policy, {"train_wall_s": time.perf_counter() - t0, **length}
+    return trainer.policy, {"train_wall_s": time.perf_counter() - t0,
+                            "train_cpu_s": time.process_time() - c0, **length}  # fmt: skip
 
 
 def dagger_env(
@@ -192,7 +193,7 @@ def train_dagger(
     expert = ExpertPolicy(venv, aircraft=aircraft, seed=seed)
     learner = make_bc(recipe, None, rng=rng, log_dir=log_dir)
     per_round = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="dagger-", dir=log_dir) as scratch:
         trainer = imitation_dagger.SimpleDAggerTrainer(
             venv=venv, scratch_dir=scratch, expert_policy=expert, rng=rng,
@@ -223,7 +224,8 @@ def train_dagger(
             log.info("DAgger round %d: beta %.2f, %d episodes, %d steps, waypoints passed %s",
                      r, collector.beta, len(trajs), per_round[-1]["steps"],
                      per_round[-1]["waypoints_passed"])  # fmt: skip
-    return learner.policy, {"train_wall_s": time.perf_counter() - t0, "rounds": per_round}
+    return learner.policy, {"train_wall_s": time.perf_counter() - t0,
+                            "train_cpu_s": time.process_time() - c0, "rounds": per_round}  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
