@@ -191,7 +191,9 @@ def summarise(run: Path, timings: dict, args: argparse.Namespace) -> dict:
                 "seeds": [r["seed"] for r in runs], **t,
             })  # fmt: skip
     return {
-        "command": "python -m baselines.compare " + " ".join(sys.argv[1:]),
+        "command": (f"python -m baselines.compare --run-dir {run} --demo-seed {args.demo_seed} "
+                    f"--eval-seed {args.eval_seed} --runs {args.runs} --dagger-seed {args.dagger_seed} "
+                    f"--imitation-seed {args.imitation_seed} --dagger-rounds {args.dagger_rounds}"),
         "date": datetime.datetime.now().astimezone().isoformat(timespec="minutes"),
         "machine": f"{platform.node()} ({platform.machine()}, {platform.processor() or 'cpu'})",
         "demonstrations": f"6 x 1 lap of task1, expert seeds {args.demo_seed}-{args.demo_seed + 5}, {DEMO_BRIDGE}",

@@ -48,7 +48,8 @@ def run_dir(tmp_path):
 
 
 def test_summary_rows_count_completed_runs_only(run_dir):
-    args = argparse.Namespace(demo_seed=10000, eval_seed=11000, runs=2)
+    args = argparse.Namespace(demo_seed=10000, eval_seed=11000, runs=2, dagger_seed=12000,
+                              imitation_seed=0, dagger_rounds=3)  # fmt: skip
     res = compare.summarise(run_dir, {}, args)
     rows = {(r["policy"], r["task"]): r for r in res["rows"]}
     assert set(rows) == {
@@ -73,7 +74,8 @@ def test_summary_rows_count_completed_runs_only(run_dir):
 
 
 def test_report_shows_the_table_when_present(run_dir):
-    args = argparse.Namespace(demo_seed=10000, eval_seed=11000, runs=2)
+    args = argparse.Namespace(demo_seed=10000, eval_seed=11000, runs=2, dagger_seed=12000,
+                              imitation_seed=0, dagger_rounds=3)  # fmt: skip
     res = compare.summarise(run_dir, {}, args)
     res["table"] = compare.markdown_table(res)
     path = run_dir / "baselines.json"
