@@ -87,8 +87,10 @@ def test_executor_config_and_flags():
     assert executor_from_args(Namespace(executor=None, ray_address=None), base) == base
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def embedded_ray():
+    # per test, not per module: a Ray left running in this process while the Ctrl-C test's
+    # own driver starts Ray made that driver's shutdown hang past its 120 s in the suite
     os.environ.setdefault("RAY_worker_niceness", "0")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
