@@ -189,8 +189,7 @@ def items_to_mission(items: list, *, unrolled_loops: int = UNROLLED_LOOPS) -> Mi
                 raise LinkError(
                     f"mission item {seq}: DO_JUMP to seq {target}, which does not exist"
                 )
-            first_wp = next((s for s in sorted(by_seq) if s >= 1 and
-                             by_seq[s].command == mavlink2.MAV_CMD_NAV_WAYPOINT), None)  # fmt: skip
+            first_wp = _first_waypoint_at_or_after(by_seq, 1)
             if repeat < 0 and route and _first_waypoint_at_or_after(by_seq, target) == first_wp \
                     and route[0] == first_wp and seq not in jumps_left:  # fmt: skip
                 closed = True  # an endless loop over the whole track: laps

@@ -25,22 +25,15 @@ OVERRIDE_IGNORE = 65535
 
 
 def stick_to_pwm(u: float, reversed_: bool = False) -> int:
-    """One stick value in [-1, 1] -> PWM microseconds in [1000, 2000] (clamped).
-
-    Non-finite input maps to trim (1500): a NaN must never reach an actuator.
-    """
-    if not np.isfinite(u):
-        return PWM_TRIM_US
-    v = -u if reversed_ else u
-    v = min(1.0, max(-1.0, float(v)))
-    return int(round(PWM_TRIM_US + PWM_HALF_RANGE_US * v))
+    """One stick value in [-1, 1] -> PWM microseconds in [1000, 2000] (clamped), the
+    project's default calibration (``ChannelCal``). Non-finite input maps to trim (1500):
+    a NaN must never reach an actuator."""
+    return (_REVERSED if reversed_ else _DEFAULT).to_pwm(u)
 
 
 def pwm_to_stick(pwm_us: float, reversed_: bool = False) -> float:
     """PWM microseconds -> stick value in [-1, 1] (out-of-range PWM is clamped)."""
-    p = min(float(PWM_MAX_US), max(float(PWM_MIN_US), float(pwm_us)))
-    u = (p - PWM_TRIM_US) / PWM_HALF_RANGE_US
-    return -u if reversed_ else u
+    return (_REVERSED if reversed_ else _DEFAULT).to_stick(pwm_us)
 
 
 def throttle_to_pwm(throttle_01: float) -> int:
@@ -109,6 +102,10 @@ class ChannelCal:
         return -u if self.reversed else u
 
 
+_DEFAULT = ChannelCal()
+_REVERSED = ChannelCal(reversed=True)
+
+
 @dataclass(frozen=True)
 class RcCalibration:
     """The calibration of channels 1-4 (aileron, elevator, throttle, rudder)."""
@@ -131,18 +128,10 @@ class RcCalibration:
         return tuple(c.to_pwm(float(v)) for c, v in zip(self.sticks, u, strict=True))
 
     def pwm_to_sticks(self, pwm_124: np.ndarray) -> np.ndarray:
-        """(N, 3) PWM of channels 1, 2, 4 -> (N, 3) stick values."""
+        """(N, 3) PWM of channels 1, 2, 4 -> (N, 3) stick values (``ChannelCal.to_stick``)."""
         pwm = np.asarray(pwm_124, dtype=float).reshape(-1, 3)
-        out = np.empty_like(pwm)
-        for j, c in enumerate(self.sticks):
-            p = np.clip(pwm[:, j], c.min_us, c.max_us)
-            u = np.where(
-                p >= c.trim_us,
-                (p - c.trim_us) / (c.max_us - c.trim_us),
-                (p - c.trim_us) / (c.trim_us - c.min_us),
-            )
-            out[:, j] = -u if c.reversed else u
-        return out
+        return np.array([[c.to_stick(p) for c, p in zip(self.sticks, row, strict=True)]
+                         for row in pwm]).reshape(-1, 3)  # fmt: skip
 
     @classmethod
     def from_params(cls, params: dict[str, float]) -> RcCalibration:
