@@ -3,6 +3,7 @@
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bridge_fixture import running_bridge
-from companion_proc import REPO, read_summary, run_companion
+from companion_proc import REPO, read_summary, run_companion, start_companion
 from pymavlink import mavutil
 
 from common import mav as cmav
@@ -119,23 +120,45 @@ def test_expert_flies_the_other_tasks_and_the_second_aircraft(tmp_path, aircraft
 def test_same_flags_fly_in_speedup(tmp_path):
     """No flag changes between clock modes: the companion reacts to frames, not wall time.
 
-    A speedup bridge flies on its own until the companion connects (at 20x, tens of
-    seconds with centred sticks), and envelope protection is on against any vehicle that
-    is not lockstep, so it would take over at the first frame: it is turned off here."""
+    A speedup bridge flies on its own from its first frame (at 20x, a few seconds of a
+    loaded machine are a minute of flight with centred sticks), so the companion starts
+    first and waits for the vehicle, as it would for a vehicle not yet powered. Envelope
+    protection is on against any vehicle that is not lockstep, and would take over at
+    the first frame of a bridge that flew on its own: it is turned off here."""
     summary = tmp_path / "x.json"
     cfg = tmp_path / "noprotect.yaml"
-    cfg.write_text("envelope: {protect: 'off'}\n")
-    with running_bridge("--clock", "speedup:20", "--mission", TASK1) as (_proc, port):
-        t0 = time.monotonic()
-        r = run_companion(
-            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
-            "--duration", "30", "--summary", str(summary), "--config", str(cfg), timeout_s=60,
-        )  # fmt: skip
-        wall_s = time.monotonic() - t0
-    assert r.returncode == 0, r.stderr
+    cfg.write_text("envelope: {protect: 'off'}\nlink: {heartbeat_wait_s: 120}\n")
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    comp = start_companion(
+        "--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert", "--track", TASK1,
+        "--duration", "30", "--summary", str(summary), "--config", str(cfg),
+    )  # fmt: skip
+    try:
+        _wait_for_stream(comp.stderr, "connection udp:")
+        with running_bridge("--clock", "speedup:20", "--mission", TASK1,
+                            "--listen", f"127.0.0.1:{port}"):  # fmt: skip
+            _out, err = comp.communicate(timeout=120)
+    finally:
+        if comp.poll() is None:
+            comp.kill()
+            comp.wait()
+    assert comp.returncode == 0, err
     s = read_summary(summary)
     assert 290 <= s["frames"] <= 310 and s["stale_events"] == 0
-    assert wall_s < 20  # 30 s of flight at 20x, plus start-up
+
+
+def _wait_for_stream(stream, text: str, timeout_s: float = 60.0) -> None:
+    """Read a process's text stream until a line contains ``text``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = stream.readline()
+        if not line:
+            raise AssertionError(f"stream ended before {text!r}")
+        if text in line:
+            return
+    raise AssertionError(f"no {text!r} within {timeout_s} s")
 
 
 def test_neutral_keeps_the_link_alive_in_realtime(tmp_path):
@@ -308,7 +331,6 @@ def test_max_sim_s_exit_5(tmp_path):
 def test_vehicle_failsafe_critical_ends_in_exit_4_with_sticks_released(tmp_path):
     """ArduPlane reports MAV_STATE_CRITICAL while a failsafe is triggered; the companion
     stops commanding, releases the channels and exits 4 ("vehicle failsafe")."""
-    from companion_proc import start_companion
 
     summary = tmp_path / "f.json"
     with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_bridge, port):

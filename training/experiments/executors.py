@@ -216,11 +216,18 @@ class LocalExecutor:
                           lambda i, r: f"{jobs[i].log_path}: exit {r.code}")  # fmt: skip
 
     def _pool(self, calls, bar: Progress, on_result, note) -> list:
-        """Run ``fn(*args)`` for each call in a process pool; results in call order."""
+        """Run ``fn(*args)`` for each call in a process pool; results in call order.
+
+        Workers come from a fork server, never a fork of this process: a driver that
+        holds threads (a Ray client's gRPC, a tqdm monitor) forks children that can
+        crash when they tear those down (seen as SIGSEGV in ``~GcsClient``)."""
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         results: dict = {}
-        with ProcessPoolExecutor(max_workers=_workers(self.workers, len(calls))) as pool:
+        ctx = multiprocessing.get_context("forkserver")
+        workers = _workers(self.workers, len(calls))
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futs = {pool.submit(fn, *args): i for i, (fn, args) in enumerate(calls)}
             for fut in as_completed(futs):
                 i = futs[fut]
