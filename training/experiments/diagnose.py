@@ -11,6 +11,12 @@ Per recipe and demonstration set:
                  state lies outside the range of the set's training data (any feature,
                  and per feature), the feature that left it first, and the share of
                  frames with the distance input beyond 1 (task 3's legs grow to 2.4 d)
+    expert gap   per flight, the policy's sticks (RC_CHANNELS as the vehicle reports them)
+                 against the sticks the expert wants on the same frames (its noise-free
+                 ``decide``: no reaction delay, hand lag or tremor): mean absolute gap per
+                 axis, and the mean elevator of both in steep banks (|roll| > 45 deg) and
+                 where the aircraft is more than 200 m below its waypoint, the two places
+                 the clone loses altitude
 
 Written to diagnose.json and summarised in STUDY.md.
 """
@@ -69,6 +75,48 @@ def flight_ood(tlog: str, task: str, lo: np.ndarray, hi: np.ndarray) -> dict:
     }
 
 
+#: |roll| beyond which a frame counts as a steep bank, deg.
+STEEP_BANK_DEG = 45.0
+#: Height below the current waypoint beyond which a frame counts as low, m.
+LOW_M = 200.0
+
+
+def expert_gap(tlog: str, task: str, aircraft: str = "f16") -> dict:
+    """The policy's sticks on its own flight against the expert's wanted sticks."""
+    from companion.pilots.expert import ExpertPilot, load_expert_config
+    from flightmath.pipeline import Frame
+
+    track, origin = load_track(evaluate.task_path(task))
+    cols = evaluate.flight_trajectory(tlog, track, origin)
+    x = cols.get("x")
+    if x is None or not len(x):
+        return {"frames": 0}
+    expert = ExpertPilot(load_expert_config(aircraft))
+    expert.reset(track, rng=np.random.default_rng(0))
+    want = np.array([
+        expert.decide(Frame(t_s=float(cols["t_s"][i]), x=x[i],
+                            position_enu=cols["position_enu_m"][i],
+                            velocity_enu=cols["velocity_enu_m_s"][i],
+                            attitude_rad=cols["attitude_rad"][i],
+                            euler_rates_rad_s=cols["euler_rates_rad_s"][i],
+                            waypoint_k=int(cols["waypoint_k"][i]), passed=None))
+        for i in range(len(x))
+    ])  # fmt: skip
+    got = cols["u"]
+    roll_deg = np.degrees(np.abs(cols["attitude_rad"][:, 0]))
+    wp_alt = np.array([track.waypoint(int(k))[2] for k in cols["waypoint_k"]])
+    masks = {"steep_bank": roll_deg > STEEP_BANK_DEG,
+             "low": cols["position_enu_m"][:, 2] < wp_alt - LOW_M}  # fmt: skip
+    out = {"frames": len(x),
+           "mean_abs_gap": dict(zip(ACTION_NAMES, np.abs(got - want).mean(axis=0).round(4).tolist(),
+                                    strict=True))}  # fmt: skip
+    for name, m in masks.items():
+        out[name] = {"share": round(float(m.mean()), 4),
+                     "policy_elevator": round(float(got[m, 1].mean()), 4) if m.any() else None,
+                     "expert_elevator": round(float(want[m, 1].mean()), 4) if m.any() else None}  # fmt: skip
+    return out
+
+
 def diagnose(cfg, sd, flights: list[dict]) -> dict:
     """The study's diagnosis (see module docstring); ``sd`` is the study's ``StudyDir``."""
     out: dict = {"axes": list(ACTION_NAMES), "recipes": {}}
@@ -80,6 +128,7 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
                 log.warning("%s set %d: no policy (training failed): not diagnosed", recipe.name, j)
                 continue
             net, _ = load_policy_file(npz)
+            aircraft = cfg.aircraft_of(recipe)
             others = [sd.dataset(recipe, k) for k in range(cfg.sets) if k != j]
             with np.load(sd.dataset(recipe, j), allow_pickle=False) as z:
                 lo, hi = z["x"].min(axis=0), z["x"].max(axis=0)
@@ -87,7 +136,8 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
             for t in cfg.eval_tasks:
                 mine = [f for f in flights if f["recipe"] == recipe.name and f["set"] == j
                         and f["task"] == t.task]  # fmt: skip
-                ood = [dict(flight_ood(f["tlog"], t.task, lo, hi), completed=f["completed"], seed=f["seed"])
+                ood = [dict(flight_ood(f["tlog"], t.task, lo, hi), completed=f["completed"],
+                            seed=f["seed"], expert_gap=expert_gap(f["tlog"], t.task, aircraft))
                        for f in mine if f.get("tlog")]  # fmt: skip
                 per_task[t.task] = {
                     "completed": sum(f["completed"] for f in mine),
@@ -131,7 +181,36 @@ def markdown(diag: dict, tasks: list[str]) -> list[str]:
                     f"{d['completed']}/{d['runs']}, {'n/a' if share is None or not math.isfinite(share) else f'{100 * share:.1f} %'}, {common}"
                 )
             L.append(f"| {name} | {s['set']} | {mae} | " + " | ".join(cells) + " |")
+    L += ["", "The policy's elevator on its own flights against the expert's wanted elevator on "
+          f"the same frames (mean stick; steep bank: |roll| > {STEEP_BANK_DEG:g} deg; low: more "
+          f"than {LOW_M:g} m below the waypoint), and the share of frames in each:", "",
+          "| recipe | set | task | runs completed | steep bank: share, policy / expert | "
+          "low: share, policy / expert | mean gap aileron / elevator |",
+          "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, row in diag["recipes"].items():
+        for s in row["sets"]:
+            for t in tasks:
+                d = s["tasks"][t]
+                gaps = [
+                    f["expert_gap"] for f in d["flights"] if f.get("expert_gap", {}).get("frames")
+                ]
+                if not gaps:
+                    continue
+                cells = [_where(gaps, "steep_bank"), _where(gaps, "low")]
+                ail = _mean([g["mean_abs_gap"]["aileron"] for g in gaps])
+                ele = _mean([g["mean_abs_gap"]["elevator"] for g in gaps])
+                L.append(f"| {name} | {s['set']} | {t} | {d['completed']}/{d['runs']} | "
+                         + " | ".join(cells) + f" | {ail:.3f} / {ele:.3f} |")  # fmt: skip
     return L
+
+
+def _where(gaps: list[dict], key: str) -> str:
+    share = _mean([g[key]["share"] for g in gaps])
+    pol = _mean([g[key]["policy_elevator"] for g in gaps])
+    exp = _mean([g[key]["expert_elevator"] for g in gaps])
+    if not math.isfinite(pol):
+        return f"{100 * share:.1f} %, -"
+    return f"{100 * share:.1f} %, {pol:+.3f} / {exp:+.3f}"
 
 
 def load(sd) -> dict | None:
