@@ -31,3 +31,10 @@ recipes:
     demo_flights: 6
     demo_laps_per_flight: 1
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+  - name: bcpilot_dagger_select     # the default with closed-loop selection of the last round's network
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/bcpilot.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, select_candidates: 3, select_flights: 2}

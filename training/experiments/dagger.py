@@ -17,15 +17,23 @@ Every step is a documented command (``python -m companion ... --shadow expert``,
 A person can be the shadow instead of the expert: fly the policy with the
 companion and record a ground-station joystick as labels (docs/training.md).
 
+    select    (``select_candidates`` > 1) networks trained on the last round's data
+              with seeds seed, seed + 1000, ... each fly ``select_flights`` flights of
+              the demonstration task on the same seeds; the best in closed loop is
+              kept (most flights completed, then most waypoints, then lowest d-bar),
+              not the lowest validation loss (the paper: loss does not predict flight)
+
 Output folder: ``round<r>/`` (tlogs of the policy's flights, dataset.npz,
-policy.pt + .policy.npz, train.log), ``policy.pt`` (the last round's, also
-exported) and ``dagger.json`` (what each round flew and learned from).
+policy.pt + .policy.npz, train.log), ``select/`` (the candidates and their flights),
+``policy.pt`` (the last round's or the selected one, also exported) and
+``dagger.json`` (what each round flew and learned from, and the selection).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import math
 import shutil
 import subprocess
 import sys
@@ -41,6 +49,10 @@ from . import evaluate
 log = logging.getLogger("training.experiments.dagger")
 
 
+#: Candidate c of the selection trains with seed + this * c (apart from other sets' seeds).
+CANDIDATE_SEED_STRIDE = 1000
+
+
 @dataclass(frozen=True)
 class DaggerSettings:
     """The DAgger loop (a recipe's ``dagger`` block in configs/study/*.yaml)."""
@@ -53,11 +65,24 @@ class DaggerSettings:
     """Laps of the demonstration task per flight (a crash ends a flight early)."""
     shadow: str = "expert"
     """The shadow pilot (companion --shadow)."""
+    select_candidates: int = 1
+    """Networks trained on the last round's data (training seeds seed + 1000 c, c = 0, 1, ...);
+    more than one: the best of them in closed-loop flights is kept."""
+    select_flights: int = 2
+    """Flights of the demonstration task per candidate (the same seeds for each)."""
 
     def __post_init__(self) -> None:
-        for name in ("rounds", "flights_per_round", "laps_per_flight"):
+        for name in ("rounds", "flights_per_round", "laps_per_flight", "select_candidates",
+                     "select_flights"):  # fmt: skip
             if getattr(self, name) < (0 if name == "rounds" else 1):
                 raise ValueError(f"dagger.{name} is too small: {getattr(self, name)}")
+        # round r flight f is seed + 100 r + f, the selection's are round rounds + 1's
+        if self.rounds + (self.select_candidates > 1) > 9:
+            raise ValueError(f"dagger.rounds is too large for the seed layout: {self.rounds}")
+        for name in ("flights_per_round", "select_flights"):
+            if getattr(self, name) > 100:
+                raise ValueError(f"dagger.{name} is too large for the seed layout: "
+                                 f"{getattr(self, name)} (at most 100)")  # fmt: skip
 
 
 def _run(cmd: list[str], log_file) -> None:
@@ -83,6 +108,60 @@ def dataset_and_train(
         train += ["--epochs", str(epochs)]
     _run(train, log_file)
     return policy
+
+
+def flight_rank(flights: list[dict]) -> tuple:
+    """Sort key of a candidate's closed-loop flights (smaller is better): most flights
+    completed, then most waypoints passed, then the lowest mean d-bar of its flights."""
+    done = sum(bool(f.get("completed")) for f in flights)
+    passed = sum(int(f.get("waypoints_passed") or 0) for f in flights)
+    d = [float(f["d_bar_m"]) for f in flights
+         if f.get("d_bar_m") is not None and math.isfinite(float(f["d_bar_m"]))]  # fmt: skip
+    return (-done, -passed, sum(d) / len(d) if d else math.inf)
+
+
+def select_by_flights(
+    data: Path, first: Path, out_dir: Path, settings: DaggerSettings, *, aircraft: str, task: str,
+    train_config: str, seed: int, flight_seed: int, epochs: int | None, bridge_config: str | None,
+    workers: int | None, progress: bool, log_file,
+) -> tuple[Path, dict]:  # fmt: skip
+    """Train candidates 1.. on ``data`` (candidate 0 is ``first``), fly each on the same
+    seeds and return the best policy and the record of the selection."""
+    py = [sys.executable, "-m", "training"]
+    candidates = [first]
+    for c in range(1, settings.select_candidates):
+        out = out_dir / f"cand{c}" / "policy.pt"
+        cmd = [*py, "train", str(data), "--config", train_config, "--out", str(out),
+               "--seed", str(seed + CANDIDATE_SEED_STRIDE * c), "--no-progress"]  # fmt: skip
+        if epochs is not None:
+            cmd += ["--epochs", str(epochs)]
+        _run(cmd, log_file)
+        candidates.append(out)
+    rows = []
+    for c, pol in enumerate(candidates):
+        specs = evaluate.evaluation_specs(
+            pilot=evaluate.pilot_arg(str(pol)), task=task, out_dir=out_dir / f"cand{c}",
+            aircraft=aircraft, runs=settings.select_flights, seed0=flight_seed,
+            laps=settings.laps_per_flight, prefix="select_", bridge_config=bridge_config,
+        )  # fmt: skip
+        runs = evaluate.run_many(specs, workers=workers, desc=f"select candidate {c}",
+                                 progress=progress)  # fmt: skip
+        flights = [{k: f.get(k) for k in ("name", "seed", "completed", "waypoints_passed",
+                    "d_bar_m", "failure", "tlog")} for f in runs]  # fmt: skip
+        rows.append(
+            {
+                "candidate": c,
+                "seed": seed + CANDIDATE_SEED_STRIDE * c,
+                "policy": str(pol),
+                "flights": flights,
+            }
+        )
+    best = min(range(len(rows)), key=lambda i: flight_rank(rows[i]["flights"]))
+    for r in rows:
+        log.info("select: candidate %d (seed %d): %d/%d flights completed%s", r["candidate"],
+                 r["seed"], sum(bool(f["completed"]) for f in r["flights"]), len(r["flights"]),
+                 "  <- kept" if r["candidate"] == best else "")  # fmt: skip
+    return candidates[best], {"candidates": rows, "selected": best}
 
 
 def run_dagger(
@@ -126,13 +205,23 @@ def run_dagger(
             })  # fmt: skip
             log.info("dagger round %d: %d/%d flights completed; %d logs aggregated", r,
                      sum(f["completed"] for f in runs), len(runs), len(tlogs))  # fmt: skip
+        selection = None
+        if settings.select_candidates > 1:
+            last = out_dir / f"round{settings.rounds}"
+            policy, selection = select_by_flights(
+                last / "dataset.npz", policy, out_dir / "select", settings, aircraft=aircraft,
+                task=task, train_config=train_config, seed=seed,
+                flight_seed=flight_seed + 100 * (settings.rounds + 1), epochs=epochs,
+                bridge_config=bridge_config, workers=workers, progress=progress, log_file=lf,
+            )  # fmt: skip
     final = out_dir / "policy.pt"
     for suffix in (".pt", ".policy.npz"):
         src = policy.with_name("policy" + suffix)
         tmp = final.with_name(f".policy{suffix}.tmp")
         shutil.copyfile(src, tmp)
         tmp.replace(final.with_name("policy" + suffix))
-    record = {"settings": to_dict(settings), "rounds": rounds, "policy": str(final),
+    record = {"settings": to_dict(settings), "rounds": rounds, "selection": selection,
+              "policy": str(final),
               "train_config": train_config, "preprocess_config": preprocess_config, "seed": seed}  # fmt: skip
     write_json_atomic(out_dir / "dagger.json", record)
     return record
@@ -157,13 +246,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flight-seed", type=int, default=30000,
                    help="round r flight f uses bridge seed FLIGHT_SEED + 100 r + f (default 30000)")  # fmt: skip
     p.add_argument("--epochs", type=int, default=None, help="override the training epochs")
+    p.add_argument("--select-candidates", type=int, default=1,
+                   help="networks trained on the last round's data (seeds SEED + 1000 c); "
+                        "more than 1: keep the best in closed-loop flights (default 1)")  # fmt: skip
+    p.add_argument("--select-flights", type=int, default=2,
+                   help="flights of the task per candidate, the same seeds for each: bridge "
+                        "seeds FLIGHT_SEED + 100 (ROUNDS + 1) + f (default 2)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
 
 
 def run(args: argparse.Namespace) -> int:
     try:
         settings = DaggerSettings(rounds=args.rounds, flights_per_round=args.flights,
-                                  laps_per_flight=args.laps)  # fmt: skip
+                                  laps_per_flight=args.laps,
+                                  select_candidates=args.select_candidates,
+                                  select_flights=args.select_flights)  # fmt: skip
         rec = run_dagger(
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,
@@ -177,5 +274,12 @@ def run(args: argparse.Namespace) -> int:
         fl = r["flights"]
         print(f"round {r['round']}: {len(r['tlogs'])} logs"
               + (f", {sum(bool(f['completed']) for f in fl)}/{len(fl)} policy flights completed" if fl else ""))  # fmt: skip
+    sel = rec.get("selection")
+    if sel:
+        for c in sel["candidates"]:
+            fl = c["flights"]
+            print(f"candidate {c['candidate']} (seed {c['seed']}): "
+                  f"{sum(bool(f['completed']) for f in fl)}/{len(fl)} flights completed"
+                  + ("  <- kept" if c["candidate"] == sel["selected"] else ""))  # fmt: skip
     print(f"policy: {rec['policy']}")
     return 0

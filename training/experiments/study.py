@@ -181,6 +181,9 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
         )  # fmt: skip
         if recipe.demo_bridge_config:
             cmd += ["--bridge-config", recipe.demo_bridge_config]
+        if d.select_candidates > 1:
+            cmd += ["--select-candidates", str(d.select_candidates),
+                    "--select-flights", str(d.select_flights)]  # fmt: skip
         return [cmd + (["--epochs", str(recipe.epochs)] if recipe.epochs is not None else [])]
     data, policy = sd.dataset(recipe, j), sd.policy(recipe, j)
     train = _python_m(

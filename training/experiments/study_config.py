@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from common.config import load_config
 
-from .dagger import DaggerSettings
+from .dagger import CANDIDATE_SEED_STRIDE, DaggerSettings
 from .demo_config import EvalTaskConfig
 from .executors import ExecutorConfig
 
@@ -183,7 +183,16 @@ def seeds_used(cfg: StudyConfig, which: str) -> set[tuple[str, int]]:
             flights |= {("flight", r.dagger + 1000 * j + 100 * k + f) for j in range(cfg.sets)
                         for k in range(1, rc.dagger.rounds + 1)
                         for f in range(rc.dagger.flights_per_round)}  # fmt: skip
-    return flights | {("train", r.train + j) for j in range(cfg.sets)}
+            if rc.dagger.select_candidates > 1:  # the selection's flights, after the rounds
+                k = rc.dagger.rounds + 1
+                flights |= {("flight", r.dagger + 1000 * j + 100 * k + f) for j in range(cfg.sets)
+                            for f in range(rc.dagger.select_flights)}  # fmt: skip
+    trains = {("train", r.train + j) for j in range(cfg.sets)}
+    for rc in cfg.recipes:
+        if rc.dagger is not None:
+            trains |= {("train", r.train + j + CANDIDATE_SEED_STRIDE * c) for j in range(cfg.sets)
+                       for c in range(1, rc.dagger.select_candidates)}  # fmt: skip
+    return flights | trains
 
 
 def task_label(t: dict) -> str:

@@ -2,7 +2,9 @@
 as shadow, relabelled and aggregated; each round's dataset grows by the shadow-labelled
 flights and its labels are the shadow's, not the sticks the policy flew."""
 
+import hashlib
 import json
+import math
 import subprocess
 import sys
 
@@ -10,6 +12,7 @@ import numpy as np
 import pytest
 
 from common.jsonio import read_json
+from training.experiments.dagger import DaggerSettings, flight_rank
 from training.experiments.rollout import EpisodeSpec, fly_episode
 
 pytestmark = pytest.mark.slow
@@ -46,3 +49,51 @@ def test_dagger_round_trip(tmp_path):
     demo_counts, flown_counts = (s["counts"] for s in meta1["sources"])
     assert demo_counts["shadow_labels"] == 0 and demo_counts["samples_shadow_labelled"] == 0
     assert flown_counts["samples_shadow_labelled"] == flown_counts["samples"] > 0
+
+
+def _sha(path) -> str:
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def test_selection_keeps_the_candidate_that_flew_best(tmp_path):
+    """Closed-loop selection on BC (no rounds): two networks on the same data, each flown
+    on the same seed; the kept policy is byte for byte the best-ranked candidate's."""
+    demo = fly_episode(EpisodeSpec(name="demo", out_dir=str(tmp_path / "demos"), pilot="expert",
+                                   track="configs/tracks/task1.yaml", laps=1, max_sim_s=600, seed=4))  # fmt: skip
+    assert demo["exit_code"] == 0
+    out = tmp_path / "dagger"
+    res = subprocess.run(
+        [sys.executable, "-m", "training", "dagger", demo["tlog"], "--out-dir", str(out),
+         "--rounds", "0", "--laps", "1", "--epochs", "2", "--workers", "1",
+         "--select-candidates", "2", "--select-flights", "1", "--flight-seed", "500"],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
+    sel = read_json(out / "dagger.json")["selection"]
+    cands = sel["candidates"]
+    assert [c["seed"] for c in cands] == [0, 1000]
+    assert [c["flights"][0]["seed"] for c in cands] == [600, 600]  # the same flight for each
+    best = min(range(2), key=lambda i: flight_rank(cands[i]["flights"]))
+    assert sel["selected"] == best
+    kept = cands[best]["policy"].removesuffix(".pt") + ".policy.npz"
+    assert _sha(out / "policy.policy.npz") == _sha(kept)
+    assert "<- kept" in res.stdout
+
+
+def test_flight_rank_orders_completion_then_waypoints_then_d_bar():
+    def f(done, wps, d):
+        return {"completed": done, "waypoints_passed": wps, "d_bar_m": d}
+
+    ranked = sorted(
+        [[f(True, 5, 90.0), f(False, 2, math.nan)], [f(True, 5, 40.0), f(True, 5, 60.0)],
+         [f(True, 5, 10.0), f(False, 4, 20.0)], [f(False, 3, 5.0), f(False, 3, 5.0)]],
+        key=flight_rank,
+    )  # fmt: skip
+    assert [r[0]["d_bar_m"] for r in ranked] == [40.0, 10.0, 90.0, 5.0]
+
+
+def test_selection_settings_are_checked():
+    with pytest.raises(ValueError, match="select_candidates"):
+        DaggerSettings(select_candidates=0)
+    with pytest.raises(ValueError, match="seed layout"):
+        DaggerSettings(rounds=9, select_candidates=2)

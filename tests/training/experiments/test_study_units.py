@@ -35,6 +35,25 @@ def test_seed_layout_of_sets():
     assert cfg.flights_of(Recipe("x", demo_flights=6)) == 6 and cfg.flights_of(Recipe("y")) == 2
 
 
+def test_a_selecting_dagger_recipe_asks_for_it_and_reserves_its_seeds(tmp_path):
+    from training.experiments.study import StudyDir, train_commands
+    from training.experiments.study_config import seeds_used
+
+    cfg = load_study_config("configs/study/dev_fresh.yaml", {"sets": 2})
+    recipe = next(r for r in cfg.recipes if r.name == "bcpilot_dagger_select")
+    sd = StudyDir(tmp_path)
+    demos = sd.demos(recipe, 1)
+    demos.mkdir(parents=True)
+    (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
+    (cmd,) = train_commands(cfg, sd, recipe, 1)
+    i = cmd.index("--select-candidates")
+    assert cmd[i + 1 : i + 4] == ["3", "--select-flights", "2"]
+    used = seeds_used(cfg, "dev")
+    # set 1's selection flights come after its two rounds: dagger + 1000 + 100 * 3 + f
+    assert {("flight", 31300), ("flight", 31301)} <= used
+    assert {("train", 11501), ("train", 12501)} <= used  # candidates 1, 2 of set 1
+
+
 def test_unknown_keys_and_bad_names_are_refused():
     with pytest.raises(ConfigError, match="unknown key"):
         load_study_config("configs/study/default.yaml", {"setz": 3})
