@@ -37,12 +37,12 @@ recipes:
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
-    train_config: configs/train/bcpilot.yaml
+    train_config: configs/train/ablation/bcpilot_single.yaml
   - name: bcpilot_dagger        # the combination + 2 DAgger rounds (flights as the demonstrations)
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
-    train_config: configs/train/bcpilot.yaml
+    train_config: configs/train/ablation/bcpilot_single.yaml
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
   - name: ensemble              # + an ensemble of 5 networks averaged at inference (variance)
     train_config: configs/train/ablation/ensemble.yaml
@@ -50,10 +50,10 @@ recipes:
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
-    train_config: configs/train/ablation/bcpilot_ensemble.yaml
+    train_config: configs/train/bcpilot.yaml
   - name: bcpilot_dagger_ensemble   # bcpilot_dagger with an ensemble of 5 in every training
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
-    train_config: configs/train/ablation/bcpilot_ensemble.yaml
+    train_config: configs/train/bcpilot.yaml
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}

@@ -22,7 +22,7 @@ recipes:
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/paper.yaml
     demo_bridge_config: configs/bridge/eval.yaml
-  - name: bcpilot            # the project default (docs/training.md, "The bcpilot recipe")
+  - name: bcpilot            # the project default (docs/training.md, "The bcpilot recipe"; an ensemble of 5 since 2026-12-16)
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml

@@ -17,23 +17,24 @@ seeds:
   report: {demo: 20000, train: 20000, eval: 21000, dagger: 22000}
 seed_range: dev
 recipes:
-  - name: bcpilot_dagger     # the project default, exactly as configs/study/default.yaml's bcpilot row
+  - name: bcpilot_dagger     # the project default until 2026-12-16: one network
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_single.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+  - name: bcpilot_dagger_ensemble   # with an ensemble of 5 in every training: the project default since
+                                    # 2026-12-16, exactly as configs/study/default.yaml's bcpilot row
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
-  - name: bcpilot_dagger_ensemble   # the same with an ensemble of 5 in every training
+  - name: bcpilot_dagger_select     # bcpilot_dagger (one network) with closed-loop selection of the last round's
     preprocess_config: configs/train/preprocess.yaml
-    train_config: configs/train/ablation/bcpilot_ensemble.yaml
-    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
-    demo_flights: 6
-    demo_laps_per_flight: 1
-    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
-  - name: bcpilot_dagger_select     # the default with closed-loop selection of the last round's network
-    preprocess_config: configs/train/preprocess.yaml
-    train_config: configs/train/bcpilot.yaml
+    train_config: configs/train/ablation/bcpilot_single.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1

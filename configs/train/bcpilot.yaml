@@ -1,5 +1,7 @@
 # The bcpilot recipe's training (docs/training.md, "The bcpilot recipe"): the paper's recipe
-# (configs/train/paper.yaml) with inputs clipped to the training range.
+# (configs/train/paper.yaml) with inputs clipped to the training range and an ensemble of 5
+# networks averaged at inference (adopted 2026-12-16 on the fresh dev sets; the single network
+# is configs/train/ablation/bcpilot_single.yaml).
 # python -m training train DATA.npz --config configs/train/bcpilot.yaml --out MODEL.pt
 model:
   hidden: [20, 20, 20, 20]   # 12 -> 20 -> 20 -> 20 -> 20 -> 3
@@ -10,6 +12,7 @@ model:
   output: clip               # inference output clipped to [-1, 1]; trained on the raw output
   standardize: true          # inputs standardised with the training split's mean/std
   clip_inputs: true          # a state beyond the demonstrations is read as the nearest demonstrated one
+  members: 5                 # 5 independently initialised networks, averaged at inference
 loss: mae                    # mean absolute error
 optim:
   lr: 0.01                   # lr = 0.01 * 0.98^(epoch - 1)

@@ -173,6 +173,21 @@ class Progress:
 # ---------------------------------------------------------------------------
 
 
+def _mp_context():
+    """The platform's default start method, except beside a live Ray driver: a fork of
+    a process holding Ray's gRPC threads crashes when the child's garbage collector tears
+    the inherited client down (SIGSEGV in ``~GcsClient``), so workers then come from a
+    fork server. (A fork server re-imports ``__main__`` by path: a driver script needs
+    the usual ``if __name__ == "__main__":`` guard, and a script piped on stdin cannot
+    use it, which is why it is not the default.)"""
+    import multiprocessing
+
+    ray = sys.modules.get("ray")
+    if ray is not None and getattr(ray, "is_initialized", lambda: False)():
+        return multiprocessing.get_context("forkserver")
+    return multiprocessing.get_context()
+
+
 def _workers(workers: int | None, n_jobs: int) -> int:
     return max(1, min(workers or os.cpu_count() or 1, n_jobs or 1))
 
@@ -216,16 +231,11 @@ class LocalExecutor:
                           lambda i, r: f"{jobs[i].log_path}: exit {r.code}")  # fmt: skip
 
     def _pool(self, calls, bar: Progress, on_result, note) -> list:
-        """Run ``fn(*args)`` for each call in a process pool; results in call order.
-
-        Workers come from a fork server, never a fork of this process: a driver that
-        holds threads (a Ray client's gRPC, a tqdm monitor) forks children that can
-        crash when they tear those down (seen as SIGSEGV in ``~GcsClient``)."""
-        import multiprocessing
+        """Run ``fn(*args)`` for each call in a process pool; results in call order."""
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         results: dict = {}
-        ctx = multiprocessing.get_context("forkserver")
+        ctx = _mp_context()
         workers = _workers(self.workers, len(calls))
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futs = {pool.submit(fn, *args): i for i, (fn, args) in enumerate(calls)}

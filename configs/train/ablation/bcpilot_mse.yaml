@@ -1,5 +1,5 @@
 # ABLATION (docs/training.md, "Diagnosis: the elevator"): the bcpilot recipe's training
-# (configs/train/bcpilot.yaml) with the mean squared error instead of the paper's MAE.
+# (configs/train/ablation/bcpilot_single.yaml, one network) with the mean squared error instead of the paper's MAE.
 # python -m training train DATA.npz --config configs/train/ablation/bcpilot_mse.yaml --out MODEL.pt
 model:
   hidden: [20, 20, 20, 20]   # 12 -> 20 -> 20 -> 20 -> 20 -> 3

@@ -1,5 +1,5 @@
 # ABLATION (docs/training.md, "Diagnosis: the elevator"): the bcpilot recipe's training
-# (configs/train/bcpilot.yaml) without the training-time input noise: 5 % of wp_i_z's spread is
+# (configs/train/ablation/bcpilot_single.yaml, one network) without the training-time input noise: 5 % of wp_i_z's spread is
 # 0.0125, the body-frame size of a 190 m altitude error 15 km out.
 # python -m training train DATA.npz --config configs/train/ablation/bcpilot_no_noise.yaml --out MODEL.pt
 model:

@@ -234,3 +234,33 @@ def test_ray_is_imported_only_when_asked_for():
             "make_executor; make_executor(); assert 'ray' not in sys.modules, 'ray imported'")  # fmt: skip
     r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_the_local_pool_runs_from_a_script_on_stdin(tmp_path):
+    """A driver with no file (a script piped to python, a notebook) can use the local
+    pool: its workers are not started by re-importing ``__main__`` from a path."""
+    code = textwrap.dedent(f"""
+        import sys
+        from training.experiments.executors import CommandJob, LocalExecutor
+        jobs = [CommandJob([[sys.executable, "-c", "print({{i}})".format(i=i)]],
+                           r"{tmp_path}/j%d.log" % i) for i in range(2)]
+        res = LocalExecutor(2).commands(jobs, desc="t", progress=False, on_result=None)
+        assert [r.code for r in res] == [0, 0], res
+    """)  # fmt: skip
+    r = subprocess.run([sys.executable, "-"], input=code, cwd=REPO, capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (tmp_path / "j1.log").read_text().strip().endswith("1")
+
+
+def test_workers_come_from_a_fork_server_beside_a_live_ray_driver(monkeypatch):
+    import types
+
+    from training.experiments.executors import _mp_context
+
+    assert _mp_context().get_start_method() != "forkserver"
+    fake = types.SimpleNamespace(is_initialized=lambda: True)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    assert _mp_context().get_start_method() == "forkserver"
+    fake.is_initialized = lambda: False
+    assert _mp_context().get_start_method() != "forkserver"

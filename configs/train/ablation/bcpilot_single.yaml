@@ -1,5 +1,7 @@
-# Ablation row: the bcpilot training (configs/train/bcpilot.yaml) plus an ensemble of 5.
-# python -m training train DATA.npz --config configs/train/ablation/bcpilot_ensemble.yaml --out MODEL.pt
+# ABLATION: the bcpilot recipe's training as it was until 2026-12-16 (configs/train/bcpilot.yaml
+# with one network, members: 1). The ablation's bcpilot and bcpilot_dagger rows and the
+# fresh-dev bcpilot_dagger row were measured with it.
+# python -m training train DATA.npz --config configs/train/ablation/bcpilot_single.yaml --out MODEL.pt
 model:
   hidden: [20, 20, 20, 20]   # 12 -> 20 -> 20 -> 20 -> 20 -> 3
   activation: tanh
@@ -9,7 +11,6 @@ model:
   output: clip               # inference output clipped to [-1, 1]; trained on the raw output
   standardize: true          # inputs standardised with the training split's mean/std
   clip_inputs: true          # a state beyond the demonstrations is read as the nearest demonstrated one
-  members: 5                 # ABLATION: 5 independently initialised networks, averaged at inference
 loss: mae                    # mean absolute error
 optim:
   lr: 0.01                   # lr = 0.01 * 0.98^(epoch - 1)
