@@ -42,7 +42,7 @@ from pathlib import Path
 
 from common.config import to_dict
 from common.errors import BcpilotError
-from common.jsonio import write_json_atomic
+from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
 
@@ -135,7 +135,13 @@ def select_by_flights(
                "--seed", str(seed + CANDIDATE_SEED_STRIDE * c), "--no-progress"]  # fmt: skip
         if epochs is not None:
             cmd += ["--epochs", str(epochs)]
-        _run(cmd, log_file)
+        mark = out.with_name("train.cmd.json")
+        if (mark.is_file() and read_json(mark) == {"cmd": cmd}
+                and out.with_suffix(".policy.npz").is_file()):  # fmt: skip
+            log.info("select: candidate %d already trained with the same command: kept", c)
+        else:
+            _run(cmd, log_file)
+            write_json_atomic(mark, {"cmd": cmd})
         candidates.append(out)
     rows = []
     for c, pol in enumerate(candidates):

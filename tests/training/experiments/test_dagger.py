@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,3 +98,39 @@ def test_selection_settings_are_checked():
         DaggerSettings(select_candidates=0)
     with pytest.raises(ValueError, match="seed layout"):
         DaggerSettings(rounds=9, select_candidates=2)
+
+
+def test_selection_resumes_without_retraining_a_candidate(tmp_path, monkeypatch):
+    """A candidate trained with the same command is kept (an interrupted selection
+    resumes at its flights); a different command trains again."""
+    from training.experiments import dagger, evaluate
+
+    trained = []
+
+    def fake_train(cmd, _log):
+        out = Path(cmd[cmd.index("--out") + 1])
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_bytes(b"pt")
+        out.with_suffix(".policy.npz").write_bytes(b"npz")
+        trained.append(out)
+
+    def fake_flights(specs, **_kw):
+        good = "cand1" in specs[0].out_dir
+        return [{"name": s.name, "seed": s.seed, "completed": good, "waypoints_passed": 5,
+                 "d_bar_m": 50.0, "failure": None, "tlog": ""} for s in specs]  # fmt: skip
+
+    monkeypatch.setattr(dagger, "_run", fake_train)
+    monkeypatch.setattr(evaluate, "run_many", fake_flights)
+    first = tmp_path / "round2" / "policy.pt"
+    fake_train(["--out", str(first)], None)  # the last round's network
+    trained.clear()
+    kw = dict(aircraft="f16", task="task1", train_config="configs/train/bcpilot.yaml", seed=7,
+              flight_seed=300, epochs=None, bridge_config=None, workers=1, progress=False,
+              log_file=None)  # fmt: skip
+    s = DaggerSettings(select_candidates=3, select_flights=1)
+    best, rec = dagger.select_by_flights(tmp_path / "d.npz", first, tmp_path / "sel", s, **kw)
+    assert len(trained) == 2 and rec["selected"] == 1 and best == trained[0]
+    best2, rec2 = dagger.select_by_flights(tmp_path / "d.npz", first, tmp_path / "sel", s, **kw)
+    assert len(trained) == 2 and rec2 == rec and best2 == best
+    dagger.select_by_flights(tmp_path / "d.npz", first, tmp_path / "sel", s, **{**kw, "seed": 8})
+    assert len(trained) == 4
