@@ -19,16 +19,22 @@ from training.experiments.rollout import EpisodeSpec, fly_episode
 pytestmark = pytest.mark.slow
 
 
-def test_dagger_round_trip(tmp_path):
+def _dagger(tmp_path, seed: int, *args: str) -> tuple[subprocess.CompletedProcess, Path]:
+    """One expert lap of task 1, then ``training dagger`` on it with ``args``."""
     demo = fly_episode(EpisodeSpec(name="demo", out_dir=str(tmp_path / "demos"), pilot="expert",
-                                   track="configs/tracks/task1.yaml", laps=1, max_sim_s=600, seed=3))  # fmt: skip
+                                   track="configs/tracks/task1.yaml", laps=1, max_sim_s=600, seed=seed))  # fmt: skip
     assert demo["exit_code"] == 0
     out = tmp_path / "dagger"
     res = subprocess.run(
         [sys.executable, "-m", "training", "dagger", demo["tlog"], "--out-dir", str(out),
-         "--rounds", "1", "--flights", "1", "--laps", "1", "--epochs", "3", "--workers", "1"],
-        capture_output=True, text=True, timeout=600,
+         "--laps", "1", "--workers", "1", *args],
+        capture_output=True, text=True, timeout=900,
     )  # fmt: skip
+    return res, out
+
+
+def test_dagger_round_trip(tmp_path):
+    res, out = _dagger(tmp_path, 3, "--rounds", "1", "--flights", "1", "--epochs", "3")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
     rec = read_json(out / "dagger.json")
     assert [r["round"] for r in rec["rounds"]] == [0, 1]
@@ -59,16 +65,8 @@ def _sha(path) -> str:
 def test_selection_keeps_the_candidate_that_flew_best(tmp_path):
     """Closed-loop selection on BC (no rounds): two networks on the same data, each flown
     on the same seed; the kept policy is byte for byte the best-ranked candidate's."""
-    demo = fly_episode(EpisodeSpec(name="demo", out_dir=str(tmp_path / "demos"), pilot="expert",
-                                   track="configs/tracks/task1.yaml", laps=1, max_sim_s=600, seed=4))  # fmt: skip
-    assert demo["exit_code"] == 0
-    out = tmp_path / "dagger"
-    res = subprocess.run(
-        [sys.executable, "-m", "training", "dagger", demo["tlog"], "--out-dir", str(out),
-         "--rounds", "0", "--laps", "1", "--epochs", "2", "--workers", "1",
-         "--select-candidates", "2", "--select-flights", "1", "--flight-seed", "500"],
-        capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+    res, out = _dagger(tmp_path, 4, "--rounds", "0", "--epochs", "2", "--select-candidates",
+                       "2", "--select-flights", "1", "--flight-seed", "500")  # fmt: skip
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
     sel = read_json(out / "dagger.json")["selection"]
     cands = sel["candidates"]
