@@ -53,10 +53,17 @@ def open_loop_mae(net, datasets: list) -> list[float]:
     return np.abs(net(x) - u).mean(axis=0).tolist()
 
 
-def flight_ood(tlog: str, task: str, lo: np.ndarray, hi: np.ndarray) -> dict:
-    """How much of a flight lies outside the training range [lo, hi] (per feature)."""
+def _trajectory(tlog: str, task: str):
+    """(track, per-frame columns) of a flight, rebuilt once from its tlog."""
     track, origin = load_track(evaluate.task_path(task))
-    x = evaluate.flight_trajectory(tlog, track, origin).get("x")
+    return track, evaluate.flight_trajectory(tlog, track, origin)
+
+
+def flight_ood(tlog: str, task: str, lo: np.ndarray, hi: np.ndarray, flight=None) -> dict:
+    """How much of a flight lies outside the training range [lo, hi] (per feature);
+    ``flight``: its ``_trajectory`` if already read."""
+    _track, cols = flight or _trajectory(tlog, task)
+    x = cols.get("x")
     if x is None or not len(x):
         return {"frames": 0}
     out = (x < lo) | (x > hi)
@@ -81,13 +88,13 @@ STEEP_BANK_DEG = 45.0
 LOW_M = 200.0
 
 
-def expert_gap(tlog: str, task: str, aircraft: str = "f16") -> dict:
-    """The policy's sticks on its own flight against the expert's wanted sticks."""
+def expert_gap(tlog: str, task: str, aircraft: str = "f16", flight=None) -> dict:
+    """The policy's sticks on its own flight against the expert's wanted sticks;
+    ``flight``: its ``_trajectory`` if already read."""
     from companion.pilots.expert import ExpertPilot, load_expert_config
     from flightmath.pipeline import Frame
 
-    track, origin = load_track(evaluate.task_path(task))
-    cols = evaluate.flight_trajectory(tlog, track, origin)
+    track, cols = flight or _trajectory(tlog, task)
     x = cols.get("x")
     if x is None or not len(x):
         return {"frames": 0}
@@ -136,9 +143,14 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
             for t in cfg.eval_tasks:
                 mine = [f for f in flights if f["recipe"] == recipe.name and f["set"] == j
                         and f["task"] == t.task]  # fmt: skip
-                ood = [dict(flight_ood(f["tlog"], t.task, lo, hi), completed=f["completed"],
-                            seed=f["seed"], expert_gap=expert_gap(f["tlog"], t.task, aircraft))
-                       for f in mine if f.get("tlog")]  # fmt: skip
+                ood = []
+                for f in mine:
+                    if not f.get("tlog"):
+                        continue
+                    fl = _trajectory(f["tlog"], t.task)  # read once for both measures
+                    ood.append(dict(flight_ood(f["tlog"], t.task, lo, hi, fl),
+                                    completed=f["completed"], seed=f["seed"],
+                                    expert_gap=expert_gap(f["tlog"], t.task, aircraft, fl)))  # fmt: skip
                 per_task[t.task] = {
                     "completed": sum(f["completed"] for f in mine),
                     "runs": len(mine),
