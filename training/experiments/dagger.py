@@ -27,6 +27,9 @@ Output folder: ``round<r>/`` (tlogs of the policy's flights, dataset.npz,
 policy.pt + .policy.npz, train.log), ``select/`` (the candidates and their flights),
 ``policy.pt`` (the last round's or the selected one, also exported) and
 ``dagger.json`` (what each round flew and learned from, and the selection).
+
+An interrupted loop resumes: a round's training with the same commands on the same
+logs, and a flight with the same spec and policy, are kept (``kept``).
 """
 
 from __future__ import annotations
@@ -42,9 +45,10 @@ from pathlib import Path
 
 from common.config import to_dict
 from common.errors import BcpilotError
-from common.jsonio import read_json, write_json_atomic
+from common.jsonio import write_json_atomic
 
 from . import evaluate
+from .kept import file_sha, flight_key, fly_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.dagger")
 
@@ -97,17 +101,34 @@ def dataset_and_train(
     tlogs: list[str], out_dir: Path, *, preprocess_config: str, train_config: str, seed: int,
     epochs: int | None, log_file,
 ) -> Path:  # fmt: skip
-    """The documented dataset (labels auto) and train commands; returns the checkpoint."""
+    """The documented dataset (labels auto) and train commands; returns the checkpoint.
+    Kept where the same commands already ran on the same logs (an interrupted loop resumes
+    at the round it stopped in)."""
     data, policy = out_dir / "dataset.npz", out_dir / "policy.pt"
     py = [sys.executable, "-m", "training"]
-    _run([*py, "dataset", *tlogs, "--out", str(data), "--config", preprocess_config,
-          "--labels", "auto", "--no-progress"], log_file)  # fmt: skip
+    dataset = [*py, "dataset", *tlogs, "--out", str(data), "--config", preprocess_config,
+               "--labels", "auto", "--no-progress"]  # fmt: skip
     train = [*py, "train", str(data), "--config", train_config, "--out", str(policy),
              "--seed", str(seed), "--no-progress"]  # fmt: skip
     if epochs is not None:
         train += ["--epochs", str(epochs)]
-    _run(train, log_file)
+
+    def do() -> None:
+        _run(dataset, log_file)
+        _run(train, log_file)
+
+    step_kept(out_dir / "train.key.json", key([dataset, train, [file_sha(t) for t in tlogs]]),
+              [data, policy, policy.with_suffix(".policy.npz")], do, what=f"{out_dir} training")  # fmt: skip
     return policy
+
+
+def fly_round(
+    specs: list, store: Path, *, workers: int | None, desc: str, progress: bool
+) -> list[dict]:
+    """Fly ``specs``, keeping the flights ``store`` already holds (same spec and policy)."""
+    items = [({}, s, None) for s in specs]
+    keys = [flight_key(s, s.pilot.removeprefix("bc:")) for s in specs]
+    return fly_kept(items, keys, store, workers=workers, desc=desc, progress=progress)
 
 
 def flight_rank(flights: list[dict]) -> tuple:
@@ -135,13 +156,9 @@ def select_by_flights(
                "--seed", str(seed + CANDIDATE_SEED_STRIDE * c), "--no-progress"]  # fmt: skip
         if epochs is not None:
             cmd += ["--epochs", str(epochs)]
-        mark = out.with_name("train.cmd.json")
-        if (mark.is_file() and read_json(mark) == {"cmd": cmd}
-                and out.with_suffix(".policy.npz").is_file()):  # fmt: skip
-            log.info("select: candidate %d already trained with the same command: kept", c)
-        else:
-            _run(cmd, log_file)
-            write_json_atomic(mark, {"cmd": cmd})
+        step_kept(out.with_name("train.key.json"), key([cmd, file_sha(data)]),
+                  [out, out.with_suffix(".policy.npz")], lambda cmd=cmd: _run(cmd, log_file),
+                  what=f"select: candidate {c}")  # fmt: skip
         candidates.append(out)
     rows = []
     for c, pol in enumerate(candidates):
@@ -150,8 +167,8 @@ def select_by_flights(
             aircraft=aircraft, runs=settings.select_flights, seed0=flight_seed,
             laps=settings.laps_per_flight, prefix="select_", bridge_config=bridge_config,
         )  # fmt: skip
-        runs = evaluate.run_many(specs, workers=workers, desc=f"select candidate {c}",
-                                 progress=progress)  # fmt: skip
+        runs = fly_round(specs, out_dir / f"cand{c}" / "flights.json", workers=workers,
+                         desc=f"select candidate {c}", progress=progress)  # fmt: skip
         flights = [{k: f.get(k) for k in ("name", "seed", "completed", "waypoints_passed",
                     "d_bar_m", "failure", "tlog")} for f in runs]  # fmt: skip
         rows.append(
@@ -184,7 +201,7 @@ def run_dagger(
     out_dir.mkdir(parents=True, exist_ok=True)
     tlogs = [str(t) for t in demo_tlogs]
     rounds = []
-    with open(out_dir / "dagger.log", "w") as lf:
+    with open(out_dir / "dagger.log", "a") as lf:  # a resumed loop adds to its log
         policy = dataset_and_train(tlogs, out_dir / "round0", preprocess_config=preprocess_config,
                                    train_config=train_config, seed=seed, epochs=epochs, log_file=lf)  # fmt: skip
         rounds.append({"round": 0, "tlogs": list(tlogs), "policy": str(policy), "flights": []})
@@ -196,8 +213,8 @@ def run_dagger(
                 laps=settings.laps_per_flight, prefix="dagger_", bridge_config=bridge_config,
             )  # fmt: skip
             specs = [replace(s, shadow=settings.shadow) for s in specs]
-            runs = evaluate.run_many(specs, workers=workers, desc=f"dagger round {r}",
-                                     progress=progress)  # fmt: skip
+            runs = fly_round(specs, rd / "flights.json", workers=workers,
+                             desc=f"dagger round {r}", progress=progress)  # fmt: skip
             new = [r_["tlog"] for r_ in runs if r_["tlog"] and Path(r_["tlog"]).is_file()]
             if not new:
                 raise BcpilotError(f"dagger round {r}: no flight left a tlog")

@@ -12,6 +12,10 @@ previous stage's files with ``--stages``):
     report    REPORT.md (led by the study's table) + PNG figures beside the paper's numbers
 
 ``--quick`` runs the same pipeline with the counts of configs/demo/quick.yaml.
+
+A re-run keeps the work whose inputs did not change (the same flight specs, the same
+commands, the same files read; ``kept``), so an interrupted demo resumes where it
+stopped; ``--fresh`` redoes everything. The report is always written again.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import logging
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +39,7 @@ from flightmath.metrics import leave_one_out_deviation
 from . import evaluate, transfer
 from .demo_config import DemoConfig, load_demo_config
 from .executors import add_executor_arguments, executor_from_args
+from .kept import file_sha, flight_key, fly_kept, json_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.demo")
 STAGES = ("demos", "dataset", "train", "eval", "study", "transfer", "report")
@@ -44,8 +50,10 @@ QUICK_CONFIG = "configs/demo/quick.yaml"
 class RunDir:
     """The run folder's layout."""
 
-    def __init__(self, root: Path) -> None:
+    def __init__(self, root: Path, *, fresh: bool = False) -> None:
         self.root = root
+        self.fresh = fresh
+        """``--fresh``: ignore the work already in the folder."""
         self.demos = root / "01_demos"
         self.dataset = root / "02_dataset" / "dataset.npz"
         self.policy = root / "03_policy" / "policy.pt"
@@ -76,34 +84,32 @@ def run_cmd(cmd: list[str], what: str) -> None:
 
 
 def stage_demos(cfg: DemoConfig, rd: RunDir) -> None:
-    res = evaluate.expert_flights(
-        aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
-        laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=rd.demos, workers=cfg.workers,
-        executor=cfg.executor,
-    )  # fmt: skip
+    kw = dict(aircraft=cfg.aircraft, task=cfg.demo_task, flights=cfg.demo_flights,
+              laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=rd.demos)  # fmt: skip
+    work = key([asdict(s) for s in evaluate.expert_specs(**kw)])
+    res = json_kept(
+        rd.demos / "demos.json",
+        work,
+        lambda: evaluate.expert_flights(**kw, workers=cfg.workers, executor=cfg.executor),
+        fresh=rd.fresh,
+    )
     failed = [r for r in res["runs"] if not r["completed"]]
     if failed:
+        (rd.demos / "demos.json").unlink()  # not a set to learn from: flown again next time
         raise BcpilotError(
             f"{len(failed)} expert demonstration flight(s) failed: "
             + "; ".join(f"{r['name']}: {r.get('failure')}" for r in failed)
         )
-    write_json_atomic(rd.demos / "demos.json", res)
 
 
 def stage_dataset(cfg: DemoConfig, rd: RunDir) -> None:
-    tlogs = read_json(rd.demos / "demos.json")["tlogs"]
-    run_cmd(
-        python_m(
-            "training",
-            "dataset",
-            *tlogs,
-            "--out",
-            str(rd.dataset),
-            "--config",
-            cfg.preprocess_config,
-        ),
-        "dataset",
-    )
+    demos = read_json(rd.demos / "demos.json")
+    cmd = python_m(
+        "training", "dataset", *demos["tlogs"], "--out", str(rd.dataset),
+        "--config", cfg.preprocess_config,
+    )  # fmt: skip
+    step_kept(rd.dataset.with_name("dataset.key.json"), key([cmd, demos.get("key", "")]),
+              [rd.dataset], lambda: run_cmd(cmd, "dataset"), fresh=rd.fresh, what="dataset")  # fmt: skip
 
 
 def stage_train(cfg: DemoConfig, rd: RunDir) -> None:
@@ -112,7 +118,9 @@ def stage_train(cfg: DemoConfig, rd: RunDir) -> None:
     )
     if cfg.epochs is not None:
         cmd += ["--epochs", str(cfg.epochs)]
-    run_cmd(cmd, "train")
+    step_kept(rd.policy.with_name("train.key.json"), key([cmd, file_sha(rd.dataset)]),
+              [rd.policy, rd.policy.with_suffix(".policy.npz")], lambda: run_cmd(cmd, "train"),
+              fresh=rd.fresh, what="training")  # fmt: skip
 
 
 def expert_baseline(dataset: Path, demos: dict) -> dict:
@@ -148,9 +156,12 @@ def stage_eval(cfg: DemoConfig, rd: RunDir) -> None:
             seed0=cfg.eval_seed, aircraft=cfg.aircraft, laps=t.laps,
             waypoints=t.waypoints if t.laps is None else None, prefix=f"{t.task}_",
         )  # fmt: skip
-        runs = evaluate.run_many(
-            specs,
-            expert_xyz_m=evaluate.expert_positions(rd.dataset, t.task),
+        expert = evaluate.expert_positions(rd.dataset, t.task)
+        runs = fly_kept(
+            [({}, spec, expert) for spec in specs],
+            [flight_key(spec, spec.pilot.removeprefix("bc:")) for spec in specs],
+            rd.eval / t.task / "flights.json",
+            fresh=rd.fresh,
             workers=cfg.workers,
             desc=f"policy on {t.task}",
             executor=cfg.executor,
@@ -182,7 +193,8 @@ def stage_study(cfg: DemoConfig, rd: RunDir) -> None:
         scfg = replace(scfg, workers=cfg.workers)
     scfg = replace(scfg, executor=cfg.executor)
     run_study(scfg, rd.study, list(STUDY_STAGES),
-              f"python -m training study --config {cfg.study_config} --run-dir {rd.study}")  # fmt: skip
+              f"python -m training study --config {cfg.study_config} --run-dir {rd.study}",
+              fresh=rd.fresh)  # fmt: skip
 
 
 def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
@@ -211,7 +223,8 @@ def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
         kw = dict(base_policy=StudyDir(rd.study).policy(rec, 0), base_aircraft=scfg.aircraft_of(rec),
                   train_config=rec.train_config, preprocess_config=rec.preprocess_config,
                   demo_bridge_config=rec.demo_bridge_config, recipe=rec.name)  # fmt: skip
-    transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, executor=cfg.executor, **kw)
+    transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, executor=cfg.executor,
+                          fresh=rd.fresh, **kw)  # fmt: skip
 
 
 def stage_report(cfg: DemoConfig, rd: RunDir) -> None:
@@ -252,6 +265,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"comma-separated stages to run, in order (default all: {','.join(STAGES)})",
     )
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    p.add_argument("--fresh", action="store_true",
+                   help="redo every stage's work even where the run folder already has it")  # fmt: skip
     add_executor_arguments(p)
 
 
@@ -271,7 +286,8 @@ def run(args: argparse.Namespace) -> int:
     unknown = [s for s in stages if s not in STAGES]
     if unknown:
         raise SystemExit(f"unknown stage(s) {unknown}; stages are {list(STAGES)}")
-    rd = RunDir(Path(args.run_dir or ("runs/demo-quick" if args.quick else "runs/demo")))
+    rd = RunDir(Path(args.run_dir or ("runs/demo-quick" if args.quick else "runs/demo")),
+                fresh=bool(args.fresh))  # fmt: skip
     rd.root.mkdir(parents=True, exist_ok=True)
     write_json_atomic(rd.config, {"config_file": cfg_path, "config": to_dict(cfg)})
     timings = read_json(rd.timings) if rd.timings.exists() else {}

@@ -29,8 +29,6 @@ parallel on all cores. Seeds: ``--seeds dev`` for tuning,
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import logging
 import math
 import sys
@@ -46,6 +44,7 @@ from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
 from .executors import CommandJob, add_executor_arguments, executor_from_args, make_executor
+from .kept import flight_key, fly_kept, is_kept, keep, key
 from .stats import bootstrap_mean_interval, iqm, wilson_interval
 from .study_config import Recipe, StudyConfig, load_study_config, task_label
 
@@ -91,29 +90,6 @@ def _python_m(*args: str) -> list[str]:
     return [sys.executable, "-m", *args]
 
 
-def _key(obj) -> str:
-    """A stable digest of JSON-able inputs (what decides whether work can be kept). Every
-    string naming a YAML file stands for the file's content, so an edited config is new
-    work and a moved one is not."""
-    return hashlib.sha256(
-        json.dumps(_contents(obj), sort_keys=True, default=str).encode()
-    ).hexdigest()[:16]
-
-
-def _contents(obj):
-    if isinstance(obj, dict):
-        return {k: _contents(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_contents(v) for v in obj]
-    if isinstance(obj, str) and obj.endswith((".yaml", ".yml")) and Path(obj).is_file():
-        return "yaml:" + _file_sha(Path(obj))
-    return obj
-
-
-def _file_sha(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.is_file() else ""
-
-
 # ---------------------------------------------------------------------------
 # Stages
 # ---------------------------------------------------------------------------
@@ -133,10 +109,9 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
             )  # fmt: skip
-    keys = {out: _key([asdict(s) for s in v]) for out, v in jobs.items()}
+    keys = {out: key([asdict(s) for s in v]) for out, v in jobs.items()}
     for out in list(jobs):
-        done = out / "demos.json"
-        if not sd.fresh and done.is_file() and read_json(done).get("key") == keys[out]:
+        if is_kept(out / "demos.json", keys[out], [], fresh=sd.fresh):
             log.info("%s: demonstrations already flown (same specs): kept", out)
             del jobs[out]
     specs = [s for v in jobs.values() for s in v]
@@ -220,11 +195,10 @@ def train_job(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> Command
 def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
     jobs = {(r.name, j): train_job(cfg, sd, r, j) for r in cfg.recipes for j in range(cfg.sets)}
     marks = {k: sd.root / k[0] / f"set{k[1]}" / "train.key.json" for k in jobs}
-    keys = {k: _key([job.commands, _demo_keys(sd, cfg, k)]) for k, job in jobs.items()}
+    keys = {k: key([job.commands, _demo_keys(sd, cfg, k)]) for k, job in jobs.items()}
     for k in list(jobs):
         r = next(r for r in cfg.recipes if r.name == k[0])
-        if (not sd.fresh and marks[k].is_file() and read_json(marks[k]).get("key") == keys[k]
-                and sd.policy(r, k[1]).is_file()):  # fmt: skip
+        if is_kept(marks[k], keys[k], [sd.policy(r, k[1])], fresh=sd.fresh):
             log.info("%s set %d: already trained with the same commands and data: kept", *k)
             del jobs[k]
     if not jobs:
@@ -233,12 +207,12 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
     failed = []
 
     def landed(i: int, res) -> None:
-        key = order[i]
+        k = order[i]
         if res.code:
-            failed.append(f"{key[0]} set {key[1]}: exit {res.code} from {res.failed_command}")
+            failed.append(f"{k[0]} set {k[1]}: exit {res.code} from {res.failed_command}")
         else:
-            log.info("trained %s set %d", *key)
-            write_json_atomic(marks[key], {"key": keys[key], "commands": jobs[key].commands})
+            log.info("trained %s set %d", *k)
+            keep(marks[k], keys[k], commands=jobs[k].commands)
 
     ex = make_executor(cfg.executor, workers=cfg.workers)
     ex.commands([jobs[k] for k in order], desc="datasets + training", progress=True,
@@ -288,51 +262,14 @@ def _no_policy_record(where: dict, spec) -> dict:
 
 def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     items = eval_specs(cfg, sd)
-    missing = [
-        i for i, (_, s, _) in enumerate(items) if not Path(s.pilot.removeprefix("bc:")).is_file()
-    ]
-    shas: dict[str, str] = {}
-    keys = []
-    for _, spec, _ in items:
-        npz = Path(spec.pilot.removeprefix("bc:"))
-        shas.setdefault(str(npz), _file_sha(npz))
-        keys.append(_key([asdict(spec), shas[str(npz)]]))
-    stored = {} if sd.fresh or not sd.flights.is_file() else read_json(sd.flights)
-    old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
-    todo = [i for i, k in enumerate(keys) if k not in old and i not in missing]
-    if len(todo) < len(items):
-        log.info("%d of %d flights already flown with the same spec and policy: kept",
-                 len(items) - len(todo), len(items))  # fmt: skip
-    current = set(keys)
-    others = [f for k, f in old.items() if k not in current]
-    done: dict[int, dict] = {}
-
-    def save_progress(n: int, record: dict) -> None:
-        """Every finished flight is on disk at once: an interrupted stage resumes from it."""
-        done[todo[n]] = record
-        if len(done) % 5 == 0 or len(done) == len(todo):
-            kept = [{**items[i][0], **old[keys[i]], "key": keys[i]} for i in range(len(items))
-                    if keys[i] in old]  # fmt: skip
-            fresh = [{**items[i][0], **r, "key": keys[i]} for i, r in done.items()]
-            write_json_atomic(sd.flights, {"flights": [], "other_flights": others + kept + fresh})
-
-    runs = evaluate.run_many(
-        [items[i][1] for i in todo],
-        expert_xyz_m=[items[i][2] for i in todo],
-        workers=cfg.workers,
-        desc="study flights",
-        on_result=save_progress,
-        executor=cfg.executor,
-    ) if todo else []  # fmt: skip
-    new = dict(zip(todo, runs, strict=True))
-    new.update({i: _no_policy_record(items[i][0], items[i][1]) for i in missing})
-    flights = [
-        {**where, **(new[i] if i in new else old[keys[i]]), "key": keys[i]}
-        for i, (where, _, _) in enumerate(items)
-    ]
-    # Flights this config does not ask for (other recipes, seeds) stay in the file apart, so
-    # a later run that asks for them keeps them; the summary reads "flights" only.
-    write_json_atomic(sd.flights, {"flights": flights, "other_flights": others})
+    missing = {
+        i: _no_policy_record(where, s)
+        for i, (where, s, _) in enumerate(items)
+        if not Path(s.pilot.removeprefix("bc:")).is_file()
+    }
+    keys = [flight_key(spec, spec.pilot.removeprefix("bc:")) for _, spec, _ in items]
+    fly_kept(items, keys, sd.flights, fresh=sd.fresh, unflyable=missing, workers=cfg.workers,
+             desc="study flights", executor=cfg.executor)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -345,7 +282,7 @@ def failure_kind(run: dict) -> str:
     text = (run.get("failure") or run.get("exit_reason") or "").lower()
     if run.get("completed"):
         return "completed"
-    for key, kind in (
+    for word, kind in (
         ("missed", "missed waypoints"),
         ("altitude band", "left the altitude band"),
         ("max-sim-s", "time limit"),
@@ -354,7 +291,7 @@ def failure_kind(run: dict) -> str:
         ("no policy", "training failed"),
         ("wall-clock", "wall-clock timeout"),
     ):
-        if key in text:
+        if word in text:
             return kind
     if "crash" in text or "emergency" in text or "ground" in text or "envelope" in text:
         return "crash"

@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import subprocess
 import sys
+from dataclasses import asdict
 from pathlib import Path
 
 from common.errors import BcpilotError
@@ -26,6 +27,7 @@ from . import evaluate
 from .demo_config import TransferConfig
 from .executors import ExecutorConfig
 from .fdm_compare import step_responses
+from .kept import file_sha, flight_key, fly_kept, json_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.transfer")
 
@@ -53,10 +55,12 @@ def run_transfer(
     demo_bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
     recipe: str | None = None,
     executor: ExecutorConfig | None = None,
+    fresh: bool = False,
 ) -> dict:
     """Policy A (fine-tuned from ``base_policy``) against B (random init) on ``cfg.aircraft``:
     the second FDM's expert data is flown with ``demo_bridge_config`` and made into a dataset
-    with ``preprocess_config``; A and B train with ``train_config`` (``recipe`` names them)."""
+    with ``preprocess_config``; A and B train with ``train_config`` (``recipe`` names them).
+    Work whose inputs did not change is kept (``kept``; ``fresh`` redoes it all)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     py = [sys.executable, "-m", "training"]
 
@@ -64,11 +68,15 @@ def run_transfer(
     fdm = {ac: step_responses(ac, workdir=out_dir / "fdm") for ac in (base_aircraft, cfg.aircraft)}
 
     # 2. Expert data with the second FDM.
-    res = evaluate.expert_flights(
-        aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
-        laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
-        workers=workers, bridge_config=demo_bridge_config, executor=executor,
-    )  # fmt: skip
+    kw = dict(aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
+              laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
+              bridge_config=demo_bridge_config)  # fmt: skip
+    res = json_kept(
+        out_dir / "demos" / "demos.json",
+        key([asdict(s) for s in evaluate.expert_specs(**kw)]),
+        lambda: evaluate.expert_flights(**kw, workers=workers, executor=executor),
+        fresh=fresh,
+    )
     demos, demo_agg = res["runs"], res["aggregate"]
     good = [r["tlog"] for r in demos if r["completed"]]
     if not good:
@@ -76,10 +84,9 @@ def run_transfer(
             f"no expert flight on {cfg.aircraft} completed; cannot run the transfer study"
         )
     dataset = out_dir / "dataset.npz"
-    _run(
-        py + ["dataset", *good, "--out", str(dataset), "--config", preprocess_config],
-        "transfer dataset",
-    )
+    cmd = py + ["dataset", *good, "--out", str(dataset), "--config", preprocess_config]
+    step_kept(out_dir / "dataset.key.json", key([cmd, res["key"]]), [dataset],
+              lambda: _run(cmd, "transfer dataset"), fresh=fresh, what="transfer dataset")  # fmt: skip
 
     # 3. Policy A (fine-tuned) and B (random init), checkpoints at the study's epochs.
     epochs = sorted(set(cfg.epochs))
@@ -87,11 +94,17 @@ def run_transfer(
     max_epoch = max(epochs)
     model_a, model_b = out_dir / "A" / "policy_a.pt", out_dir / "B" / "policy_b.pt"
     common = ["--config", train_config, "--epochs", str(max_epoch), "--save-every", save]
-    _run(
-        py + ["finetune", str(base_policy), str(dataset), "--out", str(model_a), *common],
-        "finetune A",
-    )
-    _run(py + ["train", str(dataset), "--out", str(model_b), *common], "train B")
+    for what, model, cmd, reads in (
+        ("finetune A", model_a,
+         py + ["finetune", str(base_policy), str(dataset), "--out", str(model_a), *common],
+         [dataset, base_policy]),
+        ("train B", model_b, py + ["train", str(dataset), "--out", str(model_b), *common],
+         [dataset]),
+    ):  # fmt: skip
+        outputs = [model, model.with_suffix(".history.json")]
+        outputs += [epoch_checkpoint(model, e) for e in sorted({0, *epochs})]
+        step_kept(model.with_name("train.key.json"), key([cmd, [file_sha(f) for f in reads]]),
+                  outputs, lambda cmd=cmd, what=what: _run(cmd, what), fresh=fresh, what=what)  # fmt: skip
 
     # 4. Fly every checkpoint on the second FDM.
     points = [("A", 0, epoch_checkpoint(model_a, 0))]
@@ -110,9 +123,11 @@ def run_transfer(
         )  # fmt: skip
         all_specs += specs
         owners += [(name, epoch)] * len(specs)
-    runs = evaluate.run_many(
-        all_specs,
-        expert_xyz_m=expert_xyz,
+    runs = fly_kept(
+        [({}, spec, expert_xyz) for spec in all_specs],
+        [flight_key(spec, spec.pilot.removeprefix("bc:")) for spec in all_specs],
+        out_dir / "flights.json",
+        fresh=fresh,
         workers=workers,
         desc="transfer flights",
         executor=executor,

@@ -56,6 +56,14 @@ def test_dagger_round_trip(tmp_path):
     demo_counts, flown_counts = (s["counts"] for s in meta1["sources"])
     assert demo_counts["shadow_labels"] == 0 and demo_counts["samples_shadow_labelled"] == 0
     assert flown_counts["samples_shadow_labelled"] == flown_counts["samples"] > 0
+    # the same command again keeps every round: no flight, no training
+    tlog = Path(rec["rounds"][1]["flights"][0]["tlog"])
+    stamps = {p: p.stat().st_mtime_ns for p in (tlog, out / "round1" / "policy.pt")}
+    again = subprocess.run(res.args, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    assert again.stderr.count("kept") >= 3  # round 0 and 1 trainings, round 1's flights
+    assert read_json(out / "dagger.json")["rounds"] == rec["rounds"]
 
 
 def _sha(path) -> str:
@@ -132,3 +140,51 @@ def test_selection_resumes_without_retraining_a_candidate(tmp_path, monkeypatch)
     assert len(trained) == 2 and rec2 == rec and best2 == best
     dagger.select_by_flights(tmp_path / "d.npz", first, tmp_path / "sel", s, **{**kw, "seed": 8})
     assert len(trained) == 4
+
+
+def test_an_interrupted_loop_resumes_at_the_round_it_stopped_in(tmp_path, monkeypatch):
+    """Round 1's training fails; the re-run keeps round 0's training and round 1's flights
+    and runs only what had not finished (``_run`` and ``run_many`` replaced)."""
+    from common.errors import BcpilotError
+    from training.experiments import dagger, evaluate
+
+    ran, flown, fail = [], [], {"round1": True}
+
+    def fake_run(cmd, _log):
+        out = Path(cmd[cmd.index("--out") + 1])
+        if cmd[3] == "train" and out.parent.name in fail and fail.pop(out.parent.name):
+            raise BcpilotError("killed")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_bytes(b"x")
+        if cmd[3] == "train":
+            out.with_suffix(".policy.npz").write_bytes(b"npz")
+        ran.append((out.parent.name, cmd[3]))
+
+    def fake_flights(specs, **_kw):
+        out = []
+        for s in specs:
+            tlog = Path(s.out_dir) / f"{s.name}.tlog"
+            tlog.parent.mkdir(parents=True, exist_ok=True)
+            tlog.write_bytes(b"log")
+            flown.append(s.name)
+            out.append({"name": s.name, "seed": s.seed, "completed": True, "waypoints_passed": 5,
+                        "d_bar_m": 50.0, "failure": None, "tlog": str(tlog)})  # fmt: skip
+        return out
+
+    monkeypatch.setattr(dagger, "_run", fake_run)
+    monkeypatch.setattr(evaluate, "run_many", fake_flights)
+    demo = tmp_path / "demo.tlog"
+    demo.write_bytes(b"demo")
+    s = DaggerSettings(rounds=1, flights_per_round=2, laps_per_flight=1)
+    kw = dict(train_config="configs/train/bcpilot.yaml", seed=7, bridge_config=None)
+    with pytest.raises(BcpilotError, match="killed"):
+        dagger.run_dagger([str(demo)], tmp_path / "d", s, **kw)
+    assert ran == [("round0", "dataset"), ("round0", "train"), ("round1", "dataset")]
+    assert flown == ["dagger_00", "dagger_01"]
+    rec = dagger.run_dagger([str(demo)], tmp_path / "d", s, **kw)
+    assert ran[3:] == [("round1", "dataset"), ("round1", "train")]  # round 0 kept
+    assert flown == ["dagger_00", "dagger_01"]  # round 1's flights kept
+    assert len(rec["rounds"][1]["tlogs"]) == 3
+    ran.clear()
+    dagger.run_dagger([str(demo)], tmp_path / "d", s, **{**kw, "seed": 8})  # new work
+    assert ("round0", "train") in ran

@@ -158,3 +158,24 @@ def test_stage_rerun_alone(quick_run):
     )
     assert res.returncode == 0, res.stderr[-2000:]
     assert report.is_file()
+
+
+def test_a_rerun_keeps_the_work_already_done(quick_run):
+    """Every stage again in the same folder: no flight is flown and nothing is trained again
+    (the tlogs and checkpoints are untouched, the flight records the same)."""
+    files = [quick_run / "03_policy" / "policy.pt", quick_run / "05_transfer" / "A" / "policy_a.pt",
+             quick_run / "05_transfer" / "B" / "policy_b.pt",
+             *sorted(quick_run.glob("0[1456]_*/**/*.tlog"))]  # fmt: skip
+    assert len(files) > 10
+    stamps = {p: p.stat().st_mtime_ns for p in files}
+    stores = sorted(quick_run.glob("**/flights.json"))
+    records = {p: read_json(p)["flights"] for p in stores}
+    res = subprocess.run(
+        [sys.executable, "-m", "training", "demo", "--quick", "--run-dir", str(quick_run),
+         "--stages", "demos,dataset,train,eval,study,transfer"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert {p: p.stat().st_mtime_ns for p in files} == stamps
+    assert {p: read_json(p)["flights"] for p in stores} == records
+    assert "kept" in res.stderr
