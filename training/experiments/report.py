@@ -268,10 +268,11 @@ def _ablation_section(cfg) -> list[str]:
     from .study import markdown_table
 
     merged: dict = {}
-    sources = []
+    sources, absent = [], []
     for d in cfg.ablation_studies:
         p = Path(d) / "study.json"
         if not p.is_file():
+            absent.append(d)
             continue
         res = read_json(p)
         sources.append(f"`{res.get('command') or 'python -m training study'}` ({d})")
@@ -279,9 +280,12 @@ def _ablation_section(cfg) -> list[str]:
             merged = {**res, "recipes": {}}
         for name, row in res["recipes"].items():
             merged["recipes"].setdefault(name, row)
+    gone = ([f"Not on this machine (so not in the table): {', '.join(f'`{d}`' for d in absent)}; "
+             "their rows, and the commands that make them, are in docs/training.md, \"The ablation "
+             "(dev seeds)\"."] if absent else [])  # fmt: skip
     if not merged:
-        return []
-    return ["## Ablation: one lever at a time (dev seeds)", "",
+        return ["## Ablation: one lever at a time (dev seeds)", "", *gone, ""] if gone else []
+    return ["## Ablation: one lever at a time (dev seeds)", "", *gone, *([""] if gone else []),
             f"{merged['sets']} demonstration sets x {merged['runs_per_task']} seeds per task on the "
             "**dev** seeds (the seeds every choice was tuned on; the headline above uses the report "
             "seeds). Rows: docs/training.md, \"The bcpilot recipe\". From: " + "; ".join(sources) + ".", "",

@@ -1,5 +1,6 @@
 """The study's pieces that need no flights: seed ranges, statistics, failure classes, tables."""
 
+import json
 import math
 import subprocess
 import sys
@@ -146,3 +147,24 @@ def test_a_set_whose_training_failed_gets_specs_not_an_error(tmp_path, monkeypat
     assert all(s.pilot.startswith("bc:") and s.pilot.endswith("policy.policy.npz")
                for _, s, _ in items)  # fmt: skip
     assert not any(Path(s.pilot[3:]).is_file() for _, s, _ in items)
+
+
+def test_the_reports_ablation_section_merges_present_folders_and_names_absent_ones(tmp_path):
+    from types import SimpleNamespace
+
+    from training.experiments.report import _ablation_section
+
+    s = summarise_task([_flight(0, True, 50.0), _flight(1, True, 70.0)], 2, seed=0)
+    res = {"recipes": {"dart": {"tasks": {"task1": s}}}, "tasks": [{"task": "task1", "laps": 9}],
+           "sets": 2, "runs_per_task": 1, "command": "python -m training study X"}  # fmt: skip
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "study.json").write_text(json.dumps(res))
+    cfg = SimpleNamespace(ablation_studies=[str(tmp_path / "a"), str(tmp_path / "gone")])
+    text = "\n".join(_ablation_section(cfg))
+    assert "| dart | task1, 9 laps | 2/2" in text and "python -m training study X" in text
+    assert "Not on this machine" in text and "gone" in text
+    only_absent = "\n".join(
+        _ablation_section(SimpleNamespace(ablation_studies=[str(tmp_path / "gone")]))
+    )
+    assert "Not on this machine" in only_absent and "| dart" not in only_absent
+    assert _ablation_section(SimpleNamespace(ablation_studies=[])) == []
