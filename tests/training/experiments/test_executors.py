@@ -170,8 +170,27 @@ def _flight_processes(seed: int) -> list[str]:
     return found
 
 
+def _ray_cluster_processes() -> list[str]:
+    """Command lines of Ray cluster daemons (raylet, GCS) still alive on this machine."""
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            text = cmdline.read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        if "raylet" in text or "gcs_server" in text:
+            found.append(text.replace("\0", " ")[:200])
+    return found
+
+
 def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     seed = 987_650 + os.getpid() % 100  # marks this test's bridges and companions
+    # The earlier tests' embedded clusters are shut down, but on a busy machine their
+    # daemons can take a while to go; a driver started beside a dying cluster once hung in
+    # its own shutdown past the 120 s below (make test with a study running beside it).
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and _ray_cluster_processes():
+        time.sleep(0.5)
     script = textwrap.dedent(f"""
         import os
         os.chdir({str(REPO)!r})
@@ -191,6 +210,11 @@ def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     proc.send_signal(signal.SIGINT)
     try:
         proc.wait(timeout=120)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("the driver did not exit within 120 s of Ctrl-C; its stderr:\n"
+                    + proc.communicate()[1][-3000:]
+                    + "\nRay daemons alive: " + repr(_ray_cluster_processes()))  # fmt: skip
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
