@@ -48,7 +48,7 @@ from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 
 from . import evaluate
-from .kept import file_sha, flight_key, fly_kept, key, step_kept
+from .kept import file_sha, fly_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.dagger")
 
@@ -126,9 +126,9 @@ def fly_round(
     specs: list, store: Path, *, workers: int | None, desc: str, progress: bool
 ) -> list[dict]:
     """Fly ``specs``, keeping the flights ``store`` already holds (same spec and policy)."""
-    items = [({}, s, None) for s in specs]
-    keys = [flight_key(s, s.pilot.removeprefix("bc:")) for s in specs]
-    return fly_kept(items, keys, store, workers=workers, desc=desc, progress=progress)
+    return fly_kept(
+        [({}, s, None) for s in specs], store, workers=workers, desc=desc, progress=progress
+    )
 
 
 def flight_rank(flights: list[dict]) -> tuple:

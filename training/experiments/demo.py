@@ -39,7 +39,7 @@ from flightmath.metrics import leave_one_out_deviation
 from . import evaluate, transfer
 from .demo_config import DemoConfig, load_demo_config
 from .executors import add_executor_arguments, executor_from_args
-from .kept import file_sha, flight_key, fly_kept, json_kept, key, step_kept
+from .kept import file_sha, fly_kept, json_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.demo")
 STAGES = ("demos", "dataset", "train", "eval", "study", "transfer", "report")
@@ -159,7 +159,6 @@ def stage_eval(cfg: DemoConfig, rd: RunDir) -> None:
         expert = evaluate.expert_positions(rd.dataset, t.task)
         runs = fly_kept(
             [({}, spec, expert) for spec in specs],
-            [flight_key(spec, spec.pilot.removeprefix("bc:")) for spec in specs],
             rd.eval / t.task / "flights.json",
             fresh=rd.fresh,
             workers=cfg.workers,

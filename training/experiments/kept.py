@@ -75,14 +75,13 @@ def keep(mark: Path, work_key: str, **extra) -> None:
     write_json_atomic(mark, {"key": work_key, **extra})
 
 
-def flight_key(spec: evaluate.EpisodeSpec, *files: str | Path) -> str:
-    """A flight's key: its spec and the content of the files it reads (its policy)."""
-    return key([asdict(spec), *(file_sha(f) for f in files)])
+def flight_key(spec: evaluate.EpisodeSpec) -> str:
+    """A flight's key: its spec and the content of the policy file it flies (if any)."""
+    return key([asdict(spec), file_sha(spec.pilot.removeprefix("bc:"))])
 
 
 def fly_kept(
     items: Sequence[tuple[dict, evaluate.EpisodeSpec, object]],
-    keys: Sequence[str],
     store: Path,
     *,
     fresh: bool = False,
@@ -91,10 +90,9 @@ def fly_kept(
     desc: str = "flights",
     progress: bool = True,
     executor: ExecutorConfig | None = None,
-    on_result: Callable[[int, dict], None] | None = None,
 ) -> list[dict]:
     """Fly every ``(where, spec, expert trajectory)`` item whose key the ``store`` does
-    not hold yet; return one record per item, ``{**where, **result, "key": key}``.
+    not hold yet (``flight_key``); return one record per item, ``{**where, **result, "key": key}``.
 
     ``unflyable`` gives the records of items that cannot be flown (by item index).
     Each finished flight is written to ``store`` at once (every fifth, and the last), so
@@ -102,6 +100,7 @@ def fly_kept(
     ask for stay in it under ``other_flights``, so a later run that asks again keeps them;
     ``flights`` lists exactly these items' records, in order."""
     unflyable = unflyable or {}
+    keys = [flight_key(spec) for _, spec, _ in items]
     stored = {} if fresh or not store.is_file() else read_json(store)
     old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
     todo = [i for i, k in enumerate(keys) if k not in old and i not in unflyable]
@@ -120,8 +119,6 @@ def fly_kept(
                     if keys[i] in old]  # fmt: skip
             fresh_ = [{**items[i][0], **r, "key": keys[i]} for i, r in done.items()]
             write_json_atomic(store, {"flights": [], "other_flights": others + kept + fresh_})
-        if on_result is not None:
-            on_result(todo[n], record)
 
     runs = evaluate.run_many(
         [items[i][1] for i in todo],

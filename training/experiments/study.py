@@ -44,7 +44,7 @@ from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
 from .executors import CommandJob, add_executor_arguments, executor_from_args, make_executor
-from .kept import flight_key, fly_kept, is_kept, keep, key
+from .kept import fly_kept, is_kept, keep, key
 from .stats import bootstrap_mean_interval, iqm, wilson_interval
 from .study_config import Recipe, StudyConfig, load_study_config, task_label
 
@@ -267,8 +267,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
         for i, (where, s, _) in enumerate(items)
         if not Path(s.pilot.removeprefix("bc:")).is_file()
     }
-    keys = [flight_key(spec, spec.pilot.removeprefix("bc:")) for _, spec, _ in items]
-    fly_kept(items, keys, sd.flights, fresh=sd.fresh, unflyable=missing, workers=cfg.workers,
+    fly_kept(items, sd.flights, fresh=sd.fresh, unflyable=missing, workers=cfg.workers,
              desc="study flights", executor=cfg.executor)  # fmt: skip
 
 

@@ -27,7 +27,7 @@ from . import evaluate
 from .demo_config import TransferConfig
 from .executors import ExecutorConfig
 from .fdm_compare import step_responses
-from .kept import file_sha, flight_key, fly_kept, json_kept, key, step_kept
+from .kept import file_sha, fly_kept, json_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.transfer")
 
@@ -125,7 +125,6 @@ def run_transfer(
         owners += [(name, epoch)] * len(specs)
     runs = fly_kept(
         [({}, spec, expert_xyz) for spec in all_specs],
-        [flight_key(spec, spec.pilot.removeprefix("bc:")) for spec in all_specs],
         out_dir / "flights.json",
         fresh=fresh,
         workers=workers,

@@ -185,12 +185,6 @@ def _ray_cluster_processes() -> list[str]:
 
 def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     seed = 987_650 + os.getpid() % 100  # marks this test's bridges and companions
-    # The earlier tests' embedded clusters are shut down, but on a busy machine their
-    # daemons can take a while to go; a driver started beside a dying cluster once hung in
-    # its own shutdown past the 120 s below (make test with a study running beside it).
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and _ray_cluster_processes():
-        time.sleep(0.5)
     script = textwrap.dedent(f"""
         import os
         os.chdir({str(REPO)!r})

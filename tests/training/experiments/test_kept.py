@@ -109,36 +109,32 @@ def test_flights_are_kept_by_spec_and_policy_and_others_stay(tmp_path, monkeypat
     specs = [_spec(f"f{i}", i, f"bc:{pol}") for i in range(3)]
     items = [({"set": i}, s, None) for i, s in enumerate(specs)]
 
-    def keys(ss):
-        return [kept.flight_key(s, s.pilot.removeprefix("bc:")) for s in ss]
-
-    first = kept.fly_kept(items, keys(specs), store)
+    first = kept.fly_kept(items, store)
     assert pool.flown == ["f0", "f1", "f2"]
     assert [f["set"] for f in first] == [0, 1, 2] and all("key" in f for f in first)
-    assert kept.fly_kept(items, keys(specs), store) == first and len(pool.flown) == 3
+    assert kept.fly_kept(items, store) == first and len(pool.flown) == 3
     # asking for one flight only: the other two stay in the store and are kept later
-    kept.fly_kept(items[:1], keys(specs)[:1], store)
+    kept.fly_kept(items[:1], store)
     assert len(read_json(store)["other_flights"]) == 2 and len(pool.flown) == 3
-    kept.fly_kept(items, keys(specs), store)
+    kept.fly_kept(items, store)
     assert len(pool.flown) == 3
     # a new policy file is a new flight
     pol.write_bytes(b"two")
-    kept.fly_kept(items, keys(specs), store)
+    kept.fly_kept(items, store)
     assert pool.flown[3:] == ["f0", "f1", "f2"]
 
 
 def test_an_interrupted_pool_resumes_at_the_flights_it_had_not_finished(tmp_path, monkeypatch):
     specs = [_spec(f"f{i}", i) for i in range(12)]
     items = [({}, s, None) for s in specs]
-    keys = [kept.flight_key(s) for s in specs]
     store = tmp_path / "flights.json"
     pool = Pool(monkeypatch, stop_after=7)
     with pytest.raises(KeyboardInterrupt):
-        kept.fly_kept(items, keys, store, unflyable={11: {"name": "f11", "completed": False}})
+        kept.fly_kept(items, store, unflyable={11: {"name": "f11", "completed": False}})
     saved = read_json(store)["other_flights"]
     assert len(saved) == 5  # saved every fifth flight
     pool.stop_after = None
-    flights = kept.fly_kept(items, keys, store, unflyable={11: {"name": "f11", "completed": False}})
+    flights = kept.fly_kept(items, store, unflyable={11: {"name": "f11", "completed": False}})
     assert pool.flown[7:] == [f"f{i}" for i in range(5, 11)]  # the five saved are not flown again
     assert [f["name"] for f in flights] == [s.name for s in specs]
     assert flights[11]["completed"] is False
