@@ -192,7 +192,12 @@ def _ray_cluster_processes() -> list[str]:
 def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     seed = 987_650 + os.getpid() % 100  # marks this test's bridges and companions
     script = textwrap.dedent(f"""
-        import os
+        import faulthandler, os, signal, sys
+        # what a hang needs to be understood: the SIGINT state this driver inherited, and
+        # every thread's stack on SIGUSR1 (sent below before the driver is killed)
+        print("driver SIGINT handler", signal.getsignal(signal.SIGINT), "blocked",
+              sorted(signal.pthread_sigmask(signal.SIG_BLOCK, [])), file=sys.stderr, flush=True)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
         os.chdir({str(REPO)!r})
         from training.experiments.evaluate import evaluation_specs, run_many
         from training.experiments.executors import ExecutorConfig
@@ -211,10 +216,14 @@ def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     try:
         proc.wait(timeout=120)
     except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)  # its threads' stacks, into its stderr
+        time.sleep(2)
+        daemons = _ray_cluster_processes()
         os.killpg(proc.pid, signal.SIGKILL)
-        pytest.fail("the driver did not exit within 120 s of Ctrl-C; its stderr:\n"
+        pytest.fail("the driver did not exit within 120 s of Ctrl-C (test process SIGINT "
+                    f"handler {signal.getsignal(signal.SIGINT)}); its stderr:\n"
                     + proc.communicate()[1][-3000:]
-                    + "\nRay daemons alive: " + repr(_ray_cluster_processes()))  # fmt: skip
+                    + "\nRay daemons alive before the kill: " + repr(daemons))  # fmt: skip
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
