@@ -183,21 +183,16 @@ def _ray_cluster_processes() -> list[str]:
     return found
 
 
-@pytest.mark.xfail(
-    reason="in the full suite (never alone) the driver has three times not exited within 120 s "
-    "of Ctrl-C, on a busy and on a quiet machine (2026-12-16); cause not found, see the issue 8 "
-    "note. Non-strict so that a pass still shows as XPASS",
-    strict=False,
-)
 def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
     seed = 987_650 + os.getpid() % 100  # marks this test's bridges and companions
     script = textwrap.dedent(f"""
-        import faulthandler, os, signal, sys
-        # what a hang needs to be understood: the SIGINT state this driver inherited, and
-        # every thread's stack on SIGUSR1 (sent below before the driver is killed)
-        print("driver SIGINT handler", signal.getsignal(signal.SIGINT), "blocked",
-              sorted(signal.pthread_sigmask(signal.SIG_BLOCK, [])), file=sys.stderr, flush=True)
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+        import faulthandler, os, signal
+        # A driver started from a terminal raises KeyboardInterrupt on SIGINT. One started
+        # by a test run in the background (`make test &` in a script, no job control)
+        # inherits SIGINT ignored, which Python keeps: Ctrl-C would never reach it. Be the
+        # terminal's driver whatever ran the tests.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)  # stacks, if it hangs
         os.chdir({str(REPO)!r})
         from training.experiments.evaluate import evaluation_specs, run_many
         from training.experiments.executors import ExecutorConfig
@@ -220,8 +215,7 @@ def test_ctrl_c_cancels_ray_flights_and_leaves_no_process(tmp_path):
         time.sleep(2)
         daemons = _ray_cluster_processes()
         os.killpg(proc.pid, signal.SIGKILL)
-        pytest.fail("the driver did not exit within 120 s of Ctrl-C (test process SIGINT "
-                    f"handler {signal.getsignal(signal.SIGINT)}); its stderr:\n"
+        pytest.fail("the driver did not exit within 120 s of Ctrl-C; its stderr:\n"
                     + proc.communicate()[1][-3000:]
                     + "\nRay daemons alive before the kill: " + repr(daemons))  # fmt: skip
     finally:
