@@ -89,8 +89,8 @@ def test_executor_config_and_flags():
 
 @pytest.fixture
 def embedded_ray():
-    # per test, not per module: a Ray left running in this process while the Ctrl-C test's
-    # own driver starts Ray made that driver's shutdown hang past its 120 s in the suite
+    # per test, not per module: no Ray is left running in this process beside the Ctrl-C
+    # test's own driver (its hang was not this, but SIGINT ignored; see that test)
     os.environ.setdefault("RAY_worker_niceness", "0")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
