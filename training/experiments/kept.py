@@ -75,6 +75,13 @@ def keep(mark: Path, work_key: str, **extra) -> None:
     write_json_atomic(mark, {"key": work_key, **extra})
 
 
+#: The companion's exit code when the vehicle's heartbeat is lost (``rollout.EXIT_REASONS``).
+#: Against our own bridge on this machine that says the machine was too busy for the
+#: lockstep (or the bridge died), not how the pilot flew: such a flight is flown once more
+#: at once, and a stored one is not kept.
+LINK_LOST = 3
+
+
 def flight_key(spec: evaluate.EpisodeSpec) -> str:
     """A flight's key: its spec and the content of the policy file it flies (if any)."""
     return key([asdict(spec), file_sha(spec.pilot.removeprefix("bc:"))])
@@ -98,11 +105,17 @@ def fly_kept(
     Each finished flight is written to ``store`` at once (every fifth, and the last), so
     an interrupted pool resumes from it. Flights the store holds that these items do not
     ask for stay in it under ``other_flights``, so a later run that asks again keeps them;
-    ``flights`` lists exactly these items' records, in order."""
+    ``flights`` lists exactly these items' records, in order. A flight that lost the link
+    to its bridge (``LINK_LOST``) is flown once more at once and is never kept."""
     unflyable = unflyable or {}
     keys = [flight_key(spec) for _, spec, _ in items]
     stored = {} if fresh or not store.is_file() else read_json(store)
     old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
+    lost = [k for k, f in old.items() if f.get("exit_code") == LINK_LOST]
+    if lost:
+        log.warning("%s: %d stored flight(s) lost the link to their own bridge (a machine too "
+                    "busy, not the pilot): not kept, flown again", store, len(lost))  # fmt: skip
+        old = {k: f for k, f in old.items() if k not in lost}
     todo = [i for i, k in enumerate(keys) if k not in old and i not in unflyable]
     if len(todo) < len(items):
         log.info("%s: %d of %d flights already flown with the same spec and policy: kept",
@@ -111,25 +124,36 @@ def fly_kept(
     others = [f for k, f in old.items() if k not in current]
     done: dict[int, dict] = {}
 
-    def save_progress(n: int, record: dict) -> None:
-        """Every finished flight is on disk at once: an interrupted stage resumes from it."""
-        done[todo[n]] = record
-        if len(done) % 5 == 0 or len(done) == len(todo):
-            kept = [{**items[i][0], **old[keys[i]], "key": keys[i]} for i in range(len(items))
-                    if keys[i] in old]  # fmt: skip
-            fresh_ = [{**items[i][0], **r, "key": keys[i]} for i, r in done.items()]
-            write_json_atomic(store, {"flights": [], "other_flights": others + kept + fresh_})
+    def fly(idx: list[int]) -> dict[int, dict]:
+        """Fly items ``idx``; every finished flight is on disk at once (every fifth, and
+        the last), so an interrupted stage resumes from it."""
 
-    runs = evaluate.run_many(
-        [items[i][1] for i in todo],
-        expert_xyz_m=[items[i][2] for i in todo],
-        workers=workers,
-        desc=desc,
-        progress=progress,
-        on_result=save_progress,
-        executor=executor,
-    ) if todo else []  # fmt: skip
-    new = dict(zip(todo, runs, strict=True))
+        def save_progress(n: int, record: dict) -> None:
+            done[idx[n]] = record
+            if (n + 1) % 5 == 0 or n + 1 == len(idx):
+                kept = [{**items[i][0], **old[keys[i]], "key": keys[i]}
+                        for i in range(len(items)) if keys[i] in old]  # fmt: skip
+                fresh_ = [{**items[i][0], **r, "key": keys[i]} for i, r in done.items()]
+                write_json_atomic(store, {"flights": [], "other_flights": others + kept + fresh_})
+
+        runs = evaluate.run_many(
+            [items[i][1] for i in idx],
+            expert_xyz_m=[items[i][2] for i in idx],
+            workers=workers,
+            desc=desc,
+            progress=progress,
+            on_result=save_progress,
+            executor=executor,
+        ) if idx else []  # fmt: skip
+        return dict(zip(idx, runs, strict=True))
+
+    new = fly(todo)
+    again = [i for i, r in new.items() if r.get("exit_code") == LINK_LOST]
+    if again:
+        log.warning("%d flight(s) lost the link to their own bridge (a machine too busy, not "
+                    "the pilot): flying them once more: %s", len(again),
+                    ", ".join(items[i][1].name for i in again))  # fmt: skip
+        new.update(fly(again))
     new.update(unflyable)
     flights = [
         {**where, **(new[i] if i in new else old[keys[i]]), "key": keys[i]}

@@ -289,6 +289,7 @@ def failure_kind(run: dict) -> str:
         ("rollout error", "rollout error"),
         ("no policy", "training failed"),
         ("wall-clock", "wall-clock timeout"),
+        ("link lost", "link lost"),
     ):
         if word in text:
             return kind

@@ -22,9 +22,10 @@ class Pool:
     """evaluate.run_many's stand-in: records what it was asked to fly; can stop after
     ``stop_after`` flights as a killed pool would (the results so far were reported)."""
 
-    def __init__(self, monkeypatch, stop_after: int | None = None) -> None:
+    def __init__(self, monkeypatch, stop_after: int | None = None, lose=()) -> None:
         self.flown: list[str] = []
         self.stop_after = stop_after
+        self.lose = list(lose)  # names whose next flight loses the link to its bridge
         monkeypatch.setattr(evaluate, "run_many", self)
 
     def __call__(self, specs, *, on_result=None, **_kw):
@@ -33,7 +34,10 @@ class Pool:
             if self.stop_after is not None and len(self.flown) >= self.stop_after:
                 raise KeyboardInterrupt
             self.flown.append(s.name)
-            rec = {"name": s.name, "seed": s.seed, "completed": True}
+            rec = {"name": s.name, "seed": s.seed, "completed": True, "exit_code": 0}
+            if s.name in self.lose:
+                self.lose.remove(s.name)
+                rec.update(completed=False, exit_code=kept.LINK_LOST, exit_reason="link lost")
             if on_result is not None:
                 on_result(n, rec)
             out.append(rec)
@@ -139,6 +143,22 @@ def test_an_interrupted_pool_resumes_at_the_flights_it_had_not_finished(tmp_path
     assert [f["name"] for f in flights] == [s.name for s in specs]
     assert flights[11]["completed"] is False
     assert read_json(store)["flights"] == flights
+
+
+def test_a_flight_that_lost_its_bridge_is_flown_again_and_never_kept(tmp_path, monkeypatch):
+    """Link lost against our own bridge says the machine was too busy, not how the pilot
+    flew: such a flight is flown once more at once, and a stored one is flown again."""
+    items = [({}, _spec(f"f{i}", i), None) for i in range(3)]
+    store = tmp_path / "flights.json"
+    pool = Pool(monkeypatch, lose=["f1"])
+    flights = kept.fly_kept(items, store)
+    assert pool.flown == ["f0", "f1", "f2", "f1"]
+    assert [f["completed"] for f in flights] == [True, True, True]
+    # lost twice: the record says so, and the store does not keep it for the next run
+    pool = Pool(monkeypatch, lose=["f2", "f2"])
+    flights = kept.fly_kept(items, store, fresh=True)
+    assert pool.flown == ["f0", "f1", "f2", "f2"] and flights[2]["exit_code"] == kept.LINK_LOST
+    assert kept.fly_kept(items, store)[2]["completed"] and pool.flown[4:] == ["f2"]
 
 
 def test_help_of_the_resuming_commands_names_fresh():

@@ -87,6 +87,7 @@ def test_bootstrap_interval_brackets_the_mean_and_handles_edges():
     ({"completed": False, "failure": "missed 2 of 45 waypoints (passed more than 1000 m away)"}, "missed waypoints"),
     ({"completed": False, "failure": "left the altitude band (more than 600 m ...)"}, "left the altitude band"),
     ({"completed": False, "exit_reason": "time limit before the track was complete"}, "time limit"),
+    ({"completed": False, "exit_code": 3, "exit_reason": "link lost"}, "link lost"),
     ({"completed": True}, "completed"),
 ])  # fmt: skip
 def test_failure_kinds(run, kind):
