@@ -34,6 +34,7 @@ from common.trackfile import load_track
 from flightmath.features import ACTION_NAMES, FEATURE_NAMES
 
 from . import evaluate
+from .kept import file_sha, key
 
 log = logging.getLogger("training.experiments.diagnose")
 
@@ -124,9 +125,27 @@ def expert_gap(tlog: str, task: str, aircraft: str = "f16", flight=None) -> dict
     return out
 
 
-def diagnose(cfg, sd, flights: list[dict]) -> dict:
-    """The study's diagnosis (see module docstring); ``sd`` is the study's ``StudyDir``."""
+def _set_key(npz, dataset, others, tasks, aircraft, mine) -> str:
+    """What one set's diagnosis is made from: its policy, its own and the other sets'
+    datasets, the tasks, the aircraft, and each of its flights' tlog (a flight flown again
+    is new work even with the same spec)."""
+    flights = [[f.get("task"), f.get("seed"), bool(f.get("completed")),
+                file_sha(f["tlog"]) if f.get("tlog") else ""] for f in mine]  # fmt: skip
+    return key([file_sha(npz), file_sha(dataset), [file_sha(p) for p in others],
+                tasks, aircraft, flights])  # fmt: skip
+
+
+def diagnose(cfg, sd, flights: list[dict], *, fresh: bool = False) -> dict:
+    """The study's diagnosis (see module docstring); ``sd`` is the study's ``StudyDir``.
+    A set whose inputs (``_set_key``) did not change since the last diagnose.json keeps
+    its entry there (every tlog is read again otherwise: minutes per set); ``fresh``
+    redoes all."""
+    path = sd.root / "diagnose.json"
+    before = read_json(path) if path.is_file() and not fresh else {}
+    earlier = {(name, s["set"]): s for name, row in before.get("recipes", {}).items()
+               for s in row.get("sets", []) if "key" in s}  # fmt: skip
     out: dict = {"axes": list(ACTION_NAMES), "recipes": {}}
+    tasks = [t.task for t in cfg.eval_tasks]
     for recipe in cfg.recipes:
         sets = []
         for j in range(cfg.sets):
@@ -134,9 +153,16 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
             if not npz.is_file():
                 log.warning("%s set %d: no policy (training failed): not diagnosed", recipe.name, j)
                 continue
-            net, _ = load_policy_file(npz)
             aircraft = cfg.aircraft_of(recipe)
             others = [sd.dataset(recipe, k) for k in range(cfg.sets) if k != j]
+            mine_all = [f for f in flights if f["recipe"] == recipe.name and f["set"] == j]
+            set_key = _set_key(npz, sd.dataset(recipe, j), others, tasks, aircraft, mine_all)
+            old = earlier.get((recipe.name, j))
+            if old is not None and old["key"] == set_key:
+                sets.append(old)
+                log.info("%s set %d: diagnosed before from the same inputs: kept", recipe.name, j)
+                continue
+            net, _ = load_policy_file(npz)
             with np.load(sd.dataset(recipe, j), allow_pickle=False) as z:
                 lo, hi = z["x"].min(axis=0), z["x"].max(axis=0)
             per_task = {}
@@ -157,10 +183,11 @@ def diagnose(cfg, sd, flights: list[dict]) -> dict:
                     "flights": ood,
                     "ood_share_mean": _mean([o.get("ood_share") for o in ood]),
                 }
-            sets.append({"set": j, "open_loop_mae": open_loop_mae(net, others), "tasks": per_task})
+            sets.append({"set": j, "open_loop_mae": open_loop_mae(net, others), "tasks": per_task,
+                         "key": set_key})  # fmt: skip
             log.info("diagnosed %s set %d", recipe.name, j)
         out["recipes"][recipe.name] = {"sets": sets}
-    write_json_atomic(sd.root / "diagnose.json", out)
+    write_json_atomic(path, out)
     return out
 
 

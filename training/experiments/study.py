@@ -577,7 +577,7 @@ def run_study(
         elif stage == "diagnose":
             from .diagnose import diagnose
 
-            diagnose(cfg, sd, _eval_flights(sd))
+            diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
         else:
             {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
         timings[stage] = time.monotonic() - t0

@@ -45,3 +45,40 @@ def test_the_gap_to_the_real_expert_and_the_shares_from_the_log(tmp_path):
     assert abs(gap["steep_bank"]["share"] - share) < 0.02
     # the toy flight holds the waypoints' altitude: never low
     assert gap["low"]["share"] == 0 and gap["low"]["policy_elevator"] is None
+
+
+def test_a_set_whose_inputs_did_not_change_keeps_its_diagnosis(tmp_path, monkeypatch):
+    """diagnose.json is reused per set: only a set with a new policy, dataset or flight
+    tlog reads its flights again (every tlog otherwise: minutes per set)."""
+    from training.experiments.demo_config import EvalTaskConfig
+    from training.experiments.study import StudyDir
+    from training.experiments.study_config import Recipe, StudyConfig
+
+    cfg = StudyConfig(sets=2, runs_per_task=1, eval_tasks=(EvalTaskConfig("task3", waypoints=2),),
+                      recipes=(Recipe("paper"),))  # fmt: skip
+    sd = StudyDir(tmp_path)
+    recipe, flights = cfg.recipes[0], []
+    for j in range(2):
+        sd.set_dir(recipe, j).mkdir(parents=True)
+        sd.policy(recipe, j).with_suffix(".policy.npz").write_bytes(b"policy %d" % j)
+        np.savez(sd.dataset(recipe, j), x=np.zeros((3, 12)))
+        tlog = tmp_path / f"set{j}.tlog"
+        tlog.write_bytes(b"flight %d" % j)
+        flights.append({"recipe": "paper", "set": j, "task": "task3", "seed": 1,
+                        "completed": True, "tlog": str(tlog)})  # fmt: skip
+    read: list[str] = []
+    monkeypatch.setattr(diagnose, "load_policy_file", lambda p: (None, None))
+    monkeypatch.setattr(diagnose, "open_loop_mae", lambda net, others: [0.1, 0.2, 0.3])
+    monkeypatch.setattr(diagnose, "_trajectory", lambda tlog, task: read.append(tlog))
+    monkeypatch.setattr(diagnose, "flight_ood", lambda *a: {"ood_share": 0.0})
+    monkeypatch.setattr(diagnose, "expert_gap", lambda *a: {"frames": 0})
+
+    first = diagnose.diagnose(cfg, sd, flights)
+    assert len(read) == 2
+    assert diagnose.diagnose(cfg, sd, flights) == first and len(read) == 2
+    Path(flights[1]["tlog"]).write_bytes(b"set 1 flown again")
+    again = diagnose.diagnose(cfg, sd, flights)
+    assert read[2:] == [flights[1]["tlog"]]
+    assert again["recipes"]["paper"]["sets"][0] == first["recipes"]["paper"]["sets"][0]
+    diagnose.diagnose(cfg, sd, flights, fresh=True)
+    assert len(read) == 5
