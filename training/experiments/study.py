@@ -558,6 +558,20 @@ def load_from_args(args: argparse.Namespace) -> tuple[str, StudyConfig]:
     return path, cfg
 
 
+def repeat_command(argv: list[str]) -> str:
+    """The command that repeats a study run: its arguments without ``--stages`` (a run of
+    some stages only re-used the rest, so the whole study is what repeats its figures)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--stages":
+            skip = True
+        elif not a.startswith("--stages="):
+            out.append(a)
+    return " ".join(["python -m training study", *out])
+
+
 def run_study(
     cfg: StudyConfig, root: Path, stages: list[str], command: str, *, fresh: bool = False
 ) -> dict:
@@ -595,7 +609,7 @@ def run(args: argparse.Namespace) -> int:
             + ("-dev" if cfg.seed_range == "dev" else "")
         )
         root = Path(args.run_dir or default_dir)
-        command = "python -m training study " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else [])
+        command = repeat_command(sys.argv[2:]) if len(sys.argv) > 2 else ""
         stages = [s.strip() for s in args.stages.split(",") if s.strip()]
         t0 = time.monotonic()
         timings = run_study(

@@ -10,7 +10,12 @@ import pytest
 
 from common.errors import ConfigError
 from training.experiments.stats import bootstrap_mean_interval, iqm, wilson_interval
-from training.experiments.study import failure_kind, markdown_table, summarise_task
+from training.experiments.study import (
+    failure_kind,
+    markdown_table,
+    repeat_command,
+    summarise_task,
+)
 from training.experiments.study_config import Recipe, StudyConfig, load_study_config
 
 
@@ -169,3 +174,9 @@ def test_the_reports_ablation_section_merges_present_folders_and_names_absent_on
     )
     assert "Not on this machine" in only_absent and "| dart" not in only_absent
     assert _ablation_section(SimpleNamespace(ablation_studies=[])) == []
+
+
+def test_the_repeat_command_is_the_whole_study():
+    argv = ["--config", "c.yaml", "--stages", "eval,summary", "--run-dir", "r", "--stages=x"]
+    assert repeat_command(argv) == "python -m training study --config c.yaml --run-dir r"
+    assert repeat_command([]) == "python -m training study"
