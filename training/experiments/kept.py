@@ -29,6 +29,7 @@ from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
 from .executors import ExecutorConfig
+from .rollout import EXIT_LINK_LOST
 
 log = logging.getLogger("training.experiments.kept")
 
@@ -75,11 +76,11 @@ def keep(mark: Path, work_key: str, **extra) -> None:
     write_json_atomic(mark, {"key": work_key, **extra})
 
 
-#: The companion's exit code when the vehicle's heartbeat is lost (``rollout.EXIT_REASONS``).
-#: Against our own bridge on this machine that says the machine was too busy for the
-#: lockstep (or the bridge died), not how the pilot flew: such a flight is flown once more
-#: at once, and a stored one is not kept.
-LINK_LOST = 3
+#: The companion's exit code when the vehicle's heartbeat is lost. Against our own bridge
+#: on this machine that says the machine was too busy for the lockstep (or the bridge
+#: died), not how the pilot flew: such a flight is flown once more at once, and a stored
+#: one is not kept.
+LINK_LOST = EXIT_LINK_LOST
 
 
 def flight_key(spec: evaluate.EpisodeSpec) -> str:
@@ -111,11 +112,11 @@ def fly_kept(
     keys = [flight_key(spec) for _, spec, _ in items]
     stored = {} if fresh or not store.is_file() else read_json(store)
     old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
-    lost = [k for k, f in old.items() if f.get("exit_code") == LINK_LOST]
-    if lost:
+    usable = {k: f for k, f in old.items() if f.get("exit_code") != LINK_LOST}
+    if len(usable) < len(old):
         log.warning("%s: %d stored flight(s) lost the link to their own bridge (a machine too "
-                    "busy, not the pilot): not kept, flown again", store, len(lost))  # fmt: skip
-        old = {k: f for k, f in old.items() if k not in lost}
+                    "busy, not the pilot): not kept, flown again", store, len(old) - len(usable))  # fmt: skip
+        old = usable
     todo = [i for i, k in enumerate(keys) if k not in old and i not in unflyable]
     if len(todo) < len(items):
         log.info("%s: %d of %d flights already flown with the same spec and policy: kept",

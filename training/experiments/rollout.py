@@ -22,12 +22,15 @@ from common.errors import BcpilotError
 from common.procs import PREEXEC, stop_process, tail_text, wait_port
 from common.trackfile import load_track
 
+#: The companion's exit code when the vehicle's heartbeat is lost for 2 s.
+EXIT_LINK_LOST = 3
+
 #: Companion exit codes (docs/ARCHITECTURE.md).
 EXIT_REASONS = {
     0: "completed",
     1: "error",
     2: "usage",
-    3: "link lost",
+    EXIT_LINK_LOST: "link lost",
     4: "vehicle emergency (crash / out of envelope) or failsafe",
     5: "time limit before the track was complete",
     6: "vehicle left MANUAL",
