@@ -113,6 +113,8 @@ def _convert(tp: Any, value: Any, source: str, key: str) -> Any:
         )
     if origin is Literal:
         allowed = get_args(tp)
+        if isinstance(value, bool) and "on" in allowed and "off" in allowed:
+            value = "on" if value else "off"  # YAML 1.1 reads an unquoted on/off as a bool
         if value not in allowed:
             raise ConfigError(f"{source}: {key}: {value!r} is not one of {list(allowed)}")
         return value

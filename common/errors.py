@@ -13,6 +13,11 @@ class LinkError(BcpilotError):
     """The MAVLink link failed: no heartbeat, wrong peer, timeout."""
 
 
+class LinkClosedError(LinkError):
+    """The vehicle closed a stream link (TCP EOF or reset): nothing more can be sent or
+    received on it. Raised once, where pymavlink would print and retry in a busy loop."""
+
+
 class LogFormatError(BcpilotError):
     """A telemetry log is unreadable or lacks a message it needs."""
 

@@ -15,19 +15,23 @@ import numpy as np
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from common import mav as cmav
-from common.errors import BcpilotError, ConfigError
+from common.errors import BcpilotError, ConfigError, LinkError
 from common.jsonio import write_json_atomic
+from common.plane_modes import MODE_MANUAL, PLANE_MODES, mode_name
 from common.tlog import TlogWriter
 from common.trackfile import load_track
 from flightmath.geo import GeoOrigin, local_origin_offset
 from flightmath.mission import track_from_mission
 from flightmath.sticks import RcCalibration
+from flightmath.throttle import VEHICLE_PARAMS, fit_to_vehicle
 from flightmath.tracks import Track, TrackError
 
-from .config import load_companion_config
+from .config import HandbackConfig, load_companion_config
 from .link import (
     attach_recorder,
     ensure_manual,
+    hand_back_mode,
+    link_closed,
     open_link,
     rc_calibration,
     read_params,
@@ -36,7 +40,15 @@ from .link import (
     wait_vehicle,
 )
 from .policies import make_policy
-from .runner import EXIT_ERROR, EXIT_OK, Companion, Goal
+from .runner import (
+    EXIT_EMERGENCY,
+    EXIT_ENVELOPE,
+    EXIT_ERROR,
+    EXIT_MODE_CHANGED,
+    EXIT_OK,
+    Companion,
+    Goal,
+)
 
 log = logging.getLogger("companion")
 
@@ -63,6 +75,9 @@ examples:
   python -m companion --connect udp:127.0.0.1:14550 --pilot expert --mission-from-vehicle --laps 6 --record demo.tlog
   python -m companion --connect udp:127.0.0.1:14550 --pilot bc:runs/x/policy.npz --track configs/tracks/task2.yaml --laps 9
 """
+
+
+PLANE_NUMBERS = {name: number for number, name in PLANE_MODES.items()}
 
 
 class _Stop(Exception):
@@ -123,6 +138,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--set-manual", action="store_true",
         help="if the vehicle (ArduPlane) is not in MANUAL, command MANUAL first instead of "
         "refusing to fly (MAV_CMD_DO_SET_MODE)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--handback-mode", metavar="MODE",
+        help="after --set-manual changed the mode: the mode to hand back when the companion "
+        "stops (found = the mode it found, the default; an ArduPlane mode such as FBWA or RTL; "
+        "none = stay in MANUAL); config key handback.mode",
     )  # fmt: skip
     ap.add_argument(
         "--aircraft",
@@ -202,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s %(name)s %(levelname)s: %(message)s",
         stream=sys.stderr,
     )
-    state: dict = {"companion": None, "conn": None}
+    state: dict = {"companion": None, "conn": None, "found_mode": None}
 
     def on_signal(signum, _frame):
         name = signal.Signals(signum).name
@@ -218,8 +239,17 @@ def main(argv: list[str] | None = None) -> int:
     record_tmp: Path | None = None
     summary: dict = {}
     code = EXIT_ERROR
+    config = None
     try:
         config = load_companion_config(args.config)
+        if args.handback_mode is not None:
+            try:
+                handback = dataclasses.replace(config.handback, mode=args.handback_mode.upper()
+                                               if args.handback_mode.lower() not in ("found", "none")
+                                               else args.handback_mode.lower())  # fmt: skip
+            except ValueError as exc:
+                raise ConfigError(f"--handback-mode: {exc}") from exc
+            config = dataclasses.replace(config, handback=handback)
         policy = make_policy(args.pilot, aircraft=args.aircraft)
         shadow = make_policy(args.shadow, aircraft=args.aircraft) if args.shadow else None
         if args.leg_m is not None and not (args.leg_m > 0 and math.isfinite(args.leg_m)):
@@ -234,6 +264,8 @@ def main(argv: list[str] | None = None) -> int:
             recorder = TlogWriter(record_tmp, overwrite=True)
             attach_recorder(conn, recorder)
         hb = wait_vehicle(conn, config.link)
+        if args.set_manual and _ardupilot_not_manual(hb):
+            state["found_mode"] = hb.custom_mode  # ours to hand back from here on
         hb = ensure_manual(conn, hb, set_manual=args.set_manual,
                            vehicle_system=config.link.vehicle_system)  # fmt: skip
         log.info(
@@ -249,9 +281,12 @@ def main(argv: list[str] | None = None) -> int:
         )
         log.info("rate requests: %s", ", ".join(f"{k} {v}" for k, v in outcome.items()))
         ekf = _ekf_origin(conn, config.link.vehicle_system)
-        params = read_params(conn, [*RcCalibration.param_names(), "SIM_SPEEDUP"],
-                             vehicle_system=config.link.vehicle_system)  # fmt: skip
+        wanted = [*RcCalibration.param_names(), "SIM_SPEEDUP"]
+        if config.airspeed_hold.from_vehicle:
+            wanted += VEHICLE_PARAMS
+        params = read_params(conn, wanted, vehicle_system=config.link.vehicle_system)
         rc_cal = rc_calibration(params)
+        hold = _airspeed_hold(config, params)
         protect = _protect_envelope(config.envelope.protect, params)
         if track is None:
             items = cmav.download_mission(conn, timeout_s=config.link.mission_timeout_s)
@@ -285,6 +320,7 @@ def main(argv: list[str] | None = None) -> int:
             shadow=shadow,
             rc_cal=rc_cal,
             protect_envelope=protect,
+            airspeed_hold=hold,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp
@@ -304,6 +340,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        if state["found_mode"] is not None:  # in the tlog too: the recorder is still open
+            summary["handback"] = _hand_back(state, code, config and config.handback)
         if recorder is not None:
             recorder.close()
             if state["companion"] is not None:
@@ -318,14 +356,54 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _release_quietly(conn) -> None:
-    if conn is None or getattr(conn, "target_system", 0) == 0:
+    if conn is None or getattr(conn, "target_system", 0) == 0 or link_closed(conn):
         return
     from .link import OverrideSender
 
     try:
         OverrideSender(conn, throttle_pwm=None).release()
-    except OSError:
+    except (OSError, LinkError):
         pass
+
+
+def _ardupilot_not_manual(hb) -> bool:
+    return hb.autopilot == cmav.mav.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.custom_mode != MODE_MANUAL
+
+
+#: Exits after which a mode the companion changed is not handed back, and why.
+NO_HANDBACK = {
+    EXIT_EMERGENCY: "the vehicle reported EMERGENCY or took a failsafe itself: its mode stands",
+    EXIT_MODE_CHANGED: "someone else changed the mode during the flight: theirs stands",
+    EXIT_ENVELOPE: "envelope protection commanded its recovery mode instead",
+}
+
+
+def _hand_back(state: dict, code: int, cfg: HandbackConfig | None) -> dict:
+    """Restore the mode the companion found (or handback.mode) after it commanded MANUAL.
+    The sticks are released before this. Returns the summary's ``handback`` entry."""
+    cfg = cfg or HandbackConfig()
+    conn, found = state["conn"], state["found_mode"]
+    out: dict = {"found": mode_name(found), "setting": cfg.mode, "mode": None, "sent": False,
+                 "confirmed": False, "why": None}  # fmt: skip
+    if code in NO_HANDBACK:
+        out["why"] = NO_HANDBACK[code]
+        log.warning("mode not handed back: %s", out["why"])
+        return out
+    if cfg.mode == "none":
+        out["why"] = "handback.mode none: left in MANUAL"
+        log.warning("leaving the vehicle in MANUAL (handback.mode: none): nobody is on the "
+                    "sticks but the radio")  # fmt: skip
+        return out
+    number = found if cfg.mode == "found" else PLANE_NUMBERS[cfg.mode]
+    vehicle = conn.target_system
+    out.update(hand_back_mode(conn, vehicle_system=vehicle, mode=number, confirm_s=cfg.confirm_s))
+    if out["confirmed"]:
+        log.info("handed back: the vehicle is in %s again (it was in %s before --set-manual)",
+                 out["mode"], out["found"])  # fmt: skip
+    else:
+        log.error("could not hand the mode back to %s: %s; the vehicle may still be in MANUAL",
+                  out["mode"], out["why"])  # fmt: skip
+    return out
 
 
 def _final_line(code: int, s: dict) -> str:
@@ -346,6 +424,19 @@ def _final_line(code: int, s: dict) -> str:
 def _rates_wanted(config) -> dict:
     """The configured streams, plus VFR_HUD (4 Hz) when the airspeed hold needs it."""
     rates = dict(config.link.rates_hz)
-    if config.airspeed_hold.target_m_s is not None:
+    if config.airspeed_hold.enabled:
         rates.setdefault("VFR_HUD", 4.0)
     return rates
+
+
+def _airspeed_hold(config, params: dict):
+    """The airspeed hold to fly: the config's, or fitted to the vehicle (from_vehicle)."""
+    hold = config.airspeed_hold
+    if not hold.from_vehicle:
+        return hold
+    try:
+        fitted, notes = fit_to_vehicle(hold, params)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    log.info("airspeed hold fitted to the vehicle: %s", "; ".join(notes))
+    return fitted

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 from common.config import from_dict, load_config
 from common.plane_modes import PLANE_MODES
@@ -82,11 +83,12 @@ class LinkConfig:
 class EnvelopeConfig:
     """Envelope protection (docs/companion.md, "Envelope protection")."""
 
-    protect: str = "auto"
+    protect: Literal["auto", "on", "off"] = "auto"
     """on: at the first breach, command ``recovery_mode``, release the sticks and exit 7;
     off: only count breaches; auto (default): on against a real-time vehicle, off against
     a lockstep simulation (the bridge's SIM_SPEEDUP 0: the evaluation), so that the
-    metrics measure the policy, not the protection. Breaches are counted either way."""
+    metrics measure the policy, not the protection. Breaches are counted either way.
+    YAML's unquoted on/off/true/false are accepted."""
     max_bank_deg: float = 85.0
     """|roll| beyond this is a breach, deg."""
     max_pitch_deg: float = 45.0
@@ -116,6 +118,28 @@ class EnvelopeConfig:
 
 
 @dataclass(frozen=True)
+class HandbackConfig:
+    """The mode handed back when the companion changed it (``--set-manual``) and then
+    stops, for any reason but a failsafe the vehicle took itself, a mode change someone
+    else made, or envelope protection (which commands its own ``recovery_mode``)."""
+
+    mode: str = "found"
+    """found: the mode the vehicle was in before MANUAL was commanded; an ArduPlane mode
+    name (FBWA, RTL, ...): that mode; none: leave it in MANUAL (the radio's sticks)."""
+    confirm_s: float = 3.0
+    """How long to wait for a HEARTBEAT that shows the handed-back mode, s (wall clock)."""
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("found", "none") and self.mode not in PLANE_MODES.values():
+            raise ValueError(
+                f"handback.mode {self.mode!r} is not found, none or an ArduPlane mode "
+                f"({', '.join(sorted(PLANE_MODES.values()))})"
+            )
+        if not 0 < self.confirm_s <= 60:
+            raise ValueError(f"handback.confirm_s must be in (0, 60], got {self.confirm_s}")
+
+
+@dataclass(frozen=True)
 class CompanionConfig:
     """Everything the companion process needs besides its command line."""
 
@@ -134,12 +158,16 @@ class CompanionConfig:
     """Log every n-th waypoint pass (1 = all)."""
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
     """Bank, pitch and altitude limits and what happens beyond them."""
+    handback: HandbackConfig = field(default_factory=HandbackConfig)
+    """The flight mode restored when a companion that commanded MANUAL hands back."""
 
     def __post_init__(self) -> None:
         if self.throttle is not None and not 0.0 <= self.throttle <= 1.0:
             raise ValueError(f"throttle must be in [0, 1] or null, got {self.throttle}")
-        if self.throttle is not None and self.airspeed_hold.target_m_s is not None:
-            raise ValueError("throttle and airspeed_hold.target_m_s both set: choose one")
+        if self.throttle is not None and self.airspeed_hold.enabled:
+            raise ValueError(
+                "throttle and airspeed_hold (target_m_s or from_vehicle) both set: choose one"
+            )
         if self.progress_every_waypoints < 1:
             raise ValueError("progress_every_waypoints must be >= 1")
 

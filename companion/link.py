@@ -17,8 +17,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from pymavlink import mavutil
+
 from common import mav as cmav
-from common.errors import LinkError
+from common.errors import LinkClosedError, LinkError
 from common.plane_modes import MODE_MANUAL, mode_name
 from common.tlog import TlogWriter
 from flightmath.sticks import (
@@ -70,7 +72,43 @@ def open_link(device: str, cfg: LinkConfig):
     )
     conn.target_system = cfg.vehicle_system
     conn.target_component = cmav.VEHICLE_COMPID
+    closed_is_link_loss(conn)
     return conn
+
+
+def closed_is_link_loss(conn) -> None:
+    """A stream link (tcp:, uds:) that the vehicle closes raises LinkClosedError once.
+
+    pymavlink's own handlers print "EOF on TCP socket" and return; the closed socket stays
+    readable, so a receive loop would spin on it (106,944 lines in 1.8 s against a SITL
+    that died). Here the first EOF or reset marks ``conn.link_closed`` with the reason and
+    raises; a write after that raises too instead of going to a dead socket."""
+    if not isinstance(conn, mavutil.mavtcp):  # mavuds is a mavtcp
+        return
+    conn.link_closed = None
+
+    def closed(why: str):
+        def handler() -> None:
+            conn.link_closed = why
+            raise LinkClosedError(f"the vehicle closed the link {conn.address}: {why}")
+
+        return handler
+
+    conn.handle_eof = closed("end of stream (EOF)")
+    conn.handle_disconnect = closed("connection reset by peer")
+    write = conn.write
+
+    def guarded_write(buf) -> None:
+        if conn.link_closed is not None:
+            raise LinkClosedError(f"link closed ({conn.link_closed}): not sent")
+        write(buf)
+
+    conn.write = guarded_write
+
+
+def link_closed(conn) -> str | None:
+    """Why the vehicle closed this link, or None while it is open (always None for UDP)."""
+    return getattr(conn, "link_closed", None)
 
 
 def _expand(path: str) -> str:
@@ -270,6 +308,10 @@ def rc_calibration(params: dict) -> RcCalibration:
         cal = RcCalibration.from_params(got)
     except ValueError as exc:
         raise LinkError(f"the vehicle's RC calibration is unusable: {exc}") from exc
+    problems = cal.stick_problems()
+    if problems:
+        raise LinkError("the vehicle's RC calibration cannot carry the sticks: "
+                        + "; ".join(problems))  # fmt: skip
     for n, c in zip(("aileron", "elevator", "throttle", "rudder"), (1, 2, 3, 4), strict=True):
         ch = cal.channel(c)
         log.info("RC%d (%s): min %g, trim %g, max %g us%s", c, n, ch.min_us, ch.trim_us,
@@ -316,3 +358,32 @@ def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s:
                 log.info("vehicle is in MANUAL")
                 return m
     raise LinkError(f"vehicle did not switch to MANUAL within {timeout_s:g} s")
+
+
+def hand_back_mode(conn, *, vehicle_system: int, mode: int, confirm_s: float) -> dict:
+    """Command ArduPlane mode ``mode`` and wait up to ``confirm_s`` for a HEARTBEAT that
+    shows it (re-asked every second). Returns what happened, for the summary: never
+    raises for a dead link, it says so instead."""
+    out = {"mode": mode_name(mode), "sent": False, "confirmed": False, "why": None}
+    if link_closed(conn):
+        out["why"] = f"link closed ({link_closed(conn)}): nothing can reach the vehicle"
+        return out
+    deadline = time.monotonic() + confirm_s
+    next_ask = 0.0
+    try:
+        while time.monotonic() < deadline:
+            if time.monotonic() >= next_ask:
+                command_mode(conn, vehicle_system, mode)
+                out["sent"] = True
+                next_ask = time.monotonic() + 1.0
+            m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
+            if (m is not None and m.get_srcSystem() == vehicle_system
+                    and m.type not in (M.MAV_TYPE_GCS, M.MAV_TYPE_ONBOARD_CONTROLLER)
+                    and m.custom_mode == mode):  # fmt: skip
+                out["confirmed"] = True
+                return out
+    except (OSError, LinkError) as exc:
+        out["why"] = f"link failed: {exc}"
+        return out
+    out["why"] = f"no HEARTBEAT in {mode_name(mode)} within {confirm_s:g} s"
+    return out

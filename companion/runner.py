@@ -27,15 +27,16 @@ import numpy as np
 from tqdm import tqdm
 
 from common import mav as cmav
+from common.errors import LinkClosedError, LinkError
 from common.plane_modes import MODE_MANUAL, PLANE_MODES, mode_name
 from flightmath.metrics import mean_passing_distance
 from flightmath.pipeline import StatePipeline
-from flightmath.sticks import RcCalibration, throttle_to_pwm
-from flightmath.throttle import AirspeedHold
+from flightmath.sticks import RcCalibration
+from flightmath.throttle import AirspeedHold, AirspeedHoldConfig
 from flightmath.tracks import Track
 
 from .config import CompanionConfig
-from .link import OverrideSender, RateMonitor, command_mode, send_gcs_heartbeat
+from .link import OverrideSender, RateMonitor, command_mode, link_closed, send_gcs_heartbeat
 from .policies import NEUTRAL, Policy
 from .safety import ActionCounters, EnvelopeMonitor, Watchdog, action_to_pwm, sanitize_action
 
@@ -109,6 +110,7 @@ class Companion:
         shadow: Policy | None = None,
         rc_cal: RcCalibration | None = None,
         protect_envelope: bool = False,
+        airspeed_hold: AirspeedHoldConfig | None = None,
     ) -> None:
         self.conn = conn
         self.rc_cal = rc_cal or RcCalibration()
@@ -123,17 +125,20 @@ class Companion:
         self.goal = goal
         self.rng = rng
         self.clock = clock
-        throttle = None if config.throttle is None else throttle_to_pwm(config.throttle)
+        # throttle 0..1 -> channel 3 through RC3_MIN..RC3_MAX, as ArduPlane reads it
+        self._thr_pwm = self.rc_cal.throttle.throttle_to_pwm
+        throttle = None if config.throttle is None else self._thr_pwm(config.throttle)
         self.sender = OverrideSender(conn, throttle_pwm=throttle)
-        hold = config.airspeed_hold
+        hold = airspeed_hold or config.airspeed_hold
         self.airspeed_hold = AirspeedHold(hold) if hold.target_m_s is not None else None
         if self.airspeed_hold is not None:
-            self.sender.ch3 = throttle_to_pwm(hold.trim)
+            self.sender.ch3 = self._thr_pwm(self.airspeed_hold.throttle)
         self.counters = ActionCounters()
         self.rates = RateMonitor()
         self.outcome = Outcome()
         self.stop_requested: str | None = None
         self.rate_problems: list[str] = []
+        self.release_failure: str | None = None
         self._vehicle = config.link.vehicle_system
         self._bar = tqdm(
             total=goal.waypoints, unit="wp", desc="waypoints", disable=not progress_bar, leave=False
@@ -170,6 +175,14 @@ class Companion:
         gc.freeze()
         log.info("flying %s on %s: %s", self.policy.name, self.track.name, self.goal.describe())
         recv, perf = self.conn.recv_match, time.perf_counter
+        try:
+            return self._loop(recv, perf, next_hb)
+        except LinkClosedError as exc:  # raised once, by the first EOF / reset (link.py)
+            log.error("%s: the sticks cannot be released over it; exiting", exc)
+            return self._end(EXIT_HEARTBEAT_LOST, f"link lost: {link_closed(self.conn)}")
+
+    def _loop(self, recv, perf, next_hb: float) -> Outcome:
+        link = self.config.link
         while True:
             msg = recv(blocking=True, timeout=0.02)
             t_recv = perf()
@@ -228,7 +241,7 @@ class Companion:
                 return True
         elif mtype == "VFR_HUD" and self.airspeed_hold is not None:
             t_s = (self._last_ms or 0) / 1000.0  # VFR_HUD has no time stamp: the last frame's
-            self.sender.ch3 = throttle_to_pwm(self.airspeed_hold.update(t_s, msg.airspeed))
+            self.sender.ch3 = self._thr_pwm(self.airspeed_hold.update(t_s, msg.airspeed))
         elif hasattr(msg, "time_boot_ms"):
             self.rates.saw(mtype, msg.time_boot_ms)
         return False
@@ -369,10 +382,13 @@ class Companion:
 
     def _finish(self) -> Outcome:
         self._bar.close()
-        if not self.sender.released:
+        if link_closed(self.conn):
+            self.release_failure = f"link closed ({link_closed(self.conn)}): not sent"
+        elif not self.sender.released:
             try:
                 self.sender.release()
-            except OSError as exc:  # the link itself may be gone
+            except (OSError, LinkError) as exc:  # the link itself may be gone
+                self.release_failure = f"send failed: {exc}"
                 log.warning("could not release channels: %s", exc)
         return self.outcome
 
@@ -418,6 +434,7 @@ class Companion:
             "vehicle_resets": o.vehicle_resets,
             "commands_sent": self.sender.sent,
             "channels_released": self.sender.released,
+            "release": {"sent": self.sender.released, "why_not": self.release_failure},
             "actions": {
                 "replaced": self.counters.replaced,
                 "replaced_non_finite": self.counters.replaced_non_finite,

@@ -62,11 +62,19 @@ RC_CAL_CHANNELS = (1, 2, 3, 4)
 
 @dataclass(frozen=True)
 class ChannelCal:
-    """One RC input channel as ArduPlane reads it (``RC_Channel::pwm_to_angle_dz_trim``
-    with no dead zone, as MANUAL mode reads the sticks): a stick value u in [-1, 1] is
-    ``trim + u (max - trim)`` above trim and ``trim + u (trim - min)`` below, negated
-    first when the channel is reversed. The defaults are the project's 1000-2000 us
-    around 1500 (SPEC.md section 2); ArduPlane's own RCn defaults are 1100/1500/1900."""
+    """One RC input channel as ArduPlane reads it.
+
+    A stick channel (``RC_Channel::pwm_to_angle_dz_trim`` with no dead zone, as MANUAL
+    mode reads the sticks): a stick value u in [-1, 1] is ``trim + u (max - trim)`` above
+    trim and ``trim + u (trim - min)`` below, negated first when the channel is reversed.
+    The throttle (a range channel, ``pwm_to_range_dz``): throttle t in [0, 1] is
+    ``min + t (max - min)``, from max down when reversed; its trim is not used.
+
+    Valid is what ArduPilot accepts: min < max and trim inside [min, max] (``plane.parm``
+    and most radio calibrations leave RC3_TRIM = RC3_MIN). A stick channel whose trim is
+    at an end cannot move one way: ``sticks_usable`` says so. The defaults are the
+    project's 1000-2000 us around 1500 (SPEC.md section 2); ArduPlane's own RCn defaults
+    are 1100/1500/1900."""
 
     min_us: float = float(PWM_MIN_US)
     trim_us: float = float(PWM_TRIM_US)
@@ -77,11 +85,17 @@ class ChannelCal:
         vals = (self.min_us, self.trim_us, self.max_us)
         if not all(math.isfinite(v) for v in vals):
             raise ValueError(f"RC calibration {vals} is not finite")
-        if not 800.0 <= self.min_us < self.trim_us < self.max_us <= 2200.0:
+        if not (800.0 <= self.min_us < self.max_us <= 2200.0
+                and self.min_us <= self.trim_us <= self.max_us):  # fmt: skip
             raise ValueError(
                 f"RC calibration min {self.min_us:g}, trim {self.trim_us:g}, max "
-                f"{self.max_us:g} us: need 800 <= min < trim < max <= 2200"
+                f"{self.max_us:g} us: need 800 <= min < max <= 2200 and min <= trim <= max"
             )
+
+    @property
+    def centred(self) -> bool:
+        """Trim strictly inside (min, max): a stick on this channel can move both ways."""
+        return self.min_us < self.trim_us < self.max_us
 
     def to_pwm(self, u: float) -> int:
         """Stick value -> PWM (clamped to [min, max]; non-finite -> trim)."""
@@ -93,13 +107,30 @@ class ChannelCal:
         return int(round(self.trim_us + v * span))
 
     def to_stick(self, pwm_us: float) -> float:
-        """PWM -> stick value in [-1, 1] (PWM outside [min, max] is clamped)."""
+        """PWM -> stick value in [-1, 1] (PWM outside [min, max] is clamped; a side of
+        zero width, trim at an end, reads 0)."""
         p = min(self.max_us, max(self.min_us, float(pwm_us)))
-        if p >= self.trim_us:
+        if p > self.trim_us:
             u = (p - self.trim_us) / (self.max_us - self.trim_us)
-        else:
+        elif p < self.trim_us:
             u = (p - self.trim_us) / (self.trim_us - self.min_us)
+        else:
+            u = 0.0
         return -u if self.reversed else u
+
+    def throttle_to_pwm(self, throttle_01: float) -> int:
+        """Throttle in [0, 1] -> PWM from min to max (max to min reversed); non-finite ->
+        idle (the low end)."""
+        t = 0.0 if not np.isfinite(throttle_01) else min(1.0, max(0.0, float(throttle_01)))
+        if self.reversed:
+            t = 1.0 - t
+        return int(round(self.min_us + t * (self.max_us - self.min_us)))
+
+    def to_throttle(self, pwm_us: float) -> float:
+        """PWM -> throttle in [0, 1] (clamped), as ArduPlane reads channel 3."""
+        p = min(self.max_us, max(self.min_us, float(pwm_us)))
+        t = (p - self.min_us) / (self.max_us - self.min_us)
+        return 1.0 - t if self.reversed else t
 
 
 _DEFAULT = ChannelCal()
@@ -126,6 +157,18 @@ class RcCalibration:
     def sticks_to_pwm(self, u) -> tuple[int, int, int]:
         """u = [aileron, elevator, rudder] -> PWM of channels 1, 2, 4."""
         return tuple(c.to_pwm(float(v)) for c, v in zip(self.sticks, u, strict=True))
+
+    def stick_problems(self) -> list[str]:
+        """Why channels 1, 2 and 4 cannot carry the sticks: a trim at min or max leaves a
+        stick only one way to move. Channel 3's trim is never used (throttle is a range)."""
+        return [
+            f"RC{n} ({name}): trim {c.trim_us:g} us is at an end of {c.min_us:g}-{c.max_us:g} "
+            f"us, so the {name} stick could move one way only; set RC{n}_TRIM between them"
+            for n, name, c in zip(
+                (1, 2, 4), ("aileron", "elevator", "rudder"), self.sticks, strict=True
+            )  # fmt: skip
+            if not c.centred
+        ]
 
     def pwm_to_sticks(self, pwm_124: np.ndarray) -> np.ndarray:
         """(N, 3) PWM of channels 1, 2, 4 -> (N, 3) stick values (``ChannelCal.to_stick``)."""

@@ -155,12 +155,15 @@ class StickInputs:
         r = 0.0 if p[3] is None else c.rudder.to_stick(p[3])
         return (a, e, r)
 
-    def throttle_pwm(self) -> int | None:
-        """Channel 3 override, if any (reversal applied)."""
+    def throttle(self) -> float | None:
+        """Channel 3 override as throttle 0..1, if any: RC3_MIN..RC3_MAX, reversed by
+        RC3_REVERSED, as ArduPlane reads its throttle (RC3_TRIM is not used)."""
         v = self.pwm[2]
-        if v is None:
-            return None
-        return 3000 - v if self.cal.throttle.reversed else v
+        return None if v is None else self.cal.throttle.to_throttle(v)
+
+    def idle_throttle_pwm(self, throttle_01: float) -> int:
+        """The PWM channel 3 would carry for a throttle, through RC3's calibration."""
+        return self.cal.throttle.throttle_to_pwm(throttle_01)
 
 
 MSG_OVERRIDE = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE

@@ -39,7 +39,9 @@ def build_params(b) -> list[Param]:
 
     def set_cal(n: int, key: str):
         def f(v: float) -> None:
-            inp.set_calibration(n, **{key: float(v)})  # ValueError: min < trim < max
+            inp.set_calibration(
+                n, **{key: float(v)}
+            )  # ValueError: need min < max, trim in [min, max]
 
         return f
 

@@ -20,7 +20,6 @@ from common.mav import mission_to_items
 from common.plane_modes import MODE_MANUAL
 from flightmath.geo import GeoOrigin
 from flightmath.mission import track_to_mission
-from flightmath.sticks import pwm_to_throttle, throttle_to_pwm
 from flightmath.tracks import Track
 
 from . import telemetry as tm
@@ -240,16 +239,16 @@ class Bridge:
         self.last_hb_wall_s = time.monotonic()
 
     def throttle_pwm(self) -> int:
-        return throttle_to_pwm(self.vehicle.throttle)
+        return self.inputs.idle_throttle_pwm(self.vehicle.throttle)
 
     def advance(self) -> None:
         """Apply the sticks, step one control period, publish the next frame."""
         v = self.vehicle
         self.inputs.expire(self.t_s)
         if self.throttle_from_rc:
-            thr = self.inputs.throttle_pwm()
+            thr = self.inputs.throttle()
             if thr is not None:
-                v.set_throttle(pwm_to_throttle(thr))
+                v.set_throttle(thr)
         # Only MANUAL passes the pilot's sticks; the bridge has no autopilot to fly another
         # mode, so there it centres them.
         sticks = self.inputs.sticks() if self.mode == MODE_MANUAL else (0.0, 0.0, 0.0)

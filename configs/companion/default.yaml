@@ -15,7 +15,10 @@ link:
   signing_key_file: null
 throttle: null                # null: channel 3 = 65535 (vehicle keeps its trimmed throttle)
 airspeed_hold:                # hold an airspeed with channel 3 instead (a real ArduPlane in MANUAL)
-  target_m_s: null            # VFR_HUD airspeed to hold; null: off
+  target_m_s: null            # VFR_HUD airspeed to hold; null: off (or the vehicle's, below)
+  from_vehicle: false         # true: target, trim and limits from the vehicle's AIRSPEED_*/TRIM_THROTTLE/THR_* params
+  min_throttle: 0.0           # output limits, 0..1 (from_vehicle: THR_MIN/THR_MAX)
+  max_throttle: 1.0
   trim: 0.6                   # throttle at zero error
   kp: 0.02                    # throttle per m/s
   ki: 0.004                   # throttle per m/s per s
@@ -30,3 +33,6 @@ envelope:                     # envelope protection (docs/companion.md, "Envelop
   max_pitch_deg: 45.0
   alt_band_m: 600.0           # from the track's mean waypoint altitude (the evaluation's band)
   recovery_mode: FBWA         # commanded at a protected breach, then the sticks are released; null: release only
+handback:                     # when the companion commanded MANUAL (--set-manual) and stops
+  mode: found                 # found: the mode it found; FBWA, RTL, ...: that mode; none: stay in MANUAL
+  confirm_s: 3.0              # wait for a HEARTBEAT showing it

@@ -9,7 +9,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from flightmath.sticks import ChannelCal, RcCalibration, pwm_to_stick, stick_to_pwm
+from flightmath.sticks import (
+    ChannelCal,
+    RcCalibration,
+    pwm_to_stick,
+    pwm_to_throttle,
+    stick_to_pwm,
+    throttle_to_pwm,
+)
 
 
 def _ardupilot_control_in(pwm: int, lo: int, trim: int, hi: int, rev: bool) -> float:
@@ -57,11 +64,59 @@ def test_full_deflection_reaches_the_calibrated_ends():
     assert (r.to_pwm(-1), r.to_pwm(1)) == (1900, 1100)
 
 
-@pytest.mark.parametrize("lo, trim, hi", [(1500, 1500, 1900), (1100, 1950, 1900), (700, 1500, 1900),
-                                          (1100, 1500, math.nan)])  # fmt: skip
+@pytest.mark.parametrize("lo, trim, hi", [(1500, 1500, 1500), (1100, 1950, 1900), (700, 1500, 1900),
+                                          (1100, 1500, math.nan), (1900, 1500, 1100),
+                                          (1100, 1050, 1900)])  # fmt: skip
 def test_impossible_calibrations_are_refused(lo, trim, hi):
     with pytest.raises(ValueError, match="calibration"):
         ChannelCal(lo, trim, hi)
+
+
+@pytest.mark.parametrize("lo, trim, hi", [(1000, 1000, 2000), (1100, 1900, 1900)])
+def test_trim_at_an_end_is_what_ardupilot_accepts(lo, trim, hi):
+    """ArduPilot's rule is min < max with trim in [min, max]; plane.parm leaves RC3_TRIM =
+    RC3_MIN. Such a channel reads like ArduPilot's, the zero-width side reading 0."""
+    c = ChannelCal(lo, trim, hi)
+    assert not c.centred
+    for pwm in range(900, 2101, 13):
+        assert c.to_stick(pwm) == pytest.approx(_ardupilot_control_in(pwm, lo, trim, hi, False))
+
+
+def test_a_stock_throttle_calibration_is_usable_but_a_stick_without_centre_is_named():
+    stock = {"RC3_MIN": 1000, "RC3_TRIM": 1000, "RC3_MAX": 2000}  # plane.parm
+    cal = RcCalibration.from_params(stock)
+    assert cal.throttle == ChannelCal(1000, 1000, 2000) and cal.stick_problems() == []
+    bad = RcCalibration.from_params({**stock, "RC2_MIN": 1100, "RC2_TRIM": 1100, "RC2_MAX": 1900})
+    (problem,) = bad.stick_problems()
+    assert problem.startswith("RC2 (elevator): trim 1100 us") and "RC2_TRIM" in problem
+
+
+def _ardupilot_range_in(pwm: int, lo: int, hi: int, rev: bool) -> float:
+    """RC_Channel::pwm_to_range_dz with dead zone 0, over its high_in, from ArduPilot's source."""
+    r_in = min(max(pwm, lo), hi)
+    if rev:
+        r_in = hi - (r_in - lo)
+    return (r_in - lo) / (hi - lo)
+
+
+@pytest.mark.parametrize("lo, trim, hi, rev", [(1000, 1000, 2000, False), (1100, 1100, 1900, True),
+                                               (982, 1500, 2006, False)])  # fmt: skip
+def test_throttle_maps_from_min_to_max_as_ardupilot_reads_it(lo, trim, hi, rev):
+    c = ChannelCal(lo, trim, hi, rev)
+    for pwm in range(900, 2101, 11):
+        assert c.to_throttle(pwm) == pytest.approx(_ardupilot_range_in(pwm, lo, hi, rev))
+    for t in np.linspace(0, 1, 21):
+        assert c.to_throttle(c.throttle_to_pwm(t)) == pytest.approx(t, abs=0.5 / (hi - lo) + 1e-12)
+    assert c.throttle_to_pwm(math.nan) == (hi if rev else lo)  # idle
+    assert (c.throttle_to_pwm(-1), c.throttle_to_pwm(2)) == ((hi, lo) if rev else (lo, hi))
+
+
+def test_default_throttle_mapping_is_the_projects():
+    c = ChannelCal()
+    for t in (0.0, 0.123, 0.5, 0.55, 1.0):
+        assert c.throttle_to_pwm(t) == throttle_to_pwm(t)
+    for pwm in (900, 1000, 1550, 2000, 2100):
+        assert c.to_throttle(pwm) == pwm_to_throttle(pwm)
 
 
 def test_from_params_and_back():
