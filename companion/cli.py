@@ -15,7 +15,7 @@ import numpy as np
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from common import mav as cmav
-from common.errors import BcpilotError, ConfigError, LinkError
+from common.errors import BcpilotError, ConfigError, LinkClosedError, LinkError
 from common.jsonio import write_json_atomic
 from common.plane_modes import MODE_MANUAL, PLANE_MODES, mode_name
 from common.tlog import TlogWriter
@@ -44,6 +44,7 @@ from .runner import (
     EXIT_EMERGENCY,
     EXIT_ENVELOPE,
     EXIT_ERROR,
+    EXIT_HEARTBEAT_LOST,
     EXIT_MODE_CHANGED,
     EXIT_OK,
     Companion,
@@ -63,7 +64,8 @@ exit codes:
   0 track/duration completed, or SIGINT/SIGTERM (channels released first)
   1 error (config, checkpoint, link, mission) with a message
   2 usage error
-  3 vehicle heartbeat lost for 2 s (channels 1-4 released first)
+  3 vehicle heartbeat lost for 2 s (channels 1-4 released first), or the vehicle closed a
+    TCP link (EOF / reset: said once; nothing can be released over it)
   4 vehicle reported EMERGENCY (crash / out of envelope) or CRITICAL (a failsafe)
   5 --max-sim-s reached before the requested track was complete
   6 the vehicle left MANUAL while commanding (channels 1-4 released first)
@@ -333,6 +335,10 @@ def main(argv: list[str] | None = None) -> int:
         log.warning("%s before the flight started: releasing channels and exiting", stop)
         _release_quietly(state["conn"])
         code, summary = EXIT_OK, {"exit_code": EXIT_OK, "exit_reason": f"stopped by {stop}"}
+    except LinkClosedError as exc:  # before the flight: the vehicle closed a TCP link
+        log.error("%s: exiting", exc)
+        code, summary = EXIT_HEARTBEAT_LOST, {"exit_code": EXIT_HEARTBEAT_LOST,
+                                              "exit_reason": f"link lost: {link_closed(state['conn'])}"}  # fmt: skip
     except (BcpilotError, TrackError) as exc:  # TrackError: an unusable vehicle mission
         log.error("%s", exc)
         _release_quietly(state["conn"])

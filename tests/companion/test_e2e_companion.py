@@ -407,8 +407,10 @@ def test_flight_mode_is_checked_before_and_while_commanding(tmp_path):
         assert r.returncode == 1 and "mode 10 (AUTO), not MANUAL" in r.stderr, r.stderr
         r = run_companion(*base, "--duration", "5", "--set-manual", timeout_s=60)
         assert r.returncode == 0, r.stderr
+        assert "handed back: the vehicle is in AUTO again" in r.stderr  # issue 21
         summary = tmp_path / "m.json"
-        comp = start_companion(*base, "--duration", "300", "--summary", str(summary))
+        comp = start_companion(*base, "--duration", "300", "--summary", str(summary),
+                               "--set-manual")  # fmt: skip
         try:
             seen = []
             while not any("rate requests" in line for line in seen):  # past the mode check

@@ -161,3 +161,25 @@ def test_rate_requests_use_acks_and_fall_back_only_where_refused(pair):
         th.join()
     assert out == {"ATTITUDE": "interval", "LOCAL_POSITION_NED": "data-stream"}
     assert streams == [M.MAV_DATA_STREAM_POSITION]
+
+
+def test_a_closed_tcp_link_raises_once_and_refuses_writes():
+    """pymavlink prints 'EOF on TCP socket' and returns, forever; ours raises (issue 21)."""
+    import socket
+
+    from common.errors import LinkClosedError
+    from companion.config import LinkConfig
+    from companion.link import link_closed, open_link
+
+    server = socket.create_server(("127.0.0.1", 0))
+    conn = open_link(f"tcp:127.0.0.1:{server.getsockname()[1]}", LinkConfig())
+    peer, _ = server.accept()
+    assert link_closed(conn) is None
+    peer.close()
+    with pytest.raises(LinkClosedError, match="end of stream"):
+        for _ in range(100):
+            conn.recv_match(blocking=True, timeout=0.05)
+    assert link_closed(conn) == "end of stream (EOF)"
+    with pytest.raises(LinkClosedError, match="not sent"):
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+    server.close()
