@@ -141,7 +141,7 @@ class StatePipeline:
         pos, vel = self.estimator.predict_to(t_s)
         rates = euler_rates_from_body_rates(roll_rad, pitch_rad, p_rad_s, q_rad_s, r_rad_s)
         t_body = rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
-        passed = self.sequencer.update(pos, t_body, t_s)
+        passed = self.sequencer.update(pos, t_body, t_s, bank_rad=roll_rad)
         k = self.sequencer.k
         x = build_state(
             roll_rad=roll_rad,

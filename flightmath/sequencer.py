@@ -6,10 +6,21 @@ metrics (eq. 12), because all three go through ``StatePipeline``:
     waypoint i is passed on the first frame at which either
       reached:  Delta'_x <= 0 (i is behind the body x-axis, the paper's eq. 10 test)
                 and the aircraft has come within ``reach_radius_m`` of i while i
-                was current, or
+                was current, and its bank is within ``reach_max_bank_deg``, or
       crossed:  the aircraft crosses the finish line through i perpendicular to
                 the inbound leg (previous waypoint -> i, horizontal), going
-                forward (ArduPilot's ``past_interval_finish_line``).
+                forward (ArduPilot's ``past_interval_finish_line``), having
+                approached i: come at least ``approach_m`` nearer to it than
+                it was when i became current.
+
+The edge cases (issue 21, measured on ArduPlane SITL): "behind the body x-axis"
+is a statement about where the nose points, so a steep roll-and-pull can swing
+a waypoint 967 m away behind the nose; past the envelope's bank the aircraft is
+not flying the track, and such a frame does not pass i (the next frame back
+inside the bank limit can). A run that starts next to i's finish line, far to
+the side, would cross it on the first frames without ever flying towards i
+(2.8 km in SITL); a crossing counts only after a real approach. Where a frame
+carries no bank (synthetic logs, the reward helpers), the bank test is skipped.
 
 Why not eq. 10 alone: "i is behind the body x-axis" is true of every remaining
 waypoint once an aircraft turns away from the track, so i would advance through
@@ -37,6 +48,10 @@ from .tracks import Track
 #: It equals the evaluation's miss threshold: nearer than this, the paper's eq. 10
 #: switch applies unchanged (the expert and the paper's policies pass 40-220 m away).
 REACH_RADIUS_M = 1000.0
+#: Largest |bank| at which a waypoint can be "reached", deg: the companion's envelope limit.
+REACH_MAX_BANK_DEG = 85.0
+#: How much nearer than at its start a waypoint must have come for a crossing to count, m.
+APPROACH_M = 500.0
 
 
 @dataclass(frozen=True)
@@ -64,13 +79,27 @@ def finish_line_fraction(position_enu: np.ndarray, a_enu: np.ndarray, b_enu: np.
 class WaypointSequencer:
     """Current waypoint i on a track; see the module docstring for the passage rule."""
 
-    def __init__(self, track: Track, *, reach_radius_m: float = REACH_RADIUS_M) -> None:
+    def __init__(
+        self,
+        track: Track,
+        *,
+        reach_radius_m: float = REACH_RADIUS_M,
+        reach_max_bank_deg: float = REACH_MAX_BANK_DEG,
+        approach_m: float = APPROACH_M,
+    ) -> None:
         if not (reach_radius_m > 0 and math.isfinite(reach_radius_m)):
             raise ValueError(f"reach_radius_m must be > 0, got {reach_radius_m}")
+        if not 0 < reach_max_bank_deg <= 180:
+            raise ValueError(f"reach_max_bank_deg must be in (0, 180], got {reach_max_bank_deg}")
+        if not (approach_m >= 0 and math.isfinite(approach_m)):
+            raise ValueError(f"approach_m must be >= 0, got {approach_m}")
         self.track = track
         self.reach_radius_m = float(reach_radius_m)
+        self.reach_max_bank_rad = math.radians(reach_max_bank_deg)
+        self.approach_m = float(approach_m)
         self.k = 0  # number of waypoints passed so far
         self._min_m = math.inf
+        self._start_m: float | None = None  # distance to i on its first frame as current
         self._fraction: float | None = None  # along the inbound leg, last frame
 
     @property
@@ -94,21 +123,32 @@ class WaypointSequencer:
         return self.track.waypoint(self.k - 1) if self.k else self.track.start_enu
 
     def update(
-        self, position_enu: np.ndarray, t_global_to_body: np.ndarray, t_s: float
+        self,
+        position_enu: np.ndarray,
+        t_global_to_body: np.ndarray,
+        t_s: float,
+        *,
+        bank_rad: float | None = None,
     ) -> WaypointPass | None:
-        """Advance on a passage; return the pass event (at most one per call)."""
+        """Advance on a passage; return the pass event (at most one per call).
+        ``bank_rad``: the roll angle of this frame, for the reach rule's bank limit."""
         if self.finished:
             return None
         wp = self.current()
         pos = np.asarray(position_enu, float)
-        self._min_m = min(self._min_m, float(np.linalg.norm(wp - pos)))
+        dist_m = float(np.linalg.norm(wp - pos))
+        if self._start_m is None:
+            self._start_m = dist_m
+        self._min_m = min(self._min_m, dist_m)
         frac = finish_line_fraction(pos, self.inbound_start(), wp)
         crossed = self._fraction is not None and self._fraction < 1.0 <= frac
         self._fraction = frac
         behind = waypoint_vector_body(wp, pos, t_global_to_body)[0] <= 0.0
-        if behind and self._min_m <= self.reach_radius_m:
+        level = bank_rad is None or abs(bank_rad) <= self.reach_max_bank_rad
+        approached = self._start_m - self._min_m >= self.approach_m
+        if behind and level and self._min_m <= self.reach_radius_m:
             how = "reached"
-        elif crossed:
+        elif crossed and approached:
             how = "crossed"
         else:
             return None
@@ -121,5 +161,6 @@ class WaypointSequencer:
         )
         self.k += 1
         self._min_m = math.inf
+        self._start_m = None
         self._fraction = None  # the next line must be crossed from this frame on
         return event

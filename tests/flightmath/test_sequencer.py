@@ -139,3 +139,39 @@ def test_random_flights_never_advance_twice_without_a_passage(turns, seg):
         if ev is not None:
             assert near or crossed, f"advanced at frame {i} without a passage"
             near, prev_frac = False, None
+
+
+def test_a_frame_rolled_past_the_bank_limit_does_not_reach():
+    """Issue 21: a steep roll puts a waypoint 967 m away behind the nose; that frame is not
+    a pass, and the same geometry back inside the bank limit is."""
+    seq = WaypointSequencer(PENTAGON)
+    wp = PENTAGON.waypoint(0)
+    h0 = PENTAGON.start_heading_rad
+    t = rotation_global_to_body(0, 0, h0)
+    side = np.array([math.cos(h0), -math.sin(h0), 0.0])
+    along = np.array([math.sin(h0), math.cos(h0), 0.0])
+    assert seq.update(wp - 5000 * along + 967 * side, t, 0.0, bank_rad=0.0) is None
+    near = wp - 10 * along + 967 * side  # short of the finish line, 967 m away
+    away = rotation_global_to_body(0, 0, h0 + math.radians(120))  # the nose swung past it
+    for bank in (math.radians(95), math.radians(-120)):
+        assert seq.update(near, away, 0.1, bank_rad=bank) is None
+    ev = seq.update(near, away, 0.2, bank_rad=math.radians(85))
+    assert ev is not None and ev.how == "reached" and ev.min_distance_m == pytest.approx(967, abs=1)
+    with pytest.raises(ValueError, match="reach_max_bank_deg"):
+        WaypointSequencer(PENTAGON, reach_max_bank_deg=0.0)
+
+
+def test_a_start_beside_the_finish_line_is_not_a_crossing_without_an_approach():
+    """Issue 21: a run that starts just short of waypoint 0's line, 2.8 km to the side,
+    crossed it at 2.8 km on its first frames; now it must come 500 m nearer first."""
+    a, b = PENTAGON.start_enu, PENTAGON.waypoint(0)
+    h0 = PENTAGON.start_heading_rad
+    side = np.array([math.cos(h0), -math.sin(h0), 0.0]) * 2800.0
+    along = (b - a) / np.linalg.norm(b - a)
+    pos, hdg = straight(b - 100 * along + side, h0, 40)  # 1 km along, parallel
+    assert finish_line_fraction(pos[0], a, b) < 1 < finish_line_fraction(pos[-1], a, b)
+    seq = WaypointSequencer(PENTAGON)
+    assert fly(seq, pos, hdg) == []
+    loose = WaypointSequencer(PENTAGON, approach_m=0.0)  # the old rule
+    ((_, ev),) = fly(loose, pos, hdg)
+    assert ev.how == "crossed" and ev.min_distance_m == pytest.approx(2800, abs=5)
