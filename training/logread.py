@@ -1,4 +1,4 @@
-"""Read the vehicle's telemetry out of a tlog (pymavlink does all the decoding).
+"""Read the vehicle's telemetry out of a tlog (decoded once into columns, pymavlink's way).
 
 Only messages from the vehicle (system 1, component 1 by default) are used:
 LOCAL_POSITION_NED, ATTITUDE and RC_CHANNELS, in arrival order, and the
@@ -16,30 +16,51 @@ segment is rebuilt with a fresh ``StatePipeline``. This is exactly the
 companion's rule (it starts a new episode on that ATTITUDE), so the position
 sample that precedes it goes to the old pipeline, as it did live.
 
-Reading: pymavlink's tlog reader (``mavutil.mavlink_connection``) indexes the
-file by message type; the frames of the types above are decoded by pymavlink's
-``MAVLink.decode`` (CRC checked) in file order. Corrupt or truncated frames are
-skipped and counted: ``bad_frames`` fail to decode (bad CRC, bad length),
-``unreadable_frames`` are cut off by the end of the file (a crash while
-writing). The counts cover the types the builder reads; the index skips over
-bytes that do not start a frame.
+Reading: ``common.tlogcols`` decodes the frames of the types above once, in file
+order, into columns cached beside the tlog (``flight.tlog.columns.npz``, keyed by
+the file's sha256: a changed tlog is decoded again, an unchanged one never). It
+walks the file as pymavlink's tlog index does and checks each frame as
+``MAVLink.decode`` does (CRC); ``decoder="pymavlink"`` takes the columns from
+pymavlink itself (the reference, and the old path). Corrupt or truncated frames
+are skipped and counted: ``bad_frames`` fail to decode (bad CRC),
+``unreadable_frames`` are cut off by the end of the file (a crash while writing).
+The counts cover the types the builder reads; the index skips over bytes that do
+not start a frame.
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from common import tlogcols
 from common.errors import LogFormatError
-from common.mav import LEG_M_NAME, is_shadow
+from common.mav import LEG_M_NAME, SHADOW_NAME
 from flightmath.geo import local_origin_offset
 
 TELEMETRY_TYPES = ("LOCAL_POSITION_NED", "ATTITUDE", "RC_CHANNELS")
 MISSION_TYPES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM")
+#: Every type the reader decodes (the columns cached beside a tlog).
+WANTED = TELEMETRY_TYPES + MISSION_TYPES + (
+    "GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT", "PARAM_VALUE",
+)  # fmt: skip
+#: The fields the reader uses, per type (after the source system and component).
+_FIELDS = {
+    "LOCAL_POSITION_NED": ("time_boot_ms", "x", "y", "z", "vx", "vy", "vz"),
+    "ATTITUDE": ("time_boot_ms", "roll", "pitch", "yaw", "rollspeed", "pitchspeed", "yawspeed"),
+    "RC_CHANNELS": ("time_boot_ms", "chan1_raw", "chan2_raw", "chan4_raw"),
+    "MISSION_COUNT": ("count",),
+    "MISSION_ITEM_INT": ("seq",),
+    "MISSION_ITEM": ("seq",),
+    "GPS_GLOBAL_ORIGIN": ("latitude", "longitude", "altitude"),
+    "DEBUG_VECT": ("name", "time_usec", "x", "y", "z"),
+    "MANUAL_CONTROL": ("x", "y", "r"),
+    "NAMED_VALUE_FLOAT": ("name", "value"),
+    "PARAM_VALUE": ("param_id", "param_value"),
+}
 #: Event kinds in a segment's arrival-ordered stream.
 POSITION, ATTITUDE = 0, 1
 
@@ -92,14 +113,6 @@ class VehicleLog:
         return local_origin_offset(track_origin, *self.ekf_origin)
 
 
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def read_vehicle_log(
     path: str | Path,
     *,
@@ -107,8 +120,12 @@ def read_vehicle_log(
     vehicle_component: int = 1,
     reset_backjump_s: float = 0.0,
     shadow_manual_sysid: int | None = None,
+    decoder: str = "columns",
+    cache: bool = True,
 ) -> VehicleLog:
-    """Collect the vehicle's telemetry and mission from a tlog (see module docstring)."""
+    """Collect the vehicle's telemetry and mission from a tlog (see module docstring).
+    ``decoder``: "columns" (``common.tlogcols``; ``cache``: through the file beside the
+    tlog) or "pymavlink" (mavutil's index and ``MAVLink.decode``, never cached)."""
     path = Path(path)
     if not path.is_file():
         raise LogFormatError(f"{path}: no such log file")
@@ -116,12 +133,19 @@ def read_vehicle_log(
     if size == 0:
         raise LogFormatError(f"{path}: log is empty")
     try:
-        conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+        if decoder == "pymavlink":
+            cols = tlogcols.TlogColumns(sha256=tlogcols.file_sha256(path), size_bytes=size,
+                                        **tlogcols.pymavlink_columns(path, WANTED))  # fmt: skip
+        else:
+            cols = tlogcols.tlog_columns(path, WANTED, cache=cache)
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
-        raise LogFormatError(f"{path}: pymavlink cannot open it as a tlog: {exc}") from exc
-    wanted = TELEMETRY_TYPES + MISSION_TYPES + (
-        "GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT", "PARAM_VALUE",
-    )  # fmt: skip
+        raise LogFormatError(f"{path}: cannot read it as a tlog: {exc}") from exc
+    return _vehicle_log(path, cols, (vehicle_system, vehicle_component),
+                        reset_backjump_s * 1000.0, shadow_manual_sysid)  # fmt: skip
+
+
+def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLog:
+    """The ``VehicleLog`` of a tlog's columns: its frames in file order, one by one."""
     counts = dict.fromkeys(
         (
             "messages_read",
@@ -134,7 +158,6 @@ def read_vehicle_log(
         + TELEMETRY_TYPES,
         0,
     )
-    backjump_ms = reset_backjump_s * 1000.0
     segments = [Segment()]
     seg = segments[0]
     last_att_ms = None  # the vehicle clock, as the companion tracks it
@@ -144,80 +167,73 @@ def read_vehicle_log(
     leg_m = None
     params: dict[str, float] = {}
     complete_mission = None
-    src = (vehicle_system, vehicle_component)
-    reader = _indexed_messages if hasattr(conn, "offsets") else _parsed_messages
-    try:
-        for msg in reader(conn, wanted):
-            if msg is BAD or msg is TRUNCATED:
-                counts["bad_frames" if msg is BAD else "unreadable_frames"] += 1
-                continue
-            mtype = msg.get_type()
-            counts["messages_read"] += 1
-            if (msg.get_srcSystem(), msg.get_srcComponent()) != src:
-                if is_shadow(msg):
-                    counts["shadow_labels"] += 1
-                    seg.shadow_time_boot_ms.append(int(msg.time_usec // 1000))
-                    seg.shadow_u.append((msg.x, msg.y, msg.z))
-                elif (mtype == "MANUAL_CONTROL" and msg.get_srcSystem() == shadow_manual_sysid
-                      and last_att_ms is not None):  # fmt: skip
-                    # A person following along on a joystick: MAVLink's MANUAL_CONTROL axes
-                    # (x forward = nose down, y right, r yaw right; +-1000) as sticks.
-                    counts["shadow_labels"] += 1
-                    seg.shadow_time_boot_ms.append(last_att_ms)
-                    seg.shadow_u.append((msg.y / 1000.0, -msg.x / 1000.0, msg.r / 1000.0))
-                elif mtype == "NAMED_VALUE_FLOAT" and _text(msg.name) == LEG_M_NAME:
-                    leg_m = float(msg.value)
-                else:
-                    counts["other_source"] += 1
-                continue
-            if mtype in ("DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT"):
-                continue  # not telemetry
-            if mtype == "PARAM_VALUE":
-                params[_text(msg.param_id)] = float(msg.param_value)
-                continue
-            if mtype in MISSION_TYPES:
-                if mtype == "MISSION_COUNT":
-                    mission_count, items = msg.count, {}
-                elif mission_count is not None and 0 <= msg.seq < mission_count:
-                    items[msg.seq] = msg
-                    if len(items) == mission_count:
-                        complete_mission = [items[i] for i in range(mission_count)]
-                continue
-            if mtype == "GPS_GLOBAL_ORIGIN":
-                ekf_origin = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
-                continue
-            t_ms = msg.time_boot_ms
-            if mtype == "ATTITUDE":
-                if last_att_ms is not None and t_ms < last_att_ms:
-                    if last_att_ms - t_ms > backjump_ms:
-                        seg = Segment()
-                        segments.append(seg)
-                    else:
-                        counts["out_of_order"] += 1
-                        continue
-                last_att_ms = t_ms
-            counts[mtype] += 1
-            if mtype == "ATTITUDE":
-                seg.events.append(
-                    (ATTITUDE, t_ms, msg.roll, msg.pitch, msg.yaw,
-                     msg.rollspeed, msg.pitchspeed, msg.yawspeed)
-                )  # fmt: skip
-            elif mtype == "LOCAL_POSITION_NED":
-                seg.events.append((POSITION, t_ms, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz))
+    rows = [cols.rows(t, ("_src_system", "_src_component", *_FIELDS[t])) for t in WANTED]
+    text = tlogcols.text
+    for k, r in zip(cols.kind.tolist(), cols.row.tolist(), strict=True):
+        if k < 0:
+            counts["bad_frames" if k == tlogcols.BAD else "unreadable_frames"] += 1
+            continue
+        mtype, (sysid, compid, *f) = WANTED[k], rows[k][r]
+        counts["messages_read"] += 1
+        if (sysid, compid) != src:
+            if mtype == "DEBUG_VECT" and text(f[0]) == SHADOW_NAME:
+                counts["shadow_labels"] += 1
+                seg.shadow_time_boot_ms.append(int(f[1] // 1000))
+                seg.shadow_u.append((f[2], f[3], f[4]))
+            elif (mtype == "MANUAL_CONTROL" and sysid == shadow_manual_sysid
+                  and last_att_ms is not None):  # fmt: skip
+                # A person following along on a joystick: MAVLink's MANUAL_CONTROL axes
+                # (x forward = nose down, y right, r yaw right; +-1000) as sticks.
+                counts["shadow_labels"] += 1
+                seg.shadow_time_boot_ms.append(last_att_ms)
+                seg.shadow_u.append((f[1] / 1000.0, -f[0] / 1000.0, f[2] / 1000.0))
+            elif mtype == "NAMED_VALUE_FLOAT" and text(f[0]) == LEG_M_NAME:
+                leg_m = float(f[1])
             else:
-                seg.rc_time_boot_ms.append(t_ms)
-                seg.rc_pwm_us.append((msg.chan1_raw, msg.chan2_raw, msg.chan4_raw))
-        tail = _tail_bytes(conn)
-        counts["messages_indexed"] = int(getattr(conn, "_count", counts["messages_read"]))
-    finally:
-        conn.close()
-    counts["truncated_tail_bytes"] = tail
-    counts["unreadable_frames"] += 1 if tail > 0 else 0
+                counts["other_source"] += 1
+            continue
+        if mtype in ("DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT"):
+            continue  # not telemetry
+        if mtype == "PARAM_VALUE":
+            params[text(f[0])] = float(f[1])
+            continue
+        if mtype in MISSION_TYPES:
+            if mtype == "MISSION_COUNT":
+                mission_count, items = f[0], {}
+            elif mission_count is not None and 0 <= f[0] < mission_count:
+                items[f[0]] = _message(cols, mtype, r)
+                if len(items) == mission_count:
+                    complete_mission = [items[i] for i in range(mission_count)]
+            continue
+        if mtype == "GPS_GLOBAL_ORIGIN":
+            ekf_origin = (f[0] / 1e7, f[1] / 1e7, f[2] / 1000.0)
+            continue
+        t_ms = f[0]
+        if mtype == "ATTITUDE":
+            if last_att_ms is not None and t_ms < last_att_ms:
+                if last_att_ms - t_ms > backjump_ms:
+                    seg = Segment()
+                    segments.append(seg)
+                else:
+                    counts["out_of_order"] += 1
+                    continue
+            last_att_ms = t_ms
+        counts[mtype] += 1
+        if mtype == "ATTITUDE":
+            seg.events.append((ATTITUDE, *f))
+        elif mtype == "LOCAL_POSITION_NED":
+            seg.events.append((POSITION, *f))
+        else:
+            seg.rc_time_boot_ms.append(t_ms)
+            seg.rc_pwm_us.append((f[1], f[2], f[3]))
+    counts["messages_indexed"] = cols.n_indexed
+    counts["truncated_tail_bytes"] = cols.tail_bytes
+    counts["unreadable_frames"] += 1 if cols.tail_bytes > 0 else 0
     segments = [s for s in segments if s.events or s.rc_time_boot_ms or s.shadow_time_boot_ms]
     return VehicleLog(
         path=path,
-        sha256=file_sha256(path),
-        size_bytes=size,
+        sha256=cols.sha256,
+        size_bytes=cols.size_bytes,
         segments=segments,
         mission_items=complete_mission,
         counts=counts,
@@ -227,67 +243,11 @@ def read_vehicle_log(
     )
 
 
-def _text(field) -> str:
-    """A MAVLink char[] field as str (pymavlink gives bytes or str)."""
-    if isinstance(field, bytes):
-        field = field.decode(errors="replace")
-    return str(field).rstrip("\x00")
-
-
-BAD, TRUNCATED = object(), object()  # markers for frames that did not decode
-
-
-def _indexed_messages(conn, types: tuple[str, ...]):
-    """The frames of ``types`` in file order, decoded by pymavlink (``MAVLink.decode``,
-    CRC checked) at the offsets its tlog index found; ``BAD`` for a frame that does
-    not decode, ``TRUNCATED`` for one cut off by the end of the file.
-
-    The same frames ``recv_match(type=...)`` returns, without mavfile's
-    per-message bookkeeping (about 3x faster)."""
-    ids = [conn.name_to_id[t] for t in types if t in conn.name_to_id]
-    if not ids:
-        return
-    offsets = np.sort(np.concatenate([np.asarray(conn.offsets[i], dtype=np.int64) for i in ids]))
-    data, size, decode = conn.data_map, conn.data_len, conn.mav.decode
-    signed = mavutil.mavlink.MAVLINK_IFLAG_SIGNED
-    for ofs in offsets.tolist():
-        start = ofs + 8  # after the record's timestamp
-        payload_len = data[start + 1]
-        if data[start] == 0xFD:  # MAVLink 2: 10-byte header, CRC, optional signature
-            end = start + 12 + payload_len + (13 if data[start + 2] & signed else 0)
-        else:  # MAVLink 1: 6-byte header, CRC
-            end = start + 8 + payload_len
-        if end > size:
-            yield TRUNCATED
-            continue
-        try:
-            yield decode(bytearray(data[start:end]))
-        except mavutil.mavlink.MAVError:  # the dialect module pymavlink decodes with
-            yield BAD
-
-
-def _parsed_messages(conn, types: tuple[str, ...]):
-    """Fallback for readers without an index: pymavlink's recv_match."""
-    wanted = set(types) | {"BAD_DATA"}
-    while (msg := conn.recv_match(type=wanted)) is not None:
-        yield BAD if msg.get_type() == "BAD_DATA" else msg
-
-
-def _tail_bytes(conn) -> int:
-    """Bytes after the last frame pymavlink's index found: a record cut short
-    before its header was complete (the index never lists it)."""
-    offsets = getattr(conn, "offsets", None)
-    data = getattr(conn, "data_map", None)
-    if not offsets or data is None:
-        return 0
-    last = max(max(v) for v in offsets.values() if v)
-    marker, payload_len = data[last + 8], data[last + 9]
-    if marker == 0xFD:
-        signed = data[last + 10] & mavutil.mavlink.MAVLINK_IFLAG_SIGNED
-        end = last + 8 + 12 + payload_len + (13 if signed else 0)
-    else:
-        end = last + 8 + 8 + payload_len
-    return max(0, conn.data_len - end)
+def _message(cols, mtype: str, row: int):
+    """Row ``row`` of ``mtype`` as the pymavlink message it was (mission items)."""
+    cls = mavlink.mavlink_map[getattr(mavlink, f"MAVLINK_MSG_ID_{mtype}")]
+    t = cols.tables[mtype]
+    return cls(*[t[f][row].tolist() for f in cls.fieldnames])
 
 
 def require_telemetry(log: VehicleLog, *, vehicle_system: int) -> None:
