@@ -118,6 +118,46 @@ class Reversed:
 
 
 @dataclass(frozen=True)
+class AutopilotParams:
+    """ArduPlane's airspeed and throttle parameters, served as a real vehicle serves them
+    (a companion's ``airspeed_hold.from_vehicle`` fits its hold to them). Null: not
+    served, like a vehicle that does not have them. The bridge flies only MANUAL, so they
+    describe the airframe; they change nothing in the simulation."""
+
+    airspeed_cruise_m_s: float | None = None
+    """AIRSPEED_CRUISE, m/s (ArduPlane 4.5+; older firmware: TRIM_ARSPD_CM)."""
+    airspeed_min_m_s: float | None = None
+    """AIRSPEED_MIN, m/s (older: ARSPD_FBW_MIN)."""
+    airspeed_max_m_s: float | None = None
+    """AIRSPEED_MAX, m/s (older: ARSPD_FBW_MAX)."""
+    trim_throttle_pct: float | None = None
+    """TRIM_THROTTLE, percent."""
+    thr_min_pct: float | None = None
+    """THR_MIN, percent."""
+    thr_max_pct: float | None = None
+    """THR_MAX, percent."""
+
+    def __post_init__(self) -> None:
+        for name in ("airspeed_cruise_m_s", "airspeed_min_m_s", "airspeed_max_m_s"):
+            v = getattr(self, name)
+            if v is not None and not 0 < v < 400:
+                raise ValueError(f"autopilot.{name} must be in (0, 400) m/s or null, got {v}")
+        for name in ("trim_throttle_pct", "thr_min_pct", "thr_max_pct"):
+            v = getattr(self, name)
+            if v is not None and not -100 <= v <= 100:
+                raise ValueError(f"autopilot.{name} must be in [-100, 100] % or null, got {v}")
+
+    def served(self) -> dict[str, float]:
+        """ArduPilot name -> value, for the parameters that are set."""
+        names = {"airspeed_cruise_m_s": "AIRSPEED_CRUISE", "airspeed_min_m_s": "AIRSPEED_MIN",
+                 "airspeed_max_m_s": "AIRSPEED_MAX", "trim_throttle_pct": "TRIM_THROTTLE",
+                 "thr_min_pct": "THR_MIN", "thr_max_pct": "THR_MAX"}  # fmt: skip
+        return {
+            n: float(getattr(self, k)) for k, n in names.items() if getattr(self, k) is not None
+        }
+
+
+@dataclass(frozen=True)
 class BridgeConfig:
     """Everything the bridge process needs besides the CLI's addresses."""
 
@@ -147,6 +187,8 @@ class BridgeConfig:
     """ArduPlane mode number the vehicle starts in (ArduPlane's INITIAL_MODE; 0 MANUAL).
     The bridge flies only MANUAL: in any other mode it reports that mode and centres the
     sticks (docs/sim_bridge.md, "Flight modes")."""
+    autopilot: AutopilotParams = field(default_factory=AutopilotParams)
+    """Airspeed and throttle parameters to serve (none by default)."""
     lockstep_timeout_s: float = 2.0
     """Lockstep: wall-clock wait for the pilot's command before continuing on the last sticks, s."""
     streams: StreamRates = field(default_factory=StreamRates)

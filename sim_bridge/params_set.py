@@ -19,6 +19,7 @@
 | FS_GCS_ENABL      | GCS failsafe on silence from MAV_GCS_SYSID (0/1) | yes      |
 | FS_GCS_TIMEOUT    | that silence, s                                  | yes      |
 | SIM_FAILSAFE      | force a failsafe: HEARTBEAT reports CRITICAL     | yes      |
+| AIRSPEED_CRUISE, AIRSPEED_MIN, AIRSPEED_MAX, TRIM_THROTTLE, THR_MIN, THR_MAX | the airframe's airspeeds (m/s) and throttle (%), when the config's ``autopilot`` sets them | no |
 """
 
 from __future__ import annotations
@@ -85,4 +86,6 @@ def build_params(b) -> list[Param]:
         Param("FS_GCS_TIMEOUT", lambda: b.failsafe.timeout_s, lambda v: setattr(b.failsafe, "timeout_s", v), 2, 120),
         Param("SIM_FAILSAFE", lambda: float(b.failsafe.forced), lambda v: setattr(b.failsafe, "forced", bool(v)), 0, 1, True),
     ]  # fmt: skip
+    for name, value in b.cfg.autopilot.served().items():  # read-only: describe the airframe
+        params.append(Param(name, lambda v=value: v))
     return params

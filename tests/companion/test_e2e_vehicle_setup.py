@@ -260,3 +260,32 @@ def test_a_tcp_vehicle_that_vanishes_is_link_loss_at_once(tmp_path):
     assert s["exit_reason"] == "link lost: end of stream (EOF)"
     assert s["frames"] > 10 and not s["channels_released"]
     assert s["release"] == {"sent": False, "why_not": "link closed (end of stream (EOF)): not sent"}
+
+
+def test_the_airspeed_hold_fits_itself_to_a_small_airframe(tmp_path):
+    """A small airframe that passes the radio's throttle through and serves ArduPlane's
+    airspeed parameters (configs/bridge/small_airframe.yaml, the JSBSim C172): the
+    companion takes its target, trim and limits from them and drives channel 3."""
+    comp_cfg = tmp_path / "hold.yaml"
+    comp_cfg.write_text("airspeed_hold: {from_vehicle: true}\n")
+    tlog = tmp_path / "small.tlog"
+    with running_bridge("--clock", "lockstep", "--mission", TASK1,
+                        "--config", "configs/bridge/small_airframe.yaml") as (_b, port):  # fmt: skip
+        r = run_companion(
+            "--connect", f"udp:127.0.0.1:{port}", "--pilot", "neutral", "--track", TASK1,
+            "--duration", "40", "--config", str(comp_cfg), "--record", str(tlog), timeout_s=120,
+        )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert ("airspeed hold fitted to the vehicle: target 50 m/s from AIRSPEED_CRUISE; "
+            "trim 0.74, limits 0.00..1.00 from TRIM_THROTTLE, THR_MIN/MAX") in r.stderr  # fmt: skip
+    pairs, speed = [], None  # (the last VFR_HUD airspeed, the next override's channel 3)
+    for m in _read_tlog(tlog):
+        if m.get_type() == "VFR_HUD" and m.get_srcSystem() == 1:
+            speed = m.airspeed
+        elif m.get_type() == "RC_CHANNELS_OVERRIDE" and m.chan1_raw not in (0, 65535):
+            pairs.append((speed, m.chan3_raw))
+    ch3 = [c for _, c in pairs]
+    assert len(set(ch3)) > 5 and 1000 <= min(ch3) and max(ch3) <= 2000  # the hold moves it
+    # trim 0.74 -> 1740 us through RC3 1000-2000; faster than the cruise: less than trim
+    fast = [c for v, c in pairs if v is not None and v > 51.0]
+    assert fast and max(fast) < 1740
