@@ -96,10 +96,8 @@ def fit_to_vehicle(cfg: AirspeedHoldConfig, params: dict) -> tuple[AirspeedHoldC
             notes.append(f"target {target:g} m/s outside {lo[0]}..{hi[0]}: {clamped:g} m/s")
         target = clamped
     thr = {n: params.get(n) for n in THROTTLE_PARAMS}
-    t_min = min(1.0, max(0.0, (thr["THR_MIN"] or 0.0) / 100.0))
+    t_min = cfg.min_throttle if thr["THR_MIN"] is None else min(1.0, max(0.0, thr["THR_MIN"] / 100))
     t_max = cfg.max_throttle if thr["THR_MAX"] is None else min(1.0, thr["THR_MAX"] / 100.0)
-    if thr["THR_MIN"] is None:
-        t_min = cfg.min_throttle
     if not t_min < t_max:
         raise ValueError(f"the vehicle's THR_MIN {thr['THR_MIN']} / THR_MAX {thr['THR_MAX']} "
                          "leave no throttle range")  # fmt: skip

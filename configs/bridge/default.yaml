@@ -11,6 +11,13 @@ gcs_sysid: 255                 # MAV_GCS_SYSID
 reversed: {aileron: false, elevator: false, throttle: false, rudder: false}
 throttle_from_rc: false        # keep the trimmed constant throttle
 initial_mode: 0                # ArduPlane mode number at start (INITIAL_MODE); 0 = MANUAL
+autopilot:                    # ArduPlane airspeed/throttle params served read-only; null: not served
+  airspeed_cruise_m_s: null     # AIRSPEED_CRUISE
+  airspeed_min_m_s: null        # AIRSPEED_MIN
+  airspeed_max_m_s: null        # AIRSPEED_MAX
+  trim_throttle_pct: null       # TRIM_THROTTLE
+  thr_min_pct: null             # THR_MIN
+  thr_max_pct: null             # THR_MAX
 lockstep_timeout_s: 2.0
 streams:
   ATTITUDE: 10.0
