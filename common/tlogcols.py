@@ -61,8 +61,9 @@ class TlogColumns:
     """(n,) int16: per frame of a wanted type, its index in ``types``, or BAD / TRUNCATED."""
     row: np.ndarray
     """(n,) int32: the frame's row in its type's table (-1 for BAD / TRUNCATED)."""
-    tables: dict[str, dict[str, np.ndarray]]
-    """Per type: ``_t_us``, ``_src_system``, ``_src_component``, then its fields."""
+    tables: dict[str, np.ndarray]
+    """Per type a structured array: ``_t_us``, ``_src_system``, ``_src_component``, then
+    the message's fields."""
     n_indexed: int
     """Frames pymavlink's index lists (every type the dialect knows)."""
     tail_bytes: int
@@ -92,6 +93,14 @@ def _crc(buf: bytes) -> int:
     if mavcrc.mcrf4xx is not None:
         return mavcrc.mcrf4xx(buf, 0xFFFF)
     return mavcrc.x25crc(buf).crc
+
+
+def _table(cls, n: int) -> np.ndarray:
+    """An empty table of ``n`` rows of ``cls``: the record's columns, then its fields."""
+    dt = _layout(cls)
+    names = ("_t_us", "_src_system", "_src_component", *cls.fieldnames)
+    formats = ["<u8", "u1", "u1", *[dt.fields[f][0] for f in cls.fieldnames]]
+    return np.zeros(n, dtype=np.dtype({"names": list(names), "formats": formats}))
 
 
 def _layout(cls) -> np.dtype:
@@ -188,11 +197,12 @@ def decode(data: bytes, types: tuple[str, ...]) -> dict:
         rec = np.ascontiguousarray(mat, dtype=np.uint8).view(dt).reshape(len(sel))
         t_us = p[offs[sel][:, None] + np.arange(8)].astype(np.uint8).copy().view(">u8")
         src = np.where(v2[sel], 5, 3)
-        table = {"_t_us": t_us.reshape(len(sel)).astype(np.uint64),
-                 "_src_system": p[s[sel] + src].astype(np.uint8),
-                 "_src_component": p[s[sel] + src + 1].astype(np.uint8)}  # fmt: skip
+        table = _table(cls, len(sel))
+        table["_t_us"] = t_us.reshape(len(sel))
+        table["_src_system"] = p[s[sel] + src]
+        table["_src_component"] = p[s[sel] + src + 1]
         for f in cls.fieldnames:
-            table[f] = rec[f].copy()
+            table[f] = rec[f]
         tables[mtype] = table
     return {"types": tuple(types), "kind": kind, "row": row, "tables": tables,
             "n_indexed": n_indexed, "tail_bytes": tail}  # fmt: skip
@@ -238,12 +248,9 @@ def pymavlink_columns(path: str | Path, types: tuple[str, ...]) -> dict:
     tables = {}
     for mtype in types:
         cls = mavlink.mavlink_map[getattr(mavlink, f"MAVLINK_MSG_ID_{mtype}")]
-        dt = _layout(cls)
-        names = ("_t_us", "_src_system", "_src_component", *cls.fieldnames)
-        dts = [np.uint64, np.uint8, np.uint8, *[dt.fields[f][0] for f in cls.fieldnames]]
-        cols = list(zip(*rows[mtype], strict=True)) or [()] * len(names)
-        tables[mtype] = {f: np.array(c, dtype=d).reshape((len(c), *np.dtype(d).shape))
-                         for f, c, d in zip(names, cols, dts, strict=True)}  # fmt: skip
+        tables[mtype] = table = _table(cls, len(rows[mtype]))
+        for f, c in zip(table.dtype.names, zip(*rows[mtype], strict=True), strict=False):
+            table[f] = np.array(c, dtype=table.dtype.fields[f][0])
     return {"types": tuple(types), "kind": np.array(kind, dtype=np.int16),
             "row": np.array(row, dtype=np.int32), "tables": tables,
             "n_indexed": n_indexed, "tail_bytes": tail}  # fmt: skip
@@ -271,11 +278,7 @@ def _load_cache(cache: Path, sha256: str, types: tuple[str, ...]) -> dict | None
             return None  # made by another version, or from other bytes: rebuilt
         if not set(types) <= set(meta["types"]):
             return None
-        tables = {t: {} for t in meta["types"]}
-        for k, v in arrays.items():
-            if "/" in k:
-                t, f = k.split("/", 1)
-                tables[t][f] = v
+        tables = {t: arrays[f"table_{t}"] for t in meta["types"]}
         return {"types": tuple(meta["types"]), "kind": arrays["_kind"], "row": arrays["_row"],
                 "tables": tables, "n_indexed": int(meta["n_indexed"]),
                 "tail_bytes": int(meta["tail_bytes"])}  # fmt: skip
@@ -287,7 +290,7 @@ def _load_cache(cache: Path, sha256: str, types: tuple[str, ...]) -> dict | None
 def _save_cache(cache: Path, cols: dict, sha256: str, size: int) -> None:
     meta = {"format": FORMAT, "sha256": sha256, "size_bytes": size, "types": list(cols["types"]),
             "n_indexed": cols["n_indexed"], "tail_bytes": cols["tail_bytes"]}  # fmt: skip
-    arrays = {f"{t}/{f}": v for t, tab in cols["tables"].items() for f, v in tab.items()}
+    arrays = {f"table_{t}": tab for t, tab in cols["tables"].items()}
     try:
         with atomic_write(cache) as fh:
             np.savez(fh, meta=np.array(json.dumps(meta)), _kind=cols["kind"], _row=cols["row"],

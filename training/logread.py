@@ -61,6 +61,7 @@ _FIELDS = {
     "NAMED_VALUE_FLOAT": ("name", "value"),
     "PARAM_VALUE": ("param_id", "param_value"),
 }
+_POS, _ATT = WANTED.index("LOCAL_POSITION_NED"), WANTED.index("ATTITUDE")
 #: Event kinds in a segment's arrival-ordered stream.
 POSITION, ATTITUDE = 0, 1
 
@@ -167,14 +168,32 @@ def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLo
     leg_m = None
     params: dict[str, float] = {}
     complete_mission = None
-    rows = [cols.rows(t, ("_src_system", "_src_component", *_FIELDS[t])) for t in WANTED]
+    srcs = [cols.rows(t, ("_src_system", "_src_component")) for t in WANTED]
+    vals = [cols.rows(t, _FIELDS[t]) for t in WANTED]
+    # The events as a segment holds them: (ATTITUDE or POSITION, time_boot_ms, ...).
+    vals[_ATT] = [(ATTITUDE, *v) for v in vals[_ATT]]
+    vals[_POS] = [(POSITION, *v) for v in vals[_POS]]
     text = tlogcols.text
     for k, r in zip(cols.kind.tolist(), cols.row.tolist(), strict=True):
         if k < 0:
             counts["bad_frames" if k == tlogcols.BAD else "unreadable_frames"] += 1
             continue
-        mtype, (sysid, compid, *f) = WANTED[k], rows[k][r]
         counts["messages_read"] += 1
+        f = vals[k][r]
+        if k == _ATT and srcs[k][r] == src:  # the bulk of a log first
+            t_ms = f[1]
+            if last_att_ms is not None and t_ms < last_att_ms:
+                if last_att_ms - t_ms > backjump_ms:
+                    seg = Segment()
+                    segments.append(seg)
+                else:
+                    counts["out_of_order"] += 1
+                    continue
+            last_att_ms = t_ms
+            counts["ATTITUDE"] += 1
+            seg.events.append(f)
+            continue
+        mtype, (sysid, compid) = WANTED[k], srcs[k][r]
         if (sysid, compid) != src:
             if mtype == "DEBUG_VECT" and text(f[0]) == SHADOW_NAME:
                 counts["shadow_labels"] += 1
@@ -191,41 +210,25 @@ def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLo
                 leg_m = float(f[1])
             else:
                 counts["other_source"] += 1
-            continue
-        if mtype in ("DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT"):
-            continue  # not telemetry
-        if mtype == "PARAM_VALUE":
+        elif k == _POS:
+            counts[mtype] += 1
+            seg.events.append(f)
+        elif mtype == "RC_CHANNELS":
+            counts[mtype] += 1
+            seg.rc_time_boot_ms.append(f[0])
+            seg.rc_pwm_us.append(f[1:])
+        elif mtype == "PARAM_VALUE":
             params[text(f[0])] = float(f[1])
-            continue
-        if mtype in MISSION_TYPES:
-            if mtype == "MISSION_COUNT":
-                mission_count, items = f[0], {}
-            elif mission_count is not None and 0 <= f[0] < mission_count:
+        elif mtype == "MISSION_COUNT":
+            mission_count, items = f[0], {}
+        elif mtype in MISSION_TYPES:
+            if mission_count is not None and 0 <= f[0] < mission_count:
                 items[f[0]] = _message(cols, mtype, r)
                 if len(items) == mission_count:
                     complete_mission = [items[i] for i in range(mission_count)]
-            continue
-        if mtype == "GPS_GLOBAL_ORIGIN":
+        elif mtype == "GPS_GLOBAL_ORIGIN":
             ekf_origin = (f[0] / 1e7, f[1] / 1e7, f[2] / 1000.0)
-            continue
-        t_ms = f[0]
-        if mtype == "ATTITUDE":
-            if last_att_ms is not None and t_ms < last_att_ms:
-                if last_att_ms - t_ms > backjump_ms:
-                    seg = Segment()
-                    segments.append(seg)
-                else:
-                    counts["out_of_order"] += 1
-                    continue
-            last_att_ms = t_ms
-        counts[mtype] += 1
-        if mtype == "ATTITUDE":
-            seg.events.append((ATTITUDE, *f))
-        elif mtype == "LOCAL_POSITION_NED":
-            seg.events.append((POSITION, *f))
-        else:
-            seg.rc_time_boot_ms.append(t_ms)
-            seg.rc_pwm_us.append((f[1], f[2], f[3]))
+        # DEBUG_VECT, MANUAL_CONTROL, NAMED_VALUE_FLOAT from the vehicle: not telemetry
     counts["messages_indexed"] = cols.n_indexed
     counts["truncated_tail_bytes"] = cols.tail_bytes
     counts["unreadable_frames"] += 1 if cols.tail_bytes > 0 else 0
