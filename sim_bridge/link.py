@@ -65,10 +65,10 @@ class Link:
         self.sock.bind((host, port))
         self.sock.setblocking(False)
         self.address = self.sock.getsockname()
-        # pymavlink's own send path numbers every message (seq 0..255 per link) and signs
-        # it; it "writes" into a capture buffer that this class then puts on the socket.
-        self._packed = _Capture()
-        self.sender = mavlink2.MAVLink(self._packed, srcSystem=1, srcComponent=1)
+        # pymavlink packs every message (``msg.pack(sender)``: header with the link's
+        # sequence number, CRC, signature when signing is on); this class numbers them as
+        # ``MAVLink.send`` would and puts the bytes on the socket itself.
+        self.sender = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
         if signing_key is not None:
             s = self.sender.signing
             s.secret_key, s.sign_outgoing, s.link_id = signing_key, True, 0
@@ -191,10 +191,13 @@ class Link:
         self._sendall(buf)
 
     def _pack(self, msg) -> bytes:
-        """One message as bytes, through pymavlink's send (sequence number, signature)."""
-        self.sender.send(msg)
+        """One message as bytes, packed by pymavlink (sequence number, signature): what
+        ``MAVLink.send`` writes, without its file write and statistics."""
+        sender = self.sender
+        buf = msg.pack(sender)
+        sender.seq = (sender.seq + 1) % 256
         self.tx_messages += 1
-        return self._packed.take()
+        return buf
 
     def begin_batch(self) -> None:
         self._batch = []
@@ -233,17 +236,3 @@ class Link:
 
     def close(self) -> None:
         self.sock.close()
-
-
-class _Capture:
-    """The file pymavlink's MAVLink.send writes to: holds the last packed message."""
-
-    def __init__(self) -> None:
-        self._buf = b""
-
-    def write(self, buf: bytes) -> None:
-        self._buf = bytes(buf)
-
-    def take(self) -> bytes:
-        buf, self._buf = self._buf, b""
-        return buf

@@ -47,7 +47,7 @@ def attitude(s: VehicleState, ms: int):
 
 
 def global_position_int(s: VehicleState, ms: int):
-    ve, vn, vu = s.vel_enu_m_s
+    ve, vn, vu = s.vel_enu_m_s.tolist()  # Python floats: numpy scalars round 10x slower
     alt_mm = _i32(s.alt_m * 1000.0)
     return M.MAVLink_global_position_int_message(
         ms,
@@ -63,8 +63,8 @@ def global_position_int(s: VehicleState, ms: int):
 
 
 def local_position_ned(s: VehicleState, ms: int):
-    e, n, u = s.enu_m
-    ve, vn, vu = s.vel_enu_m_s
+    e, n, u = s.enu_m.tolist()
+    ve, vn, vu = s.vel_enu_m_s.tolist()
     return M.MAVLink_local_position_ned_message(ms, n, e, -u, vn, ve, -vu)
 
 
@@ -84,7 +84,7 @@ def servo_pwm(s: VehicleState) -> tuple[int, int, int]:
 
 
 def vfr_hud(s: VehicleState):
-    ve, vn, vu = s.vel_enu_m_s
+    ve, vn, vu = s.vel_enu_m_s.tolist()
     return M.MAVLink_vfr_hud_message(
         s.airspeed_m_s,
         math.hypot(ve, vn),

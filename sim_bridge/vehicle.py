@@ -173,6 +173,13 @@ class Vehicle:
                 raise VehicleError(f"aircraft {aircraft.name!r}: JSBSim has no property {key!r}")
             self._node[key] = pm.get_node(key)
         self._get = {k: n.get_double_value for k, n in self._node.items()}
+        # by node, in the order state() and _check_crash() use them: one bound call each
+        self._state_reads = tuple(self._get[k] for k in _STATE_PROPS)
+        self._crash_reads = tuple(self._get[k] for k in _CRASH_PROPS)
+        self._stick_set = tuple(
+            self._node[f"fcs/{axis}-cmd-norm"].set_double_value
+            for axis in ("aileron", "elevator", "rudder")
+        )
         self._fuel0 = self._tank_contents()
         self._mass0_lbs = self._pointmass_lbs()
         self.u = (0.0, 0.0, 0.0)
@@ -245,9 +252,9 @@ class Vehicle:
         """As ``step`` but without building a snapshot (the server's lean path)."""
         if self.crashed is not None:
             return
-        clean = tuple(0.0 if not math.isfinite(x) else min(1.0, max(-1.0, float(x))) for x in u[:3])
-        if len(clean) != 3:
+        if len(u) < 3:
             raise ValueError(f"u must have 3 values (aileron, elevator, rudder), got {u!r}")
+        clean = (_clip_stick(u[0]), _clip_stick(u[1]), _clip_stick(u[2]))
         self.u = clean
         self._set_sticks(clean)
         run = self.fdm.run
@@ -255,8 +262,7 @@ class Vehicle:
         floor_ft = self.envelope.floor_m / FT_M
         for _ in range(n_steps):
             run()
-            h = agl()
-            if not h > floor_ft:  # catches NaN too
+            if not agl() > floor_ft:  # catches NaN too
                 break
         self.crashed = self._check_crash()
 
@@ -281,37 +287,27 @@ class Vehicle:
 
     # -- state --------------------------------------------------------------
     def state(self) -> VehicleState:
-        get = self._get
-
-        def g(key: str) -> float:
-            return get[key]()
-
-        lat, lon = g("position/lat-geod-deg"), g("position/long-gc-deg")
-        alt = g("position/h-sl-ft") * FT_M
-        yaw = g("attitude/psi-rad")
-        yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
+        t, lat, lon, h_sl, agl, vn, ve, vd, phi, theta, psi, p, q, r, vc, vt = [
+            g() for g in self._state_reads
+        ]
+        alt = h_sl * FT_M
+        yaw = (psi + math.pi) % (2.0 * math.pi) - math.pi
         return VehicleState(
-            t_s=self.t_s,
+            t_s=t - self._t0_s,
             lat_deg=lat,
             lon_deg=lon,
             alt_m=alt,
-            alt_agl_m=g("position/h-agl-ft") * FT_M,
+            alt_agl_m=agl * FT_M,
             enu_m=self.origin.to_local(lat, lon, alt),
-            vel_enu_m_s=np.array(
-                [
-                    g("velocities/v-east-fps") * FT_M,
-                    g("velocities/v-north-fps") * FT_M,
-                    -g("velocities/v-down-fps") * FT_M,
-                ]
-            ),
-            roll_rad=g("attitude/phi-rad"),
-            pitch_rad=g("attitude/theta-rad"),
+            vel_enu_m_s=np.array([ve * FT_M, vn * FT_M, -vd * FT_M]),
+            roll_rad=phi,
+            pitch_rad=theta,
             yaw_rad=yaw,
-            p_rad_s=g("velocities/p-rad_sec"),
-            q_rad_s=g("velocities/q-rad_sec"),
-            r_rad_s=g("velocities/r-rad_sec"),
-            airspeed_m_s=g("velocities/vc-kts") * KT_M_S,
-            tas_m_s=g("velocities/vtrue-kts") * KT_M_S,
+            p_rad_s=p,
+            q_rad_s=q,
+            r_rad_s=r,
+            airspeed_m_s=vc * KT_M_S,
+            tas_m_s=vt * KT_M_S,
             throttle=self.throttle,
             u=self.u,
             crashed=self.crashed,
@@ -320,29 +316,22 @@ class Vehicle:
     # -- internals ----------------------------------------------------------
     def _set_sticks(self, u: tuple[float, float, float]) -> None:
         gain, sign = self.aircraft.stick_gain, self.aircraft.axis_sign
-        for axis, val, g, s in (
-            ("aileron", u[0], gain.aileron, sign.aileron),
-            ("elevator", u[1], gain.elevator, sign.elevator),
-            ("rudder", u[2], gain.rudder, sign.rudder),
-        ):
-            cmd = min(1.0, max(-1.0, s * g * val))
-            self._node[f"fcs/{axis}-cmd-norm"].set_double_value(cmd)
+        set_a, set_e, set_r = self._stick_set
+        set_a(min(1.0, max(-1.0, sign.aileron * gain.aileron * u[0])))
+        set_e(min(1.0, max(-1.0, sign.elevator * gain.elevator * u[1])))
+        set_r(min(1.0, max(-1.0, sign.rudder * gain.rudder * u[2])))
 
     def _check_crash(self) -> str | None:
-        get = self._get
-
-        def g(key: str) -> float:
-            return get[key]()
-
-        agl_m = g("position/h-agl-ft") * FT_M
-        vals = (agl_m, g("attitude/phi-rad"), g("velocities/vtrue-kts"), g("position/lat-geod-deg"))
-        if not all(math.isfinite(v) for v in vals):
+        agl_ft, phi, vt, lat, wow, h_sl = [g() for g in self._crash_reads]
+        agl_m = agl_ft * FT_M
+        isfinite = math.isfinite
+        if not (isfinite(agl_m) and isfinite(phi) and isfinite(vt) and isfinite(lat)):
             return "non-finite FDM state"
-        if g("gear/wow") > 0.5:
+        if wow > 0.5:
             return "ground contact"
         if agl_m < self.envelope.floor_m:
             return f"below the {self.envelope.floor_m:g} m floor (height {agl_m:.1f} m)"
-        if g("position/h-sl-ft") * FT_M > self.envelope.ceiling_m:
+        if h_sl * FT_M > self.envelope.ceiling_m:
             return f"above the {self.envelope.ceiling_m:g} m ceiling"
         return None
 
@@ -383,6 +372,40 @@ _READ_PROPS = (
     "velocities/vtrue-kts",
     "gear/wow",
 )
+#: state()'s reads, in its unpacking order
+_STATE_PROPS = (
+    "simulation/sim-time-sec",
+    "position/lat-geod-deg",
+    "position/long-gc-deg",
+    "position/h-sl-ft",
+    "position/h-agl-ft",
+    "velocities/v-north-fps",
+    "velocities/v-east-fps",
+    "velocities/v-down-fps",
+    "attitude/phi-rad",
+    "attitude/theta-rad",
+    "attitude/psi-rad",
+    "velocities/p-rad_sec",
+    "velocities/q-rad_sec",
+    "velocities/r-rad_sec",
+    "velocities/vc-kts",
+    "velocities/vtrue-kts",
+)
+_CRASH_PROPS = (
+    "position/h-agl-ft",
+    "attitude/phi-rad",
+    "velocities/vtrue-kts",
+    "position/lat-geod-deg",
+    "gear/wow",
+    "position/h-sl-ft",
+)
+
+
+def _clip_stick(x) -> float:
+    """One stick value clipped to [-1, 1]; NaN and infinities -> 0."""
+    return min(1.0, max(-1.0, float(x))) if math.isfinite(x) else 0.0
+
+
 _WRITE_PROPS = (
     "fcs/aileron-cmd-norm",
     "fcs/elevator-cmd-norm",
