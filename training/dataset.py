@@ -1,6 +1,7 @@
 """``python -m training dataset LOGS... --out DATA.npz``: telemetry logs -> dataset.
 
-Per log: read the vehicle's messages (``logread``), rebuild the track from the
+Per log: read the vehicle's messages (``logread``: decoded once into columns, cached
+beside the tlog as ``<log>.columns.npz``), rebuild the track from the
 mission in the log (or ``--track``), rebuild the 10 Hz state and label it
 (``samples``); then over all logs: resample and mirror (``preprocess``), and
 write the dataset atomically with its metadata (``datafile``).
@@ -100,8 +101,11 @@ def build_dataset(
     *,
     track_file: str | None = None,
     progress: bool = True,
+    decoder: str = "columns",
 ) -> tuple[dict[str, np.ndarray], dict]:
-    """(columns, meta) of the dataset built from ``log_paths`` (see module docstring)."""
+    """(columns, meta) of the dataset built from ``log_paths`` (see module docstring).
+    ``decoder``: how each tlog is read (``logread.read_vehicle_log``): "columns", decoded
+    once and cached beside the tlog, or "pymavlink", the reference (the same dataset)."""
     if not log_paths:
         raise LogFormatError("no logs given")
     parts, sources = [], []
@@ -114,6 +118,7 @@ def build_dataset(
             vehicle_component=cfg.vehicle_component,
             reset_backjump_s=cfg.reset_backjump_s,
             shadow_manual_sysid=cfg.shadow_manual_sysid,
+            decoder=decoder,
         )
         require_telemetry(vlog, vehicle_system=cfg.vehicle_system)
         track, origin, track_info = track_for_log(vlog, track_file)
