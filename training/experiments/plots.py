@@ -5,6 +5,7 @@ fig_attitude_TASK.png     roll/pitch/yaw and their rates over one lap, passes ma
 fig_transfer.png          d-bar, d-bar tau* and train/val loss against epochs, A vs B (Fig. 8)
 fig_fdm.png               the two aircraft's responses to the same stick step
 study.png                 the reliability study: completion and d-bar per set and task
+likeness_RECIPE.png       expert and clone tracks overlaid per task, and their stick histograms
 """
 
 from __future__ import annotations
@@ -220,6 +221,50 @@ def study_plot(path: Path, result: dict, flights: list[dict]) -> Path:
         f"Reliability over {sets} demonstration sets x {result['runs_per_task']} seeds "
         f"({result['seed_range']} seeds); hollow: run not completed"
     )
+    return _save(fig, path)
+
+
+def likeness_plot(path: Path, recipe: str, per_task: dict[str, tuple]) -> Path:
+    """Per task (columns): top view of the expert's and the clone's flights overlaid, and
+    histograms of their aileron and elevator sticks. ``per_task``: task -> (track, clone
+    reads, expert reads), each read a dict with ``pos`` (N, 3) m and ``u`` (N, 3)."""
+    tasks = list(per_task)
+    fig, axes = plt.subplots(3, len(tasks), figsize=(5.2 * len(tasks), 12), squeeze=False,
+                             layout="constrained")  # fmt: skip
+    bins = np.linspace(-1, 1, 41)
+    for c, task in enumerate(tasks):
+        track, clone, expert = per_task[task]
+        ax = axes[0, c]
+        for i, r in enumerate(expert):
+            q = r["pos"] / 1000.0
+            ax.plot(q[:, 0], q[:, 1], label="expert" if i == 0 else None, **EXPERT_STYLE)
+        for i, r in enumerate(clone):
+            q = r["pos"] / 1000.0
+            ax.plot(q[:, 0], q[:, 1], label=recipe if i == 0 else None,
+                    **dict(POLICY_STYLE, lw=0.9, alpha=0.6))  # fmt: skip
+        _waypoints(ax, track)
+        ax.set_title(f"{task}: {len(clone)} clone, {len(expert)} expert flights (completed)")
+        ax.set_xlabel("x east [km]")
+        ax.set_ylabel("y north [km]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+        for row, (axis, name) in enumerate(((0, "aileron"), (1, "elevator")), start=1):
+            ax = axes[row, c]
+            for reads, label, style in (
+                (expert, "expert", EXPERT_STYLE),
+                (clone, recipe, POLICY_STYLE),
+            ):
+                if reads:
+                    u = np.concatenate([r["u"][:, axis] for r in reads])
+                    ax.hist(u, bins=bins, density=True, histtype="step", label=label,
+                            color=style["color"], lw=1.4)  # fmt: skip
+            ax.set_xlabel(f"{name} stick [-1, 1]")
+            ax.set_ylabel("density")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.suptitle(f"Flies like its pilot? {recipe} against the expert on the same flights")
     return _save(fig, path)
 
 

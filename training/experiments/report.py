@@ -19,7 +19,8 @@ from common.atomic import atomic_write
 from common.jsonio import read_json
 from common.trackfile import load_track
 
-from . import evaluate, plots
+from . import evaluate, fidelity, plots
+from .study_config import task_label
 
 #: The paper's figures (SPEC.md section 6), for comparison only.
 PAPER = {
@@ -158,6 +159,7 @@ def write_report(rd, cfg) -> Path:
     L += ["# bcpilot reproduction of *Fighter Pilot Behavior Cloning*", ""]
     L += [f"Run folder `{rd.root}`, written {time.strftime('%Y-%m-%d %H:%M:%S %Z')} on "
           f"{platform.node()} ({platform.machine()}, {platform.python_implementation()} {platform.python_version()}).", ""]  # fmt: skip
+    L += _lead(rd)
     L += ["## How to reproduce", "",
           f"```sh\nmake demo            # or: python -m training demo --run-dir {rd.root}\n"
           f"python -m training demo --run-dir {rd.root} --stages report   # this report alone\n```", "",
@@ -260,7 +262,16 @@ def _study_section(rd) -> list[str]:
          f"The paper (one human dataset, one policy): task 1 {_paper('task1')}, task 2 "
          f"{_paper('task2')}, task 3 {_paper('task3')}.", "",
          f"![study]({rd.study.name}/study.png)", ""]  # fmt: skip
-    return L
+    lk = fidelity.markdown(
+        res.get("likeness") or {}, {t["task"]: task_label(t) for t in res["tasks"]}
+    )
+    return L + [line.replace("](likeness_", f"]({rd.study.name}/likeness_") for line in lk]
+
+
+def _lead(rd) -> list[str]:
+    """The report's first lines: the default recipe's completion and likeness figures."""
+    path = rd.study / "study.json"
+    return fidelity.headline(read_json(path)) if path.is_file() else []
 
 
 def _ablation_section(cfg) -> list[str]:

@@ -1,0 +1,299 @@
+"""Does the clone fly like its pilot? The study's expert row and its "flies like its pilot" section.
+
+The expert as a row. ``expert_items`` turns the study's evaluation flights into the
+expert's: for every distinct (aircraft, task, seed) a clone flies, the synthetic expert
+flies the same spec (same track, length, seed, bridge config, hence the same seeded start)
+with ``--pilot expert``. They are flown by the study's eval stage (``fly_expert``, kept in
+``expert_flights.json`` like every other flight), so every clone figure stands beside the
+pilot's on identical conditions.
+
+The figures (``summarise``, per recipe and task, over completed flights only):
+
+- **d-bar against d-bar**: each completed clone run's d-bar (eq. 12) beside the expert's
+  runs on the same seeds.
+- **d-bar tau\\***: eq. 13 of each clone flight against the expert's flight of the same task
+  and seed; beside it the expert's own run-to-run baseline, each expert flight against the
+  union of its other seeds' flights (the paper's lap-vs-laps, ``leave_one_out_deviation``),
+  and the ratio of the two means. The clone is compared with the flight that began where it
+  began, the baseline with flights that did not, so the ratio leans in the clone's favour.
+- **behaviour** (``flightmath.behaviour``): reaction time, roll overshoot, bank and radius
+  in the turns, pooled over the flights' events; share of frames with ||u|| > 0.6; aileron
+  roughness; per-axis stick W1 against the expert's sticks on the same task.
+- **discriminator** (``likeness.discriminate``): AUC of expert against clone windows, folds
+  dealt by (task, seed), with its bootstrap interval over flights.
+
+The figures are kept in ``likeness.json`` (keyed by every flight's key) with one PNG per
+recipe, ``likeness_<recipe>.png`` (tracks overlaid per task, stick histograms).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from common.errors import BcpilotError
+from common.jsonio import read_json
+from common.trackfile import load_track
+from flightmath import behaviour as bh
+from flightmath.metrics import leave_one_out_deviation, trajectory_deviation
+
+from . import evaluate, likeness
+from .kept import fly_kept, is_kept, keep, key
+
+log = logging.getLogger("training.experiments.fidelity")
+#: The project's default recipe (docs/training.md, "The bcpilot recipe"): the report leads with it.
+DEFAULT_RECIPE = "bcpilot"
+#: Behaviour metrics pooled over a flight set's events, with their units (table order).
+EVENT_METRICS = {"reaction_s": "s", "roll_overshoot_deg": "deg", "turn_bank_deg": "deg",
+                 "turn_radius_m": "m"}  # fmt: skip
+EXPERT = "expert"
+
+
+# ---------------------------------------------------------------------------
+# The expert row: the same flights, flown by the expert
+# ---------------------------------------------------------------------------
+
+
+def expert_items(items: list, root: Path) -> list[tuple[dict, object, None]]:
+    """The expert's flights for the study's ``(where, spec, expert)`` items: one per distinct
+    (aircraft, task, seed), the clone's spec with ``pilot="expert"`` and its own folder."""
+    out, seen = [], set()
+    for where, spec, _ in items:
+        k = (spec.aircraft, where["task"], spec.seed)
+        if k in seen:
+            continue
+        seen.add(k)
+        folder = root / EXPERT / spec.aircraft / where["task"]
+        out.append(({"recipe": EXPERT, "set": None, "task": where["task"], "aircraft": spec.aircraft},
+                    replace(spec, pilot=EXPERT, out_dir=str(folder)), None))  # fmt: skip
+    return out
+
+
+def expert_store(root: Path) -> Path:
+    return root / "expert_flights.json"
+
+
+def fly_expert(cfg, sd, items: list) -> list[dict]:
+    """Fly (or keep) the expert on the study's evaluation flights (``expert_items``)."""
+    return fly_kept(expert_items(items, sd.root), expert_store(sd.root), fresh=sd.fresh,
+                    workers=cfg.workers, desc="expert on the study flights",
+                    executor=cfg.executor)  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# What each flight's tlog says
+# ---------------------------------------------------------------------------
+
+
+def _read(flight: dict) -> dict | None:
+    """Columns, behaviour and windows of one completed flight (None: nothing to read)."""
+    if not flight.get("completed") or not flight.get("tlog"):
+        return None
+    track, origin = load_track(evaluate.task_path(flight["task"]))
+    try:
+        cols = evaluate.flight_trajectory(flight["tlog"], track, origin)
+    except (BcpilotError, OSError) as exc:
+        log.warning("%s: unreadable (%s): left out of the likeness figures", flight["tlog"], exc)
+        return None
+    return from_columns(flight, cols) if len(cols["t_s"]) >= 2 else None
+
+
+def from_columns(flight: dict, cols: dict) -> dict:
+    """What the section uses of one flight: its record, positions (N, 3) m, sticks (N, 3),
+    behaviour (``flightmath.behaviour.flight_behaviour``) and window features."""
+    return {"flight": flight, "pos": cols["position_enu_m"], "u": cols["u"],
+            "behaviour": bh.flight_behaviour(cols), "windows": likeness.window_features(cols)}  # fmt: skip
+
+
+def _stats(values) -> dict:
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if not v.size:
+        return {"n": 0, "median": math.nan, "iqr": [math.nan, math.nan]}
+    q1, med, q3 = np.percentile(v, [25, 50, 75])
+    return {"n": int(v.size), "median": float(med), "iqr": [float(q1), float(q3)]}
+
+
+def _behaviour(reads: list[dict]) -> dict:
+    out = {m: _stats([x for r in reads for x in r["behaviour"][m]]) for m in EVENT_METRICS}
+    out["large_stick_share"] = _stats([r["behaviour"]["large_stick_share"] for r in reads])
+    out["aileron_roughness"] = _stats([r["behaviour"]["roughness"][0] for r in reads])
+    return out
+
+
+def _mean(v) -> float:
+    v = [x for x in v if x is not None and math.isfinite(x)]
+    return float(np.mean(v)) if v else math.nan
+
+
+def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
+    """The section's figures for one recipe on one task from its read flights."""
+    by_seed = {r["flight"]["seed"]: r for r in expert}
+    paired = [trajectory_deviation(r["pos"], by_seed[r["flight"]["seed"]]["pos"])
+              for r in clone if r["flight"]["seed"] in by_seed]  # fmt: skip
+    loo = leave_one_out_deviation([r["pos"] for r in expert]) if len(expert) > 1 else []
+    d_ce, d_ee = _mean(paired), _mean(list(loo))
+    both = clone + expert
+    disc = likeness.discriminate([r["windows"] for r in both],
+                                 [0] * len(clone) + [1] * len(expert),
+                                 groups=[r["flight"]["seed"] for r in both], seed=seed)  # fmt: skip
+    u_e = np.concatenate([r["u"] for r in expert]) if expert else np.zeros((0, 3))
+    u_c = np.concatenate([r["u"] for r in clone]) if clone else np.zeros((0, 3))
+    return {
+        "flights": {"clone": len(clone), "expert": len(expert)},
+        "clone_d_bar_m": [float(r["flight"]["d_bar_m"]) for r in clone],
+        "expert_d_bar_m": [float(r["flight"]["d_bar_m"]) for r in expert],
+        "d_tau_clone_expert_m": d_ce,
+        "d_tau_expert_expert_m": d_ee,
+        "d_tau_ratio": d_ce / d_ee if d_ee > 0 else math.nan,
+        "clone": _behaviour(clone),
+        "expert": _behaviour(expert),
+        "stick_w1": bh.stick_wasserstein(u_c, u_e).tolist() if len(u_c) and len(u_e) else [math.nan] * 3,
+        "discriminator": disc,
+    }  # fmt: skip
+
+
+def summarise(cfg, sd, flights: list[dict], plot: bool = True) -> dict:
+    """Every recipe's "flies like its pilot" figures (module docstring), kept in
+    ``likeness.json`` while its flights are the same; PNGs ``likeness_<recipe>.png``."""
+    store = expert_store(sd.root)
+    if not store.is_file():
+        return {}
+    experts = read_json(store)["flights"]
+    mark = sd.root / "likeness.json"
+    work = key([[f.get("key") for f in flights], [f.get("key") for f in experts],
+                [r.name for r in cfg.recipes]])  # fmt: skip
+    pngs = [sd.root / f"likeness_{r.name}.png" for r in cfg.recipes] if plot else []
+    if is_kept(mark, work, pngs, fresh=sd.fresh):
+        log.info("%s: made from the same flights: kept", mark)
+        return read_json(mark)["likeness"]
+    from . import plots  # matplotlib only when plotting
+
+    tasks = [t.task for t in cfg.eval_tasks]
+    exp_reads = {t: [r for f in experts if f["task"] == t and (r := _read(f))] for t in tasks}
+    out: dict = {"recipes": {}, "expert_flights": len(experts), "default_recipe": DEFAULT_RECIPE}
+    for n, recipe in enumerate(cfg.recipes):
+        rows, pairs = {}, {}
+        aircraft = cfg.aircraft_of(recipe)
+        for t in tasks:
+            mine = [f for f in flights if f["recipe"] == recipe.name and f["task"] == t]
+            clone = [r for f in mine if (r := _read(f))]
+            ex = [r for r in exp_reads[t] if r["flight"].get("aircraft", aircraft) == aircraft]
+            rows[t] = {**task_figures(clone, ex, seed=cfg.range.eval + n), "runs": len(mine)}
+            pairs[t] = (clone, ex)
+        out["recipes"][recipe.name] = {"tasks": rows, "all_tasks": _pooled_auc(pairs, cfg)}
+        if plot:
+            plots.likeness_plot(sd.root / f"likeness_{recipe.name}.png", recipe.name,
+                                {t: (load_track(evaluate.task_path(t))[0], *pairs[t]) for t in tasks})  # fmt: skip
+    keep(mark, work, likeness=out)
+    return out
+
+
+def _pooled_auc(pairs: dict, cfg) -> dict:
+    """The discriminator over every task at once (folds dealt by task and seed)."""
+    both = [(r, 0) for c, _ in pairs.values() for r in c]
+    both += [(r, 1) for _, e in pairs.values() for r in e]
+    return likeness.discriminate([r["windows"] for r, _ in both], [c for _, c in both],
+                                 groups=[(r["flight"]["task"], r["flight"]["seed"]) for r, _ in both],
+                                 seed=cfg.range.eval)  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# Markdown
+# ---------------------------------------------------------------------------
+
+
+def _n(v, nd: int = 0) -> str:
+    return f"{v:.{nd}f}" if v is not None and math.isfinite(v) else "n/a"
+
+
+def _range(v: list, nd: int = 0) -> str:
+    v = [x for x in v if x is not None and math.isfinite(x)]
+    if not v:
+        return "n/a"
+    return _n(v[0], nd) if len(v) == 1 else f"{_n(min(v), nd)}–{_n(max(v), nd)}"
+
+
+def _auc(d: dict) -> str:
+    lo, hi = d.get("auc_ci95", [None, None])
+    return f"{_n(d.get('auc'), 2)} ({_n(lo, 2)}–{_n(hi, 2)})"
+
+
+def _med(s: dict, nd: int) -> str:
+    return (
+        f"{_n(s['median'], nd)} [{_n(s['iqr'][0], nd)}–{_n(s['iqr'][1], nd)}]" if s["n"] else "n/a"
+    )
+
+
+def markdown(lk: dict, task_labels: dict[str, str]) -> list[str]:
+    """The "flies like its pilot" section: two tables (figures, behaviour)."""
+    if not lk or not lk.get("recipes"):
+        return []
+    L = ["## Flies like its pilot (issue 19)", "",
+         "The expert flew the study's evaluation flights itself (same tasks, seeds and starts: "
+         f"{lk['expert_flights']} flights). Completed flights only; clone d̄ and expert d̄ per run "
+         "(range over runs); d̄τ* (eq. 13) of each clone flight against the expert's flight of the "
+         "same task and seed, beside the expert's run-to-run d̄τ* (each expert flight against its "
+         "other seeds' flights); AUC of a flight-split discriminator on 10-s windows (0.5: cannot be "
+         "told apart), 95 % bootstrap interval over flights. Definitions: docs/training.md, "
+         "\"Flies like its pilot\".", "",
+         "| recipe | task | flights clone / expert | clone d̄ | expert d̄ | d̄τ* clone → expert | "
+         "d̄τ* expert → expert | ratio | AUC (95 % CI) |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, row in lk["recipes"].items():
+        for t, s in row["tasks"].items():
+            L.append(f"| {name} | {task_labels.get(t, t)} | {s['flights']['clone']}/{s['runs']} / "
+                     f"{s['flights']['expert']} | {_range(s['clone_d_bar_m'])} m | "
+                     f"{_range(s['expert_d_bar_m'])} m | {_n(s['d_tau_clone_expert_m'])} m | "
+                     f"{_n(s['d_tau_expert_expert_m'])} m | {_n(s['d_tau_ratio'], 2)} | "
+                     f"{_auc(s['discriminator'])} |")  # fmt: skip
+        L.append(f"| {name} | all tasks | | | | | | | {_auc(row['all_tasks'])} |")
+    L += ["", "Behaviour (median [interquartile range] over the flights' events; `flightmath.behaviour`): "
+          "reaction time from a waypoint switch to the first deliberate stick response, roll overshoot "
+          "(peak bank minus settled bank in a turn), settled bank and radius of the turns, share of "
+          "frames with ‖u‖ > 0.6 and mean |Δu| of the aileron per frame (per flight), and per-axis "
+          "stick Wasserstein-1 against the expert's sticks on the same task.", "",
+          "| pilot | task | reaction s | roll overshoot deg | bank in turns deg | turn radius m | "
+          "‖u‖ > 0.6 | aileron \\|Δu\\| | stick W1 ail / ele / rud |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    first = next(iter(lk["recipes"].values()))["tasks"]
+    rows = [(EXPERT, t, s["expert"], None) for t, s in first.items()]
+    rows += [(name, t, s["clone"], s["stick_w1"]) for name, row in lk["recipes"].items()
+             for t, s in row["tasks"].items()]  # fmt: skip
+    for who, t, b, w1 in rows:
+        w = " / ".join(_n(x, 3) for x in w1) if w1 else "—"
+        L.append(f"| {who} | {task_labels.get(t, t)} | {_med(b['reaction_s'], 1)} | "
+                 f"{_med(b['roll_overshoot_deg'], 1)} | {_med(b['turn_bank_deg'], 0)} | "
+                 f"{_med(b['turn_radius_m'], 0)} | {_med(b['large_stick_share'], 2)} | "
+                 f"{_med(b['aileron_roughness'], 3)} | {w} |")  # fmt: skip
+    L += [""] + [f"![flies like its pilot: {name}](likeness_{name}.png)" for name in lk["recipes"]]
+    return L + [""]
+
+
+def headline(result: dict) -> list[str]:
+    """One paragraph that leads the report: the default recipe's completion per task and its
+    likeness figures (or the first recipe's where the study has no default)."""
+    recipes = result.get("recipes") or {}
+    if not recipes:
+        return []
+    name = DEFAULT_RECIPE if DEFAULT_RECIPE in recipes else next(iter(recipes))
+    row = recipes[name]
+    parts = []
+    for t in result["tasks"]:
+        s = row["tasks"][t["task"]]
+        parts.append(f"{t['task']} {s['completed']}/{s['runs']}")
+    lk = (result.get("likeness") or {}).get("recipes", {}).get(name)
+    like = ""
+    if lk:
+        ratios = ", ".join(f"{t} {_n(s['d_tau_ratio'], 2)}" for t, s in lk["tasks"].items())
+        aucs = ", ".join(
+            f"{t} {_n(s['discriminator'].get('auc'), 2)}" for t, s in lk["tasks"].items()
+        )
+        like = (f" Does it fly like its pilot? d̄τ* to the expert over the expert's own run-to-run "
+                f"d̄τ* (1 = as close as the expert to itself): {ratios}; a discriminator tells "
+                f"clone from expert windows at AUC {aucs} (all tasks {_auc(lk['all_tasks'])}; "
+                "0.5 = indistinguishable). The goals of issue 19 (ratio ≤ 1.5, AUC ≤ 0.65) are "
+                "judged on the report seeds only.")  # fmt: skip
+    return [f"**The default recipe, `{name}`** ({result['seed_range']} seeds, {result['sets']} sets "
+            f"x {result['runs_per_task']} seeds): runs completed {', '.join(parts)}.{like}", ""]  # fmt: skip
