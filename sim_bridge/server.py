@@ -129,6 +129,9 @@ class Bridge:
         self.pacer = None if self.lockstep else Pacer(self.period_s, clock.speedup)
         self.stopping = False
         self.frames_published = 0
+        self._builders = self._make_builders()
+        self._throttle_pwm_key: tuple | None = None
+        self._throttle_pwm = 0
         self.lockstep_timeouts = 0
         self._last_timeout_log_wall = -1e9
         self._start_episode(seed)
@@ -207,23 +210,24 @@ class Bridge:
         self.link.flush()
 
     def _build(self, name: str, s: VehicleState, ms: int):
-        if name == "ATTITUDE":
-            return tm.attitude(s, ms)
-        if name == "GLOBAL_POSITION_INT":
-            return tm.global_position_int(s, ms)
-        if name == "LOCAL_POSITION_NED":
-            return tm.local_position_ned(s, ms)
-        if name == "RC_CHANNELS":
-            return tm.rc_channels(self.inputs.channel_pwm(self.throttle_pwm()), ms)
-        if name == "VFR_HUD":
-            return tm.vfr_hud(s)
-        if name == "SERVO_OUTPUT_RAW":
-            return tm.servo_output_raw(s, tm.servo_pwm(s), ms)
-        if name == "SYS_STATUS":
-            return tm.sys_status(self.rejects.group_totals(), self.rejects.total)
-        if name == "SYSTEM_TIME":
-            return tm.system_time(self.epoch_unix_us + ms * 1000, ms)
-        raise KeyError(name)
+        return self._builders[name](s, ms)
+
+    def _make_builders(self) -> dict:
+        """Stream name -> (state, time_boot_ms) -> message (one lookup per message)."""
+        return {
+            "ATTITUDE": tm.attitude,
+            "GLOBAL_POSITION_INT": tm.global_position_int,
+            "LOCAL_POSITION_NED": tm.local_position_ned,
+            "RC_CHANNELS": lambda s, ms: tm.rc_channels(
+                self.inputs.channel_pwm(self.throttle_pwm()), ms
+            ),
+            "VFR_HUD": lambda s, ms: tm.vfr_hud(s),
+            "SERVO_OUTPUT_RAW": lambda s, ms: tm.servo_output_raw(s, tm.servo_pwm(s), ms),
+            "SYS_STATUS": lambda s, ms: tm.sys_status(
+                self.rejects.group_totals(), self.rejects.total
+            ),
+            "SYSTEM_TIME": lambda s, ms: tm.system_time(self.epoch_unix_us + ms * 1000, ms),
+        }
 
     def _heartbeat(self) -> None:
         on = self.failsafe.triggered(self.t_s)
@@ -239,7 +243,15 @@ class Bridge:
         self.last_hb_wall_s = time.monotonic()
 
     def throttle_pwm(self) -> int:
-        return self.inputs.idle_throttle_pwm(self.vehicle.throttle)
+        # RC_CHANNELS reports it every frame; it changes only with the throttle or with
+        # RC3's calibration (a new frozen RcCalibration on every change)
+        key = (self.vehicle.throttle, self.inputs.cal)
+        if self._throttle_pwm_key is None or (
+            key[0] != self._throttle_pwm_key[0] or key[1] is not self._throttle_pwm_key[1]
+        ):
+            self._throttle_pwm_key = key
+            self._throttle_pwm = self.inputs.idle_throttle_pwm(key[0])
+        return self._throttle_pwm
 
     def advance(self) -> None:
         """Apply the sticks, step one control period, publish the next frame."""
