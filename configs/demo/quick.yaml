@@ -1,4 +1,6 @@
-# The same pipeline with small counts (python -m training demo --quick): a few minutes.
+# The same pipeline with small counts (python -m training demo --quick, `make quick`): about ten
+# minutes on two cores. Its study stage (configs/study/quick.yaml) flies the default recipe,
+# bcpilot, and the expert on the same flights; REPORT.md leads with them.
 aircraft: f16
 demo_task: task1
 demo_flights: 2

@@ -43,6 +43,9 @@ def test_every_stage_left_its_artefacts(quick_run):
         "06_study/study.json",
         "06_study/study.png",
         "06_study/STUDY.md",
+        "06_study/expert_flights.json",
+        "06_study/likeness.json",
+        "06_study/likeness_bcpilot.png",
         "REPORT.md",
         "timings.json",
     ):
@@ -132,8 +135,39 @@ def test_study_numbers_trace_to_its_flights(quick_run):
                 else:
                     assert ps["d_bar_completed_m"] is None  # NaN is written as null
     text = (quick_run / "REPORT.md").read_text()
-    s1 = res["recipes"]["paper"]["tasks"]["task1"]
-    assert f"| paper | task1, 1 lap | {s1['completed']}/{s1['runs']} (" in text
+    s1 = res["recipes"]["bcpilot"]["tasks"]["task1"]
+    assert f"| bcpilot | task1, 3 waypoints | {s1['completed']}/{s1['runs']} (" in text
+
+
+def test_the_report_leads_with_the_default_recipe_and_its_likeness(quick_run):
+    """Issue 19: the quick study flies the default recipe (bcpilot), the expert flies the
+    same evaluation flights, and REPORT.md opens with bcpilot's completion and its
+    "flies like its pilot" figures, which trace to the flights."""
+    res = read_json(quick_run / "06_study" / "study.json")
+    assert "bcpilot" in res["recipes"]
+    text = (quick_run / "REPORT.md").read_text()
+    lead = text.split("## How to reproduce")[0]
+    assert "**The default recipe, `bcpilot`**" in lead and "AUC" in lead
+    for t, s in res["recipes"]["bcpilot"]["tasks"].items():
+        assert f"{t} {s['completed']}/{s['runs']}" in lead
+    assert "## Flies like its pilot" in text and "06_study/likeness_bcpilot.png" in text
+    assert "## Flies like its pilot" in (quick_run / "06_study" / "STUDY.md").read_text()
+    png = quick_run / "06_study" / "likeness_bcpilot.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    clones = read_json(quick_run / "06_study" / "flights.json")["flights"]
+    experts = read_json(quick_run / "06_study" / "expert_flights.json")["flights"]
+    assert {(f["task"], f["seed"]) for f in experts} == {(f["task"], f["seed"]) for f in clones}
+    assert all(f["recipe"] == "expert" and "/expert/" in f["tlog"] for f in experts)
+    lk = res["likeness"]["recipes"]["bcpilot"]["tasks"]
+    for t, s in lk.items():
+        done = [f["d_bar_m"] for f in clones if f["task"] == t and f["completed"]]
+        assert s["clone_d_bar_m"] == pytest.approx(done)
+        assert s["flights"]["clone"] == len(done)
+        assert s["expert_d_bar_m"] == pytest.approx(
+            [f["d_bar_m"] for f in experts if f["task"] == t and f["completed"]]
+        )
+        auc = s["discriminator"]["auc"]
+        assert auc is None or 0.0 <= auc <= 1.0  # None: too few completed flights (NaN)
 
 
 def test_stage_rerun_alone(quick_run):
