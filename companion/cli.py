@@ -263,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.record:
             out = Path(args.record)
             record_tmp = out.with_name(out.name + ".partial")
-            recorder = TlogWriter(record_tmp, overwrite=True)
+            recorder = TlogWriter(record_tmp, overwrite=True, batched=True)
             attach_recorder(conn, recorder)
         hb = wait_vehicle(conn, config.link)
         if args.set_manual and _ardupilot_not_manual(hb):
@@ -323,6 +323,7 @@ def main(argv: list[str] | None = None) -> int:
             rc_cal=rc_cal,
             protect_envelope=protect,
             airspeed_hold=hold,
+            flush_record=recorder.flush if recorder is not None else None,
             progress_bar=not args.quiet and sys.stderr.isatty(),
         )
         state["companion"] = comp

@@ -12,6 +12,7 @@ rewritten.
 
 from __future__ import annotations
 
+import collections
 import logging
 import time
 from collections.abc import Callable
@@ -115,6 +116,59 @@ def _expand(path: str) -> str:
     import os
 
     return os.path.expanduser(path)
+
+
+class MessageReader:
+    """The control loop's receive path: ``conn.recv_match(blocking=True, timeout=...)``
+    without mavutil's per-message bookkeeping (issue 18).
+
+    One read of the connection's own transport (``conn.recv``: a datagram on UDP, with
+    its client and EOF handling) is parsed by pymavlink's MAVLink object in one go
+    (``parse_buffer``), and each message goes to the connection's ``message_hooks`` (the
+    recorder) in order, as ``post_message`` would. What is left out is what the loop never
+    reads: the per-system message tables, packet-loss counts and timestamps. Kept: the
+    signing link-id adoption. pymavlink stays the codec: the messages are its objects, and
+    the parser state is ``conn.mav``'s, shared with ``recv_match`` before and after.
+    ``tests/companion/test_link.py`` holds the two paths equal message for message."""
+
+    def __init__(self, conn) -> None:
+        self.conn = conn
+        self._pending: collections.deque = collections.deque()
+
+    def recv(self, timeout_s: float):
+        """The next message, or None when none arrives within ``timeout_s``."""
+        if self._pending:
+            return self._pending.popleft()
+        conn = self.conn
+        msgs = self._read()
+        if msgs is None and conn.select(timeout_s):
+            msgs = self._read()
+        if not msgs:
+            return None
+        self._pending.extend(msgs[1:])
+        return msgs[0]
+
+    def _read(self) -> list | None:
+        conn = self.conn
+        data = conn.recv()
+        if not data:
+            return None
+        if conn.first_byte:
+            conn.auto_mavlink_version(data)
+        msgs = conn.mav.parse_buffer(data)
+        if msgs:
+            for m in msgs:
+                for hook in conn.message_hooks:
+                    hook(conn, m)
+                if m.get_signed() and conn.mav.signing.link_id == 0:
+                    self._adopt_link_id(m)
+        return msgs
+
+    def _adopt_link_id(self, m) -> None:
+        c = self.conn
+        if (m.get_link_id() != 0 and c.target_system == m.get_srcSystem()
+                and c.target_component == m.get_srcComponent()):  # fmt: skip
+            c.mav.signing.link_id = m.get_link_id()
 
 
 def attach_recorder(conn, tlog: TlogWriter) -> None:

@@ -36,7 +36,14 @@ from flightmath.throttle import AirspeedHold, AirspeedHoldConfig
 from flightmath.tracks import Track
 
 from .config import CompanionConfig
-from .link import OverrideSender, RateMonitor, command_mode, link_closed, send_gcs_heartbeat
+from .link import (
+    MessageReader,
+    OverrideSender,
+    RateMonitor,
+    command_mode,
+    link_closed,
+    send_gcs_heartbeat,
+)
 from .policies import NEUTRAL, Policy
 from .safety import ActionCounters, EnvelopeMonitor, Watchdog, action_to_pwm, sanitize_action
 
@@ -111,8 +118,10 @@ class Companion:
         rc_cal: RcCalibration | None = None,
         protect_envelope: bool = False,
         airspeed_hold: AirspeedHoldConfig | None = None,
+        flush_record=None,
     ) -> None:
         self.conn = conn
+        self._flush_record = flush_record or (lambda: None)  # a batched tlog, once a frame
         self.rc_cal = rc_cal or RcCalibration()
         self.protect_envelope = protect_envelope
         self.envelope = EnvelopeMonitor(config.envelope, float(np.mean(track.waypoints_enu[:, 2])))
@@ -174,7 +183,7 @@ class Companion:
         gc.collect()
         gc.freeze()
         log.info("flying %s on %s: %s", self.policy.name, self.track.name, self.goal.describe())
-        recv, perf = self.conn.recv_match, time.perf_counter
+        recv, perf = MessageReader(self.conn).recv, time.perf_counter
         try:
             return self._loop(recv, perf, next_hb)
         except LinkClosedError as exc:  # raised once, by the first EOF / reset (link.py)
@@ -182,12 +191,14 @@ class Companion:
             return self._end(EXIT_HEARTBEAT_LOST, f"link lost: {link_closed(self.conn)}")
 
     def _loop(self, recv, perf, next_hb: float) -> Outcome:
-        link = self.config.link
+        link, flush = self.config.link, self._flush_record
         while True:
-            msg = recv(blocking=True, timeout=0.02)
+            msg = recv(0.02)
             t_recv = perf()
             now = self.clock()
-            if msg is not None and msg.get_srcSystem() == self._vehicle:
+            if msg is None:
+                flush()
+            elif msg.get_srcSystem() == self._vehicle:
                 done = self._dispatch(msg, t_recv, now)
                 if done:
                     return self._finish()
@@ -295,6 +306,7 @@ class Companion:
         self._last_ms = ms
         if self.shadow is not None and frame is not None:
             self._shadow_label(frame, ms)
+        self._flush_record()  # the frame's records, in one write
         if self._first_ms is None:
             self._first_ms = ms
         self.outcome.frames += 1

@@ -99,3 +99,36 @@ def test_truncated_policy_file_is_a_clear_error(tmp_path):
     p.write_bytes(p.read_bytes()[:200])  # a copy cut short
     with pytest.raises(CheckpointError, match="not a readable policy file"):
         load_policy_file(p)
+
+
+def test_a_batched_tlog_writes_the_same_bytes_and_loses_at_most_what_was_not_flushed(tmp_path):
+    """The companion's batched recorder (issue 18): the same file as the unbatched one;
+    before close only what was flushed is on disk (a kill -9 loses at most that frame)."""
+    frames = [bytes([0xFD, 9, 0, 0, i % 256, 1, 1, 0, 0, 0]) + bytes(range(i % 50)) for i in range(300)]
+    plain, batched = tmp_path / "p.tlog", tmp_path / "b.tlog"
+    with TlogWriter(plain) as w:
+        for i, f in enumerate(frames):
+            w.write(f, t_unix_s=1e9 + i)
+    b = TlogWriter(batched, batched=True)
+    for i, f in enumerate(frames[:100]):
+        b.write(f, t_unix_s=1e9 + i)
+    assert batched.stat().st_size == 0  # nothing flushed yet
+    b.flush()
+    on_disk = batched.stat().st_size
+    for i, f in enumerate(frames[100:], start=100):
+        b.write(f, t_unix_s=1e9 + i)
+    assert batched.stat().st_size == on_disk  # the rest waits for the next flush
+    b.close()
+    assert batched.read_bytes() == plain.read_bytes()
+    assert b.records == 300
+
+
+def test_a_batched_tlog_flushes_itself_every_64_kib(tmp_path):
+    b = TlogWriter(tmp_path / "big.tlog", batched=True)
+    frame = bytes(250)
+    for _ in range(400):  # 258 bytes a record: past 64 KiB after 255 records
+        b.write(frame, t_unix_s=1.0)
+    size = (tmp_path / "big.tlog").stat().st_size
+    assert 0 < size <= 400 * 258 and size % 258 == 0
+    b.close()
+    assert (tmp_path / "big.tlog").stat().st_size == 400 * 258

@@ -183,3 +183,73 @@ def test_a_closed_tcp_link_raises_once_and_refuses_writes():
     with pytest.raises(LinkClosedError, match="not sent"):
         conn.mav.heartbeat_send(6, 8, 0, 0, 0)
     server.close()
+
+
+def _vehicle_frames(tmp_path) -> list[bytes]:
+    """The raw frames the bridge sent in a real 15 s lockstep flight, from its tlog."""
+    from bridge_fixture import running_bridge
+    from companion_proc import run_companion
+
+    tlog = tmp_path / "f.tlog"
+    with running_bridge("--clock", "lockstep", "--mission", "configs/tracks/task1.yaml") as (
+        _b,
+        port,
+    ):
+        r = run_companion("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert",
+                          "--mission-from-vehicle", "--duration", "15", "--record", str(tlog))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    frames = []
+    while (m := log.recv_match()) is not None:
+        if m.get_srcSystem() == 1:
+            frames.append(bytes(m.get_msgbuf()))
+    return frames
+
+
+@pytest.mark.slow
+def test_message_reader_yields_what_recv_match_yields(tmp_path):
+    """The control loop's fast receive path against pymavlink's own, on the datagrams of a
+    real flight: one frame per datagram, several per datagram, and garbage between."""
+    import random
+    import socket
+
+    from companion.link import MessageReader
+
+    frames = _vehicle_frames(tmp_path)
+    assert len(frames) > 500
+    rng = random.Random(7)
+    datagrams, i = [], 0
+    while i < len(frames):
+        n = rng.choice((1, 1, 2, 5))
+        datagrams.append(b"".join(frames[i : i + n]))
+        i += n
+        if rng.random() < 0.02:
+            datagrams.append(bytes(rng.randrange(253) for _ in range(40)))  # no start byte
+
+    def receive(use_reader: bool) -> list[tuple]:
+        conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255,
+                                          dialect="ardupilotmega")  # fmt: skip
+        hooked = []
+        conn.message_hooks.append(lambda _c, m: hooked.append(m.get_type()))
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        addr = conn.port.getsockname()
+        out, reader = [], MessageReader(conn)
+        for d in datagrams:
+            tx.sendto(d, addr)
+            while True:
+                m = reader.recv(0.002) if use_reader else conn.recv_match(blocking=True,
+                                                                          timeout=0.002)  # fmt: skip
+                if m is None:
+                    break
+                fields = m.to_dict() if m.get_type() != "BAD_DATA" else {}
+                out.append((m.get_type(), bytes(m.get_msgbuf()), m.get_srcSystem(), str(fields)))
+        tx.close()
+        conn.close()
+        return out, hooked
+
+    fast, fast_hooks = receive(True)
+    ref, ref_hooks = receive(False)
+    assert fast == ref
+    assert fast_hooks == ref_hooks
+    assert sum(t != "BAD_DATA" for t, *_ in fast) == len(frames)
+    assert any(t == "BAD_DATA" for t, *_ in fast)  # the garbage was seen as such by both
