@@ -10,15 +10,19 @@ write the dataset atomically with its metadata (``datafile``).
 from __future__ import annotations
 
 import argparse
+import functools
+import hashlib
 import json
 import logging
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from common.atomic import atomic_write
 from common.config import to_dict
 from common.errors import BcpilotError, LinkError, LogFormatError
 from common.jsonio import write_json_atomic
@@ -34,7 +38,7 @@ from .config import DatasetConfig, load_dataset_config
 from .datafile import save_dataset
 from .logread import VehicleLog, read_vehicle_log, require_telemetry
 from .preprocess import mirror_rows, resample_mask
-from .samples import concat_columns, segment_samples
+from .samples import SegmentSamples, concat_columns, segment_samples
 
 log = logging.getLogger("training.dataset")
 DEFAULT_CONFIG = "configs/train/preprocess.yaml"
@@ -128,11 +132,8 @@ def build_dataset(
         except ValueError as exc:
             raise LogFormatError(f"{path}: the vehicle's RC calibration in the log: {exc}") from exc
         counts = dict(vlog.counts)
-        for seg_id, seg in enumerate(vlog.segments):
-            ss = segment_samples(
-                seg, track, cfg, log_id=log_id, segment_id=seg_id, ned_origin_enu_m=ned_offset,
-                rc_cal=rc_cal,
-            )  # fmt: skip
+        for ss in log_samples(vlog, track, cfg, ned_offset, rc_cal, cache=decoder == "columns"):
+            ss.columns["log_id"][:] = log_id
             parts.append(ss.columns)
             for k, v in ss.counts.items():
                 counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v
@@ -204,6 +205,78 @@ def build_dataset(
         },
     }
     return columns, meta
+
+
+# ---------------------------------------------------------------------------
+# A log's samples, cached beside the tlog
+# ---------------------------------------------------------------------------
+
+SAMPLES_SUFFIX = ".samples.npz"
+SAMPLES_FORMAT = "bcpilot-log-samples-1"
+#: The code a log's samples are made by, besides flightmath/ (all of it).
+_SAMPLES_CODE = ("training/samples.py", "training/logread.py", "training/config.py",
+                 "common/tlogcols.py")  # fmt: skip
+
+
+@functools.cache
+def _code_digest() -> str:
+    """sha256 of the code that turns a log into samples, and of numpy's and filterpy's
+    versions: a cache made by other code is never used."""
+    import filterpy
+
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256(f"{np.__version__} {filterpy.__version__}".encode())
+    for p in sorted([*(root / "flightmath").rglob("*.py"), *(root / c for c in _SAMPLES_CODE)]):
+        h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
+
+
+def _samples_key(vlog: VehicleLog, track: Track, cfg, ned_offset, rc_cal) -> str:
+    """Everything a log's samples depend on: its bytes, the track, the config, the NED
+    origin, the RC calibration and the code."""
+
+    def arr(a) -> str | None:
+        return None if a is None else np.asarray(a, dtype=float).tobytes().hex()
+
+    parts = [vlog.sha256, to_dict(cfg), track.name, arr(track.waypoints_enu), track.closed,
+             repr(track.leg_m), arr(track.start_enu), arr(ned_offset), repr(rc_cal),
+             _code_digest()]  # fmt: skip
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def log_samples(vlog, track, cfg, ned_offset, rc_cal, *, cache: bool) -> list[SegmentSamples]:
+    """``segment_samples`` of each of the log's segments (log_id 0), from
+    ``<log>.samples.npz`` when it was made from the same inputs (``_samples_key``)."""
+    path = vlog.path.with_name(vlog.path.name + SAMPLES_SUFFIX)
+    key = _samples_key(vlog, track, cfg, ned_offset, rc_cal) if cache else None
+    if key is not None and path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                if meta.get("format") == SAMPLES_FORMAT and meta.get("key") == key:
+                    ends = np.cumsum([0, *meta["rows"]])
+                    cols = {k: z[f"col_{k}"] for k in meta["columns"]}
+                    return [SegmentSamples({k: v[a:b].copy() for k, v in cols.items()}, c)
+                            for a, b, c in zip(ends[:-1], ends[1:], meta["counts"], strict=True)]  # fmt: skip
+        except (OSError, ValueError, KeyError, EOFError, TypeError, zipfile.BadZipFile) as exc:
+            log.warning("%s: unreadable samples cache, rebuilding it: %s", path, exc)
+    out = [
+        segment_samples(
+            seg, track, cfg, log_id=0, segment_id=i, ned_origin_enu_m=ned_offset, rc_cal=rc_cal
+        )  # fmt: skip
+        for i, seg in enumerate(vlog.segments)
+    ]
+    if key is not None and out:
+        names = list(out[0].columns)
+        meta = {"format": SAMPLES_FORMAT, "key": key, "columns": names,
+                "rows": [len(ss.columns["t_s"]) for ss in out], "counts": [ss.counts for ss in out]}  # fmt: skip
+        arrays = {f"col_{k}": np.concatenate([ss.columns[k] for ss in out]) for k in names}
+        try:
+            with atomic_write(path) as fh:
+                np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+        except OSError as exc:  # a read-only folder: the samples are still returned
+            log.warning("%s: cannot write the samples cache: %s", path, exc)
+    return out
 
 
 # ---------------------------------------------------------------------------

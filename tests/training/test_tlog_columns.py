@@ -178,3 +178,38 @@ def test_corrupt_tlogs_give_the_same_clear_errors(tmp_path):
         build_dataset([garbage], DatasetConfig(), progress=False)
     with pytest.raises(LogFormatError, match="no LOCAL_POSITION_NED from vehicle system 1"):
         build_dataset([garbage], DatasetConfig(), progress=False, decoder="pymavlink")
+
+
+def test_samples_cache_is_used_for_the_same_inputs_only(tmp_path, synth_log, monkeypatch, caplog):
+    """A log's samples are rebuilt when its bytes or the config change, or the cache file
+    is unreadable; otherwise read back. Every build equals the reference (no cache)."""
+    from training import dataset as ds
+
+    p = tmp_path / "s.tlog"
+    p.write_bytes(synth_log[0].read_bytes())
+    calls = []
+    real = ds.segment_samples
+    monkeypatch.setattr(ds, "segment_samples", lambda *a, **k: calls.append(1) or real(*a, **k))
+    samples = p.with_name(p.name + ds.SAMPLES_SUFFIX)
+
+    def check(cfg, n_calls):
+        cols, meta = build_dataset([p], cfg, progress=False)
+        assert len(calls) == n_calls and samples.is_file()
+        calls_before = len(calls)
+        ref, ref_meta = build_dataset([p], cfg, progress=False, decoder="pymavlink")
+        del calls[calls_before:]
+        for k in ref:
+            assert cols[k].dtype == ref[k].dtype and cols[k].tobytes() == ref[k].tobytes(), k
+        assert meta["sources"] == ref_meta["sources"] and meta["counts"] == ref_meta["counts"]
+
+    n_seg = 2  # the synthetic log holds two episodes
+    check(DatasetConfig(), n_seg)
+    check(DatasetConfig(), n_seg)  # from the cache
+    check(DatasetConfig(label_lag_frames=0), 2 * n_seg)  # another config
+    p.write_bytes(p.read_bytes()[:-500])  # another log
+    check(DatasetConfig(label_lag_frames=0), 3 * n_seg)
+    samples.write_bytes(b"garbage")
+    with caplog.at_level(logging.WARNING, logger="training.dataset"):
+        check(DatasetConfig(label_lag_frames=0), 4 * n_seg)
+    assert "unreadable samples cache" in caplog.text
+    check(DatasetConfig(label_lag_frames=0), 4 * n_seg)
