@@ -39,6 +39,14 @@ class ActionCounters:
 
 def sanitize_action(u: object, counters: ActionCounters) -> tuple[np.ndarray, str | None]:
     """(u in [-1, 1]^3, None) or (neutral, reason) for a bad output."""
+    if type(u) is np.ndarray and u.dtype == np.float64 and u.shape == (N_ACTIONS,):
+        # the common case, checked on three Python floats (the same tests, faster)
+        a, e, r = u.tolist()
+        if math.isfinite(a) and math.isfinite(e) and math.isfinite(r):
+            if abs(a) > 1.0 or abs(e) > 1.0 or abs(r) > 1.0:
+                counters.clipped += 1
+                return np.clip(u, -1.0, 1.0), None
+            return u, None
     try:
         arr = np.asarray(u, dtype=float)
     except (TypeError, ValueError):

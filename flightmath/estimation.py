@@ -53,12 +53,46 @@ def _process_noise(dt_s: float, accel_sigma: float) -> np.ndarray:
     return q
 
 
+class LeanKalmanFilter:
+    """filterpy's ``KalmanFilter.predict`` and ``update`` (no control input, alpha 1), the
+    same numpy operations in the same order, without what they keep for inspection (the
+    prior and posterior copies, a deep copy of z, the likelihood caches): so the same
+    floating-point results, bit for bit (``tests/flightmath/test_estimation.py`` holds it
+    to filterpy on recorded flights). filterpy stays the reference (``reference=True``)."""
+
+    def __init__(self, dim: int) -> None:
+        self.x = np.zeros((dim, 1))
+        self.P = np.eye(dim)
+        self.F = np.eye(dim)
+        self.Q = np.eye(dim)
+        self.H = np.eye(dim)
+        self.R = np.eye(dim)
+        self._I = np.eye(dim)
+
+    def predict(self) -> None:
+        F = self.F
+        self.x = np.dot(F, self.x)
+        self.P = 1.0 * np.dot(np.dot(F, self.P), F.T) + self.Q  # filterpy's _alpha_sq = 1.0
+
+    def update(self, z: np.ndarray) -> None:
+        H, R, P = self.H, self.R, self.P
+        y = z - np.dot(H, self.x)
+        PHT = np.dot(P, H.T)
+        S = np.dot(H, PHT) + R
+        K = np.dot(PHT, np.linalg.inv(S))
+        self.x = self.x + np.dot(K, y)
+        I_KH = self._I - np.dot(K, H)
+        self.P = np.dot(np.dot(I_KH, P), I_KH.T) + np.dot(np.dot(K, R), K.T)
+
+
 class PositionEstimator:
     """Kalman-filtered position and velocity in the local ENU frame."""
 
-    def __init__(self, config: EstimatorConfig | None = None) -> None:
+    def __init__(self, config: EstimatorConfig | None = None, *, reference: bool = False) -> None:
+        """``reference``: run filterpy's KalmanFilter itself instead of ``LeanKalmanFilter``
+        (the same numbers, slower)."""
         self.config = config or EstimatorConfig()
-        self._kf = KalmanFilter(dim_x=6, dim_z=6)
+        self._kf = KalmanFilter(dim_x=6, dim_z=6) if reference else LeanKalmanFilter(6)
         self._kf.H = np.eye(6)
         self._kf.R = np.diag(
             [self.config.position_sigma_m**2] * 3 + [self.config.velocity_sigma_m_s**2] * 3
@@ -66,6 +100,8 @@ class PositionEstimator:
         self._t_s: float | None = None
         self._model_dt_s: float | None = None  # F and Q are rebuilt only when dt changes
         self._last_z: np.ndarray | None = None
+        self._predict_dt_s: float | None = None
+        self._predict_f: np.ndarray | None = None
 
     @property
     def initialised(self) -> bool:
@@ -113,5 +149,9 @@ class PositionEstimator:
             raise RuntimeError("PositionEstimator.predict_to before any measurement")
         x = self._kf.x.reshape(6)
         dt = t_s - self._t_s
-        x = _transition(dt) @ x if dt != 0 else x
+        if dt != 0:
+            if dt != self._predict_dt_s:  # the same dt frame after frame: build F once
+                self._predict_f = _transition(dt)
+                self._predict_dt_s = dt
+            x = self._predict_f @ x
         return x[0:3].copy(), x[3:6].copy()

@@ -63,16 +63,18 @@ class StatePipeline:
         estimator: EstimatorConfig | None = None,
         *,
         ned_origin_enu_m: np.ndarray | None = None,
+        reference_filter: bool = False,
     ) -> None:
         """``ned_origin_enu_m``: where the vehicle's LOCAL_POSITION_NED origin (its EKF
         origin) lies in the track frame (``flightmath.geo.local_origin_offset``); zero when
-        it is the track origin at 0 m MSL, as on bcpilot's bridge."""
+        it is the track origin at 0 m MSL, as on bcpilot's bridge. ``reference_filter``:
+        filterpy's own KalmanFilter instead of its lean twin (the same numbers)."""
         self.track = track
         self._ned_e, self._ned_n, self._ned_u = (
             (0.0, 0.0, 0.0) if ned_origin_enu_m is None else (float(v) for v in ned_origin_enu_m)
         )
         self.sequencer = WaypointSequencer(track)
-        self.estimator = PositionEstimator(estimator)
+        self.estimator = PositionEstimator(estimator, reference=reference_filter)
         self._yaw = YawUnwrapper()
         self._last_t_s: float | None = None
 

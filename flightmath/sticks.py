@@ -99,7 +99,7 @@ class ChannelCal:
 
     def to_pwm(self, u: float) -> int:
         """Stick value -> PWM (clamped to [min, max]; non-finite -> trim)."""
-        if not np.isfinite(u):
+        if not math.isfinite(u):
             return int(round(self.trim_us))
         v = -float(u) if self.reversed else float(u)
         v = min(1.0, max(-1.0, v))

@@ -76,3 +76,71 @@ def test_held_fix_is_not_fused_twice_and_latency_is_compensated():
     naive = run(EstimatorConfig(skip_repeated=False))
     aware = run(EstimatorConfig(measurement_delay_s=0.2))
     assert aware < 1.0 < naive  # metres: ~50 m of lag when the delay is ignored
+
+
+def _recorded_flight(tmp_path, config: str) -> list:
+    """ATTITUDE and LOCAL_POSITION_NED of a real 40 s lockstep flight (bridge + companion)."""
+    import sys
+    from pathlib import Path
+
+    tests = Path(__file__).resolve().parents[1]
+    sys.path[:0] = [p for p in (str(tests), str(tests / "companion")) if p not in sys.path]
+    from bridge_fixture import running_bridge
+    from companion_proc import run_companion
+    from pymavlink import mavutil
+
+    tlog = tmp_path / "f.tlog"
+    with running_bridge("--clock", "lockstep", "--mission", "configs/tracks/task2.yaml",
+                        "--config", config, "--seed", "5") as (_b, port):  # fmt: skip
+        r = run_companion("--connect", f"udp:127.0.0.1:{port}", "--pilot", "expert",
+                          "--mission-from-vehicle", "--duration", "40", "--record", str(tlog))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    out = []
+    while (m := log.recv_match(type=["ATTITUDE", "LOCAL_POSITION_NED"])) is not None:
+        if m.get_srcSystem() == 1:
+            out.append(m)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["configs/bridge/eval.yaml", "configs/bridge/realism.yaml"])
+def test_the_lean_filter_gives_filterpys_feature_rows_on_recorded_flights(tmp_path, config):
+    """Issue 18: the lean Kalman filter against filterpy's on a real flight's messages,
+    clean and with the bridge's GPS realism (noise, a slower sample-and-hold fix): every
+    feature row equal (the operations are the same, so bit for bit; the rule is 1e-9)."""
+    from common.trackfile import load_track
+    from flightmath.pipeline import StatePipeline
+
+    msgs = _recorded_flight(tmp_path, config)
+    track, _ = load_track("configs/tracks/task2.yaml")
+    cfg = EstimatorConfig(position_sigma_m=3.0, velocity_sigma_m_s=0.5)  # the realism sigmas
+    rows = {True: [], False: []}
+    for ref in (True, False):
+        pipe = StatePipeline(track, cfg, reference_filter=ref)
+        for m in msgs:
+            if m.get_type() == "LOCAL_POSITION_NED":
+                pipe.on_local_position_ned(m.time_boot_ms, m.x, m.y, m.z, m.vx, m.vy, m.vz)
+            else:
+                f = pipe.on_attitude_ms(m.time_boot_ms, m.roll, m.pitch, m.yaw,
+                                        m.rollspeed, m.pitchspeed, m.yawspeed)  # fmt: skip
+                if f is not None:
+                    rows[ref].append(np.concatenate([f.x, f.position_enu]))
+    fast, slow = np.array(rows[False]), np.array(rows[True])
+    assert fast.shape == slow.shape and len(fast) > 350
+    np.testing.assert_array_equal(fast, slow)
+    assert np.abs(fast - slow).max() <= 1e-9
+
+
+def test_lean_filter_matches_filterpy_on_noisy_samples():
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 30, 0.1)
+    pos, vel = _turning_track(t)
+    cfg = EstimatorConfig(position_sigma_m=5.0, velocity_sigma_m_s=1.0)
+    a, b = PositionEstimator(cfg), PositionEstimator(cfg, reference=True)
+    for i, ti in enumerate(t):
+        zp, zv = pos[i] + rng.normal(0, 5, 3), vel[i] + rng.normal(0, 1, 3)
+        a.update(ti, zp, zv)
+        b.update(ti, zp, zv)
+        for pa, pb in zip(a.predict_to(ti + 0.05), b.predict_to(ti + 0.05), strict=True):
+            np.testing.assert_array_equal(pa, pb)
