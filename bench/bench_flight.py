@@ -296,8 +296,10 @@ def main(argv: list[str] | None = None) -> int:
     for r in roots:
         rates = [f["sim_s_per_wall_s"] for f in res["flights"][str(r)]]
         ratios = [f / w for f, w in zip(rates, raw, strict=True)]
-        print(f"flight {r}:\n  {_spread(rates)} sim s / wall s; ratio to raw {_spread(ratios, 2)}"
-              f"  (target >= 0.5); {1e5 / max(rates):.0f} us per frame")  # fmt: skip
+        print(f"flight {r}:")
+        if rates:
+            print(f"  {_spread(rates)} sim s / wall s; ratio to raw {_spread(ratios, 2)} "
+                  f"(target >= 0.5); {_spread([1e5 / x for x in rates], 0)} us per frame")  # fmt: skip
         cpu = [f["cpu_us_per_frame"] for f in res["flights"][str(r)] if f["cpu_us_per_frame"]]
         if cpu:
             print("  CPU per frame (/proc, utime + stime): " + ", ".join(
@@ -314,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
 def _spread(xs: list[float], nd: int = 1) -> str:
     """'median (min-max)'."""
     s = sorted(xs)
+    if not s:
+        return "n/a"
     return f"{s[len(s) // 2]:.{nd}f} ({s[0]:.{nd}f}-{s[-1]:.{nd}f})"
 
 

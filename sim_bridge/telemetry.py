@@ -127,10 +127,12 @@ def _i32(v: float) -> int:
     numerical crash must still produce valid frames: the crash is reported, not fatal)."""
     if not math.isfinite(v):
         return 0
-    return max(-(2**31), min(2**31 - 1, int(round(v))))
+    i = int(round(v))
+    return -2147483648 if i < -2147483648 else 2147483647 if i > 2147483647 else i
 
 
 def _i16(v: float) -> int:
     if not math.isfinite(v):
         return 0
-    return max(-32768, min(32767, int(round(v))))
+    i = int(round(v))
+    return -32768 if i < -32768 else 32767 if i > 32767 else i
