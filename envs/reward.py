@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from common.tasks import DEPARTURE_ALT_BAND_M, REACHED_M
 from flightmath.tracks import Track
-from training.experiments.evaluate import DEPARTURE_ALT_BAND_M, REACHED_M
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from common.errors import ConfigError
-from training.experiments.evaluate import TASKS
+from common.tasks import TASKS
 
 #: The repository root: task, aircraft and bridge config paths are relative to it.
 REPO = Path(__file__).resolve().parent.parent

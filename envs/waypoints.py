@@ -36,12 +36,12 @@ import numpy as np
 from common.config import from_dict
 from common.errors import ConfigError
 from common.plane_modes import MODE_MANUAL
+from common.tasks import EVAL_BRIDGE_CONFIG
 from common.trackfile import load_track
 from companion.config import load_companion_config
 from companion.safety import ActionCounters, action_to_pwm, sanitize_action
 from flightmath.pipeline import Frame, StatePipeline
 from sim_bridge.aircraft import load_aircraft
-from training.experiments.evaluate import EVAL_BRIDGE_CONFIG
 
 from .backend import Backend, Telemetry, bridge_config_data, load_bridge_config
 from .reward import RewardConfig, WaypointReward, departure

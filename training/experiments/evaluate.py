@@ -25,10 +25,10 @@ from pymavlink import mavutil
 
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
+from common.tasks import DEPARTURE_ALT_BAND_M, EVAL_BRIDGE_CONFIG, REACHED_M, TASKS
 from common.trackfile import load_track
 from flightmath.geo import GeoOrigin
 from flightmath.metrics import (
-    ALT_BAND_M,
     altitude_offset_m,
     bootstrap_std,
     mean_passing_distance,
@@ -43,21 +43,6 @@ from .executors import ExecutorConfig, add_executor_arguments, executor_from_arg
 from .rollout import EpisodeSpec, RolloutError, fly_episode
 
 log = logging.getLogger("training.eval")
-
-#: A flight that strays this far from the waypoints' altitude has departed controlled
-#: flight, even if it still passes waypoints by crossing their finish lines.
-DEPARTURE_ALT_BAND_M = ALT_BAND_M
-#: A pass reaches its waypoint when the minimum distance is within this, m. The paper's
-#: policies passed 130-220 m away on average; a pass farther away is the sequencer's
-#: finish-line crossing (``flightmath.sequencer``), so it is reported apart as a miss.
-REACHED_M = 1000.0
-#: Bridge config of evaluation flights: seeded initial-condition jitter, so runs differ by seed.
-EVAL_BRIDGE_CONFIG = "configs/bridge/eval.yaml"
-TASKS = {
-    "task1": "configs/tracks/task1.yaml",
-    "task2": "configs/tracks/task2.yaml",
-    "task3": "configs/tracks/task3.yaml",
-}
 
 
 def task_path(task: str) -> str:
