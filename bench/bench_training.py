@@ -1,17 +1,26 @@
-"""Benchmark: the paper's training recipe and the dataset builder's tlog ingest (issue 4).
+"""Benchmark: training wall time (issues 4 and 18) and the dataset builder's tlog ingest.
 
-1. Training wall time: the paper recipe (12-20x4-3 tanh MLP, MAE, Adam, lr
-   0.01*0.98^(e-1), 100 epochs, batch 16, input noise sigma/20) on a dataset of
-   about 10k kept rows (80 % trained), with both engines in this run:
-   ``fast`` (the default) and ``autograd`` (torch.autograd + torch.optim.Adam).
-   Target: fast <= 20 s.
+1. Paper recipe (12-20x4-3 tanh MLP, MAE, Adam, lr 0.01*0.98^(e-1), 100 epochs,
+   batch 16, input noise sigma/20) on about 10k kept rows (80 % trained), with
+   the ``fast`` (default) and ``autograd`` engines in this run. Target: fast <= 20 s.
 2. Ingest: messages per second of ``training.dataset.build_dataset`` on one
    tlog against pymavlink's bare parse (``recv_msg`` until EOF) of the same
    file, measured side by side. Target: >= 0.5x.
+3. Ensemble (issue 18): one training of the default recipe
+   (configs/train/bcpilot.yaml: 5 members, 100 epochs, batch 16) on 17,600 rows,
+   old engine (``StepEngine``, one Python call per batch, the default before
+   issue 18) against the new one (``FastEngine``, one TorchScript call per
+   epoch), alternated ``--ensemble-repeats`` times in this process; the two must
+   give the same weights bit for bit. With ``--baseline DIR`` (an export of an
+   older commit), also ``python -m training train`` end to end, a fresh process
+   each, that tree's and this one's alternated. ``--recipe-rows`` adds larger
+   batches as rows: recipe changes, measured only. Target: >= 3x faster.
 
-By default the tlog is synthesised (``training.synthlog``: bridge framing,
-pymavlink encoding); ``--tlog FILE`` measures a real recording instead.
-Usage: python bench/bench_training.py [--tlog FILE] [--frames 13644] [--skip-autograd]
+By default the tlogs are synthesised (``training.synthlog``: bridge framing,
+pymavlink encoding); ``--tlog FILE`` ingests a real recording and ``--data
+FILE.npz`` trains the ensemble on a real dataset instead.
+Usage: python bench/bench_training.py [--part paper|ensemble|all] [--tlog FILE]
+       [--data FILE.npz] [--baseline DIR] [--recipe-rows] [--skip-autograd]
 """
 
 from __future__ import annotations
@@ -19,10 +28,12 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from unittest import mock
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
@@ -31,10 +42,12 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
+import training.fit as fit_module  # noqa: E402
 from common.trackfile import load_track  # noqa: E402
 from training.config import DatasetConfig, load_train_config  # noqa: E402
-from training.datafile import Dataset  # noqa: E402
+from training.datafile import Dataset, load_dataset, save_dataset  # noqa: E402
 from training.dataset import build_dataset  # noqa: E402
+from training.engines import FastEngine, StepEngine  # noqa: E402
 from training.fit import fit, set_determinism, split_dataset  # noqa: E402
 from training.synthlog import write_synthetic_log  # noqa: E402
 from training.train import new_model  # noqa: E402
@@ -107,8 +120,137 @@ def train_time(ds: Dataset, engine: str, epochs: int, *, members: int = 1) -> di
     }
 
 
+# ---------------------------------------------------------------------------
+# Ensemble training of the default recipe (issue 18)
+# ---------------------------------------------------------------------------
+
+BCPILOT = REPO / "configs" / "train" / "bcpilot.yaml"
+ENGINES = {"old": StepEngine, "new": FastEngine}
+
+
+class Timed:
+    """An engine, plus the seconds spent in its ``train_epoch`` (the optimiser steps)."""
+
+    def __init__(self, engine) -> None:
+        self.engine, self.s = engine, 0.0
+
+    def train_epoch(self, z, y, lr: float) -> float:
+        t0 = time.perf_counter()
+        loss = self.engine.train_epoch(z, y, lr)
+        self.s += time.perf_counter() - t0
+        return loss
+
+    def sync_to_model(self) -> None:
+        self.engine.sync_to_model()
+
+
+def ensemble_time(ds: Dataset, engine: str, overrides: dict | None = None) -> dict:
+    """One default-recipe training in this process: split, init, fit (optimiser steps,
+    per-epoch shuffle and noise, the two per-epoch evaluations)."""
+    cfg = load_train_config(str(BCPILOT), overrides or {})
+    t0, c0 = time.perf_counter(), time.process_time()
+    set_determinism(cfg.threads)
+    split = split_dataset(ds, cfg)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    model = new_model(cfg, split, gen)
+    made: list[Timed] = []
+
+    def make(m, c):
+        made.append(Timed(ENGINES[engine](m, c)))
+        return made[-1]
+
+    with mock.patch.object(fit_module, "make_engine", make):
+        hist = fit(model, split, cfg, generator=gen, progress=False)
+    return {
+        "engine": engine, "overrides": overrides or {}, "batch_size": cfg.batch_size,
+        "train_rows": split.info["train"], "val_rows": split.info["val"],
+        "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0,
+        "steps_s": made[0].s, "train_loss": hist["train_loss"][-1],
+        "val_loss": hist["val_loss"][-1],
+        "weights": torch.cat([p.detach().flatten() for p in model.parameters()]),
+    }  # fmt: skip
+
+
+def cli_time(tree: Path, data: Path, out: Path, epochs: int) -> float:
+    """Seconds of ``python -m training train`` (default recipe) run from ``tree``."""
+    cmd = [sys.executable, "-m", "training", "train", str(data), "--config",
+           "configs/train/bcpilot.yaml", "--out", str(out), "--no-progress",
+           "--epochs", str(epochs)]  # fmt: skip
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=tree, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def ensemble_dataset(args: argparse.Namespace, tmp: Path) -> tuple[Dataset, str]:
+    if args.data is not None:
+        return subset(load_dataset(args.data), args.ensemble_rows), f"dataset {args.data}"
+    track, origin = load_track(REPO / "configs" / "tracks" / "task1.yaml")
+    path = tmp / "ensemble.tlog"
+    frames = args.ensemble_rows + 400  # resample halves the frames, mirror doubles them
+    write_synthetic_log(path, track, origin, episode_s=(frames / 10.0,),
+                        rng=np.random.default_rng(0))  # fmt: skip
+    cols, meta = build_dataset([path], DatasetConfig(), progress=False)
+    return subset(Dataset(cols, meta), args.ensemble_rows), f"synthetic log, {frames} frames"
+
+
+def _spread(xs: list[float]) -> str:
+    return f"min {min(xs):.1f}, median {float(np.median(xs)):.1f}, max {max(xs):.1f}"
+
+
+def run_ensemble(args: argparse.Namespace) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        ds, source = ensemble_dataset(args, Path(tmp))
+        runs = []
+        for _ in range(args.ensemble_repeats):  # interleaved: the machine is shared
+            runs += [ensemble_time(ds, e, {"epochs": args.epochs}) for e in ("old", "new")]
+        rows = []
+        if args.recipe_rows:
+            rows = [ensemble_time(ds, "new", {"epochs": args.epochs, "batch_size": b})
+                    for b in (64, 256)]  # fmt: skip
+        cli = {"old": [], "new": []}
+        if args.baseline is not None:
+            data = Path(tmp) / "ensemble.npz"
+            save_dataset(data, ds.columns, ds.meta)
+            for _ in range(args.cli_repeats):
+                cli["old"].append(cli_time(args.baseline, data, Path(tmp) / "old.pt", args.epochs))
+                cli["new"].append(cli_time(REPO, data, Path(tmp) / "new.pt", args.epochs))
+    old = [r for r in runs if r["engine"] == "old"]
+    new = [r for r in runs if r["engine"] == "new"]
+    same = all(torch.equal(o["weights"], n["weights"]) and o["train_loss"] == n["train_loss"]
+               and o["val_loss"] == n["val_loss"] for o, n in zip(old, new, strict=True))  # fmt: skip
+    r0 = runs[0]
+    print(f"\ndefault recipe (configs/train/bcpilot.yaml: 5 members, {args.epochs} epochs, batch "
+          f"16) on {r0['train_rows'] + r0['val_rows']} rows ({source}): {r0['train_rows']} train / "
+          f"{r0['val_rows']} val; one training each, in this process, alternated:")  # fmt: skip
+    print("  engine                     wall s   cpu s  steps s  final train loss  final val loss")
+    for r in runs + rows:
+        name = {"old": "StepEngine (old)", "new": "FastEngine (new)"}[r["engine"]]
+        if r["batch_size"] != 16:
+            name = f"new, batch {r['batch_size']} (recipe)"
+        print(f"  {name:25s} {r['wall_s']:7.1f} {r['cpu_s']:7.1f} {r['steps_s']:8.1f}  "
+              f"{r['train_loss']:16.6f} {r['val_loss']:15.6f}")  # fmt: skip
+    ratio = min(r["wall_s"] for r in old) / min(r["wall_s"] for r in new)
+    print(f"  old wall s: {_spread([r['wall_s'] for r in old])}; new: "
+          f"{_spread([r['wall_s'] for r in new])}")  # fmt: skip
+    print(f"  old / new: {ratio:.2f}x wall (best of each), "
+          f"{min(r['cpu_s'] for r in old) / min(r['cpu_s'] for r in new):.2f}x cpu; steps "
+          f"{min(r['steps_s'] for r in old) / min(r['steps_s'] for r in new):.2f}x")  # fmt: skip
+    print(f"  same weights and losses bit for bit: {'yes' if same else 'NO'}")
+    print(f"  target >= 3x: {'met' if ratio >= 3 else 'NOT met'}")
+    if cli["old"]:
+        c = min(cli["old"]) / min(cli["new"])
+        print(f"  python -m training train, end to end (fresh process: imports, data, fit, "
+              f"checkpoint, plot): {args.baseline}: {_spread(cli['old'])} s; this tree: "
+              f"{_spread(cli['new'])} s; {c:.2f}x")  # fmt: skip
+    for r in runs + rows:
+        r.pop("weights")
+    return {"runs": runs, "recipe_rows": rows, "cli": cli, "same_weights": same, "ratio": ratio}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--part", choices=["paper", "ensemble", "all"], default="all",
+                   help="paper: the paper recipe and the ingest; ensemble: issue 18's row")  # fmt: skip
     p.add_argument("--tlog", type=Path, help="a real tlog to ingest (default: synthesise one)")
     p.add_argument("--frames", type=int, default=13644,
                    help="frames of the synthetic log (default 13644, the paper's raw count)")  # fmt: skip
@@ -117,9 +259,34 @@ def main(argv: list[str] | None = None) -> int:
                    help="kept rows to train on, a seeded subset (default 9506, the paper's N)")  # fmt: skip
     p.add_argument("--repeats", type=int, default=3, help="ingest repeats, best of (default 3)")
     p.add_argument("--skip-autograd", action="store_true", help="time only the fast engine")
+    p.add_argument("--data", type=Path, help="a dataset to train the ensemble on (default: "
+                   "built from a synthetic log)")  # fmt: skip
+    p.add_argument("--ensemble-rows", type=int, default=17600,
+                   help="kept rows for the ensemble, a seeded subset (default 17600)")  # fmt: skip
+    p.add_argument("--ensemble-repeats", type=int, default=2,
+                   help="old/new ensemble trainings, alternated (default 2 of each)")  # fmt: skip
+    p.add_argument("--recipe-rows", action="store_true",
+                   help="also the new engine with batch 64 and 256 (recipe changes)")  # fmt: skip
+    p.add_argument("--baseline", type=Path, help="a source tree of an older commit (git "
+                   "archive): also time the training CLI there and here")  # fmt: skip
+    p.add_argument("--cli-repeats", type=int, default=1, help="CLI runs each (default 1)")
     p.add_argument("--json", type=Path, help="write the results here")
     args = p.parse_args(argv)
 
+    print(f"machine: {platform.processor() or platform.machine()}, {platform.platform()}, "
+          f"torch {torch.__version__}, {torch.get_num_threads()} thread(s) before the "
+          f"config's")  # fmt: skip
+    results: dict = {}
+    if args.part in ("paper", "all"):
+        results["paper"] = run_paper(args)
+    if args.part in ("ensemble", "all"):
+        results["ensemble"] = run_ensemble(args)
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2, default=str))
+    return 0
+
+
+def run_paper(args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = args.tlog
         if path is None:
@@ -132,9 +299,6 @@ def main(argv: list[str] | None = None) -> int:
     runs = [train_time(ds, "fast", args.epochs)]
     if not args.skip_autograd:
         runs.append(train_time(ds, "autograd", args.epochs))
-
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.platform()}, "
-          f"torch {torch.__version__}, {torch.get_num_threads()} thread(s)")  # fmt: skip
     print(f"\ntlog ingest ({'real' if args.tlog else 'synthetic'} log, {ing['messages']} messages, "
           f"{ing['samples']} samples), best of {args.repeats}:")  # fmt: skip
     print(
@@ -157,9 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"  target: fast <= 20 s at 100 epochs -> {'met' if runs[0]['wall_s'] <= 20 else 'NOT met'}"
     )
-    if args.json:
-        args.json.write_text(json.dumps({"ingest": ing, "train": runs, "counts": c}, indent=2))
-    return 0
+    return {"ingest": ing, "train": runs, "counts": c}
 
 
 if __name__ == "__main__":

@@ -37,7 +37,13 @@ def lr_at(epoch: int, optim: OptimConfig) -> float:
 
 def set_determinism(threads: int) -> None:
     torch.set_num_threads(threads)
-    torch.use_deterministic_algorithms(True)
+    # torch.use_deterministic_algorithms(True) also sets Inductor's flag, which imports
+    # torch._inductor (~3-6 s a process, nothing here compiles); the kernels read this one.
+    set_flag = getattr(torch._C, "_set_deterministic_algorithms", None)
+    if set_flag is None:
+        torch.use_deterministic_algorithms(True)
+    else:
+        set_flag(True)
 
 
 @dataclass(frozen=True)
