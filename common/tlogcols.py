@@ -88,11 +88,12 @@ def text(raw: bytes) -> str:
     return raw.split(b"\x00", 1)[0].decode("ascii", errors="replace")
 
 
-def _crc(buf: bytes) -> int:
-    """CRC-16/MCRF4XX as pymavlink computes it (its fastcrc call, or its pure-Python one)."""
+def _crc(buf, extra: bytes) -> int:
+    """CRC-16/MCRF4XX of ``buf`` then ``extra`` as pymavlink computes it (its fastcrc call,
+    or its pure-Python one)."""
     if mavcrc.mcrf4xx is not None:
-        return mavcrc.mcrf4xx(buf, 0xFFFF)
-    return mavcrc.x25crc(buf).crc
+        return mavcrc.mcrf4xx(extra, mavcrc.mcrf4xx(buf, 0xFFFF))
+    return mavcrc.x25crc(bytes(buf) + extra).crc
 
 
 def _table(cls, n: int) -> np.ndarray:
@@ -180,11 +181,12 @@ def decode(data: bytes, types: tuple[str, ...]) -> dict:
     crc_at = s + hlen + plen
     crc = p[crc_at] | p[crc_at + 1].astype(np.int64) << 8
     tables, row = {}, np.full(len(kind), -1, dtype=np.int32)
+    mv = memoryview(data)
     for k, mtype in enumerate(types):
         cls = mavlink.mavlink_map[getattr(mavlink, f"MAVLINK_MSG_ID_{mtype}")]
         sel = np.flatnonzero(kind == k)
         extra = bytes((cls.crc_extra,))
-        ok = np.array([_crc(data[b:e] + extra) == c for b, e, c in zip(
+        ok = np.array([_crc(mv[b:e], extra) == c for b, e, c in zip(
             (s[sel] + 1).tolist(), crc_at[sel].tolist(), crc[sel].tolist(), strict=True)],
             dtype=bool)  # fmt: skip
         kind[sel[~ok]] = BAD
