@@ -112,8 +112,10 @@ def test_ray_flies_the_same_flights_into_the_same_run_folder(tmp_path, embedded_
         assert Path(b["tlog"]).parent == tmp_path / "ray"
     names = {p.name for p in (tmp_path / "local").iterdir()}
     assert names == {p.name for p in (tmp_path / "ray").iterdir()}
+    # the columns cache: scoring decoded each tlog once (training.logread)
     assert names == {f"run{k:02d}{s}" for k in range(2)
-                     for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log")}  # fmt: skip
+                     for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log",
+                               ".tlog.columns.npz")}  # fmt: skip
 
 
 def test_ray_reports_failed_flights_and_dead_tasks(tmp_path, embedded_ray):
