@@ -39,7 +39,13 @@ from flightmath.tracks import Track
 from ..config import DatasetConfig
 from ..logread import read_vehicle_log
 from ..samples import segment_samples
-from .executors import ExecutorConfig, add_executor_arguments, executor_from_args, make_executor
+from .executors import (
+    ExecutorConfig,
+    FlightScoring,
+    add_executor_arguments,
+    executor_from_args,
+    make_executor,
+)
 from .rollout import EpisodeSpec, RolloutError, fly_episode
 
 log = logging.getLogger("training.eval")
@@ -231,6 +237,10 @@ def failed_flight(spec: EpisodeSpec, reason: str, failure: str) -> dict:
     }  # fmt: skip
 
 
+#: What the executors call to score the flights they run (they never import this module).
+SCORING = FlightScoring(fly_and_score, score_record, failed_flight)
+
+
 def run_many(
     specs: Sequence[EpisodeSpec],
     *,
@@ -253,7 +263,8 @@ def run_many(
     if not specs:
         return []
     ex = make_executor(executor, workers=workers)
-    return ex.flights(specs, experts, desc=desc, progress=progress, on_result=on_result)
+    return ex.flights(specs, experts, scoring=SCORING, desc=desc, progress=progress,
+                      on_result=on_result)  # fmt: skip
 
 
 def evaluation_specs(

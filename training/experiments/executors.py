@@ -31,7 +31,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 from tqdm import tqdm
 
@@ -87,6 +87,20 @@ class CommandResult:
     """That command, or the executor's reason."""
 
 
+@dataclass(frozen=True)
+class FlightScoring:
+    """How the caller turns flights into results. An executor runs jobs; scoring belongs
+    to the caller (``evaluate.SCORING``), which hands these in. Module-level functions, so
+    a process pool can send them to its workers."""
+
+    fly_and_score: Callable[[EpisodeSpec, Any], dict]
+    """Fly one spec and score it, in a worker (where the flight's files are)."""
+    score_record: Callable[[dict, Any], dict]
+    """Score a rollout record on the driver (the Ray executor flies remotely)."""
+    failed_flight: Callable[[EpisodeSpec, str, str], dict]
+    """The result of a flight that could not be flown (spec, reason, failure)."""
+
+
 class Executor(Protocol):
     name: str
 
@@ -95,6 +109,7 @@ class Executor(Protocol):
         specs: Sequence[EpisodeSpec],
         experts: Sequence,
         *,
+        scoring: FlightScoring,
         desc: str,
         progress: bool,
         on_result: Callable[[int, dict], None] | None,
@@ -192,12 +207,6 @@ def _workers(workers: int | None, n_jobs: int) -> int:
     return max(1, min(workers or os.cpu_count() or 1, n_jobs or 1))
 
 
-def fly_and_score(spec: EpisodeSpec, expert_xyz_m) -> dict:
-    from .evaluate import fly_and_score as run
-
-    return run(spec, expert_xyz_m)
-
-
 def run_command_job(job: CommandJob, cwd: str | None = None) -> CommandResult:
     """Run a job's commands in order, output to its log; stops at the first failure."""
     log_path = Path(cwd or ".") / job.log_path
@@ -220,8 +229,8 @@ class LocalExecutor:
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers
 
-    def flights(self, specs, experts, *, desc, progress, on_result):
-        calls = [(fly_and_score, (s, e)) for s, e in zip(specs, experts, strict=True)]
+    def flights(self, specs, experts, *, scoring, desc, progress, on_result):
+        calls = [(scoring.fly_and_score, (s, e)) for s, e in zip(specs, experts, strict=True)]
         return self._pool(calls, Progress(len(specs), desc, "flight", progress), on_result,
                           lambda i, r: f"{specs[i].name}: {r['exit_reason']}")  # fmt: skip
 

@@ -206,9 +206,8 @@ class RayExecutor:
             bar.close()
         return [results[i] for i in range(n)]
 
-    def flights(self, specs, experts, *, desc, progress, on_result):
-        from .evaluate import failed_flight, score_record
-
+    def flights(self, specs, experts, *, scoring, desc, progress, on_result):
+        failed_flight, score_record = scoring.failed_flight, scoring.score_record
         cache: dict[str, bytes] = {}
 
         def submit(i):
