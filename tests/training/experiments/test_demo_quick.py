@@ -25,7 +25,7 @@ def quick_run(tmp_path_factory) -> Path:
         [sys.executable, "-m", "training", "demo", "--quick", "--run-dir", str(run_dir)],
         capture_output=True,
         text=True,
-        timeout=900,
+        timeout=2400,  # 19 min measured on 2 cores at load 6-11 (2026-12-17), with the bcpilot study
     )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert "stage timings" in res.stdout and "report:" in res.stdout
