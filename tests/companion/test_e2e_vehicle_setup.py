@@ -198,6 +198,16 @@ def test_a_commanded_mode_is_handed_back_after_each_exit_path(tmp_path):
         assert comp.returncode == 4, err
         s = read_summary(summary)
         assert not s["handback"]["sent"] and "failsafe" in s["handback"]["why"]
+        gcs.mav.param_set_send(1, 1, b"SIM_FAILSAFE", 0.0, M.MAV_PARAM_TYPE_INT32)
+        gcs.close()
+        # exit 7: envelope protection's own recovery mode is the hand-back
+        protect = tmp_path / "protect.yaml"
+        protect.write_text("envelope: {protect: on, max_bank_deg: 3.0}\n")  # unquoted on
+        _set_mode(port, 12)
+        r, s = fly("--duration", "300", "--config", str(protect), name="env")
+        assert r.returncode == 7, r.stderr
+        assert s["handback"]["found"] == "LOITER" and not s["handback"]["sent"]
+        assert "recovery mode" in s["handback"]["why"] and _mode(port) == 5  # FBWA
 
 
 class _TcpVehicle:
@@ -236,10 +246,15 @@ class _TcpVehicle:
 
 def test_a_tcp_vehicle_that_vanishes_is_link_loss_at_once(tmp_path):
     summary = tmp_path / "tcp.json"
-    with running_bridge("--clock", "lockstep", "--mission", TASK1) as (_b, port):
+    fbwa = tmp_path / "fbwa.yaml"
+    fbwa.write_text("initial_mode: 5\n")
+    with running_bridge("--clock", "lockstep", "--mission", TASK1, "--config", str(fbwa)) as (
+        _b,
+        port,
+    ):
         vehicle = _TcpVehicle(port)
         comp = start_companion("--connect", f"tcp:127.0.0.1:{vehicle.port}", "--pilot",
-                               "expert", "--track", TASK1, "--duration", "3000",
+                               "expert", "--track", TASK1, "--duration", "3000", "--set-manual",
                                "--summary", str(summary))  # fmt: skip
         try:
             seen = _wait_flying(comp, "companion INFO: flying")
@@ -260,6 +275,8 @@ def test_a_tcp_vehicle_that_vanishes_is_link_loss_at_once(tmp_path):
     assert s["exit_reason"] == "link lost: end of stream (EOF)"
     assert s["frames"] > 10 and not s["channels_released"]
     assert s["release"] == {"sent": False, "why_not": "link closed (end of stream (EOF)): not sent"}
+    # exit 3 after --set-manual: the hand-back cannot reach the vehicle, and says so
+    assert not s["handback"]["sent"] and s["handback"]["why"].startswith("link closed")
 
 
 def test_the_airspeed_hold_fits_itself_to_a_small_airframe(tmp_path):
