@@ -14,6 +14,10 @@ states as behaviour cloning's main weakness; this is the standard remedy.
 
 Every step is a documented command (``python -m companion ... --shadow expert``,
 ``python -m training dataset ... --labels auto``, ``python -m training train``).
+Round r's dataset re-reads every earlier round's tlogs: each comes from the columns and
+samples cached beside it (``common.tlogcols``, ``training.dataset.log_samples``; keyed
+by the log's sha256, the config and the code), so only the new flights are decoded and
+run through the StatePipeline, and the dataset is the same as a fresh build.
 A person can be the shadow instead of the expert: fly the policy with the
 companion and record a ground-station joystick as labels (docs/training.md).
 
