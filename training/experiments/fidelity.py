@@ -51,6 +51,9 @@ DEFAULT_RECIPE = "bcpilot"
 EVENT_METRICS = {"reaction_s": "s", "roll_overshoot_deg": "deg", "turn_bank_deg": "deg",
                  "turn_radius_m": "m"}  # fmt: skip
 EXPERT = "expert"
+#: Part of ``likeness.json``'s key: raise it when a figure's definition changes, so a kept
+#: file made by the old definitions is made again.
+FIGURES_VERSION = 1
 
 
 # ---------------------------------------------------------------------------
@@ -160,12 +163,12 @@ def summarise(cfg, sd, flights: list[dict], plot: bool = True) -> dict:
     """Every recipe's "flies like its pilot" figures (module docstring), kept in
     ``likeness.json`` while its flights are the same; PNGs ``likeness_<recipe>.png``."""
     store = expert_store(sd.root)
-    if not store.is_file():
+    if not cfg.expert_row or not store.is_file():
         return {}
     experts = read_json(store)["flights"]
     mark = sd.root / "likeness.json"
     work = key([[f.get("key") for f in flights], [f.get("key") for f in experts],
-                [r.name for r in cfg.recipes]])  # fmt: skip
+                [r.name for r in cfg.recipes], FIGURES_VERSION])  # fmt: skip
     pngs = [sd.root / f"likeness_{r.name}.png" for r in cfg.recipes] if plot else []
     if is_kept(mark, work, pngs, fresh=sd.fresh):
         log.info("%s: made from the same flights: kept", mark)

@@ -272,7 +272,8 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
     }
     fly_kept(items, sd.flights, fresh=sd.fresh, unflyable=missing, workers=cfg.workers,
              desc="study flights", executor=cfg.executor)  # fmt: skip
-    fidelity.fly_expert(cfg, sd, items)  # the expert as a row: the same flights, its own
+    if cfg.expert_row:  # the expert as a row: the same flights, flown by the expert
+        fidelity.fly_expert(cfg, sd, items)
 
 
 # ---------------------------------------------------------------------------

@@ -112,6 +112,9 @@ class StudyConfig:
     """Which range this study uses: report (figures) or dev (tuning)."""
     recipes: tuple[Recipe, ...] = (Recipe("paper"),)
     """Rows of the study (an ablation has several)."""
+    expert_row: bool = True
+    """Fly the synthetic expert on the study's evaluation flights too (same tasks, seeds and
+    starts) for the "flies like its pilot" section (``fidelity``); false skips it."""
     workers: int | None = None
     """Parallel flights and trainings (default: the core count; with Ray, the jobs in
     flight at once: default all, as the cluster's CPUs allow)."""

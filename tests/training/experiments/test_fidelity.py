@@ -43,6 +43,14 @@ def test_the_expert_row_flies_the_clones_seeds_and_starts(tmp_path, monkeypatch)
     assert all(w["recipe"] == "expert" for w, _, _ in experts)
 
 
+def test_no_expert_row_no_section(tmp_path):
+    from dataclasses import replace
+
+    sd = StudyDir(tmp_path)
+    fidelity.expert_store(tmp_path).write_text('{"flights": []}')
+    assert fidelity.summarise(replace(_cfg(), expert_row=False), sd, []) == {}
+
+
 def test_a_recipe_on_another_aircraft_gets_its_own_expert_flights(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     cfg = _cfg()
