@@ -17,7 +17,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 from common import mav as cmav
 from common.errors import BcpilotError, ConfigError, LinkClosedError, LinkError
 from common.jsonio import write_json_atomic
-from common.plane_modes import MODE_MANUAL, PLANE_MODES, mode_name
+from common.plane_modes import MODE_MANUAL
 from common.tlog import TlogWriter
 from common.trackfile import load_track
 from flightmath.geo import GeoOrigin, local_origin_offset
@@ -26,11 +26,11 @@ from flightmath.sticks import RcCalibration
 from flightmath.throttle import VEHICLE_PARAMS, fit_to_vehicle
 from flightmath.tracks import Track, TrackError
 
-from .config import HandbackConfig, load_companion_config
+from .config import load_companion_config
+from .handback import hand_back
 from .link import (
     attach_recorder,
     ensure_manual,
-    hand_back_mode,
     link_closed,
     open_link,
     rc_calibration,
@@ -40,16 +40,7 @@ from .link import (
     wait_vehicle,
 )
 from .policies import make_policy
-from .runner import (
-    EXIT_EMERGENCY,
-    EXIT_ENVELOPE,
-    EXIT_ERROR,
-    EXIT_HEARTBEAT_LOST,
-    EXIT_MODE_CHANGED,
-    EXIT_OK,
-    Companion,
-    Goal,
-)
+from .runner import EXIT_ERROR, EXIT_HEARTBEAT_LOST, EXIT_OK, Companion, Goal
 
 log = logging.getLogger("companion")
 
@@ -77,9 +68,6 @@ examples:
   python -m companion --connect udp:127.0.0.1:14550 --pilot expert --mission-from-vehicle --laps 6 --record demo.tlog
   python -m companion --connect udp:127.0.0.1:14550 --pilot bc:runs/x/policy.npz --track configs/tracks/task2.yaml --laps 9
 """
-
-
-PLANE_NUMBERS = {name: number for number, name in PLANE_MODES.items()}
 
 
 class _Stop(Exception):
@@ -245,10 +233,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = load_companion_config(args.config)
         if args.handback_mode is not None:
+            mode = args.handback_mode
+            mode = mode.lower() if mode.lower() in ("found", "none") else mode.upper()
             try:
-                handback = dataclasses.replace(config.handback, mode=args.handback_mode.upper()
-                                               if args.handback_mode.lower() not in ("found", "none")
-                                               else args.handback_mode.lower())  # fmt: skip
+                handback = dataclasses.replace(config.handback, mode=mode)
             except ValueError as exc:
                 raise ConfigError(f"--handback-mode: {exc}") from exc
             config = dataclasses.replace(config, handback=handback)
@@ -348,7 +336,8 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         if state["found_mode"] is not None:  # in the tlog too: the recorder is still open
-            summary["handback"] = _hand_back(state, code, config and config.handback)
+            summary["handback"] = hand_back(state["conn"], state["found_mode"], code,
+                                           config and config.handback)  # fmt: skip
         if recorder is not None:
             recorder.close()
             if state["companion"] is not None:
@@ -375,42 +364,6 @@ def _release_quietly(conn) -> None:
 
 def _ardupilot_not_manual(hb) -> bool:
     return hb.autopilot == cmav.mav.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.custom_mode != MODE_MANUAL
-
-
-#: Exits after which a mode the companion changed is not handed back, and why.
-NO_HANDBACK = {
-    EXIT_EMERGENCY: "the vehicle reported EMERGENCY or took a failsafe itself: its mode stands",
-    EXIT_MODE_CHANGED: "someone else changed the mode during the flight: theirs stands",
-    EXIT_ENVELOPE: "envelope protection commanded its recovery mode instead",
-}
-
-
-def _hand_back(state: dict, code: int, cfg: HandbackConfig | None) -> dict:
-    """Restore the mode the companion found (or handback.mode) after it commanded MANUAL.
-    The sticks are released before this. Returns the summary's ``handback`` entry."""
-    cfg = cfg or HandbackConfig()
-    conn, found = state["conn"], state["found_mode"]
-    out: dict = {"found": mode_name(found), "setting": cfg.mode, "mode": None, "sent": False,
-                 "confirmed": False, "why": None}  # fmt: skip
-    if code in NO_HANDBACK:
-        out["why"] = NO_HANDBACK[code]
-        log.warning("mode not handed back: %s", out["why"])
-        return out
-    if cfg.mode == "none":
-        out["why"] = "handback.mode none: left in MANUAL"
-        log.warning("leaving the vehicle in MANUAL (handback.mode: none): nobody is on the "
-                    "sticks but the radio")  # fmt: skip
-        return out
-    number = found if cfg.mode == "found" else PLANE_NUMBERS[cfg.mode]
-    vehicle = conn.target_system
-    out.update(hand_back_mode(conn, vehicle_system=vehicle, mode=number, confirm_s=cfg.confirm_s))
-    if out["confirmed"]:
-        log.info("handed back: the vehicle is in %s again (it was in %s before --set-manual)",
-                 out["mode"], out["found"])  # fmt: skip
-    else:
-        log.error("could not hand the mode back to %s: %s; the vehicle may still be in MANUAL",
-                  out["mode"], out["why"])  # fmt: skip
-    return out
 
 
 def _final_line(code: int, s: dict) -> str:

@@ -412,32 +412,3 @@ def ensure_manual(conn, hb, *, set_manual: bool, vehicle_system: int, timeout_s:
                 log.info("vehicle is in MANUAL")
                 return m
     raise LinkError(f"vehicle did not switch to MANUAL within {timeout_s:g} s")
-
-
-def hand_back_mode(conn, *, vehicle_system: int, mode: int, confirm_s: float) -> dict:
-    """Command ArduPlane mode ``mode`` and wait up to ``confirm_s`` for a HEARTBEAT that
-    shows it (re-asked every second). Returns what happened, for the summary: never
-    raises for a dead link, it says so instead."""
-    out = {"mode": mode_name(mode), "sent": False, "confirmed": False, "why": None}
-    if link_closed(conn):
-        out["why"] = f"link closed ({link_closed(conn)}): nothing can reach the vehicle"
-        return out
-    deadline = time.monotonic() + confirm_s
-    next_ask = 0.0
-    try:
-        while time.monotonic() < deadline:
-            if time.monotonic() >= next_ask:
-                command_mode(conn, vehicle_system, mode)
-                out["sent"] = True
-                next_ask = time.monotonic() + 1.0
-            m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
-            if (m is not None and m.get_srcSystem() == vehicle_system
-                    and m.type not in (M.MAV_TYPE_GCS, M.MAV_TYPE_ONBOARD_CONTROLLER)
-                    and m.custom_mode == mode):  # fmt: skip
-                out["confirmed"] = True
-                return out
-    except (OSError, LinkError) as exc:
-        out["why"] = f"link failed: {exc}"
-        return out
-    out["why"] = f"no HEARTBEAT in {mode_name(mode)} within {confirm_s:g} s"
-    return out
