@@ -53,7 +53,7 @@ EVENT_METRICS = {"reaction_s": "s", "roll_overshoot_deg": "deg", "turn_bank_deg"
 EXPERT = "expert"
 #: Part of ``likeness.json``'s key: raise it when a figure's definition changes, so a kept
 #: file made by the old definitions is made again.
-FIGURES_VERSION = 1
+FIGURES_VERSION = 2
 
 
 # ---------------------------------------------------------------------------
@@ -139,6 +139,8 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
               for r in clone if r["flight"]["seed"] in by_seed]  # fmt: skip
     loo = leave_one_out_deviation([r["pos"] for r in expert]) if len(expert) > 1 else []
     d_ce, d_ee = _mean(paired), _mean(list(loo))
+    d_c = _mean([r["flight"]["d_bar_m"] for r in clone])
+    d_e = _mean([r["flight"]["d_bar_m"] for r in expert])
     both = clone + expert
     disc = likeness.discriminate([r["windows"] for r in both],
                                  [0] * len(clone) + [1] * len(expert),
@@ -149,6 +151,7 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
         "flights": {"clone": len(clone), "expert": len(expert)},
         "clone_d_bar_m": [float(r["flight"]["d_bar_m"]) for r in clone],
         "expert_d_bar_m": [float(r["flight"]["d_bar_m"]) for r in expert],
+        "d_bar_ratio": d_c / d_e if d_e > 0 else math.nan,
         "d_tau_clone_expert_m": d_ce,
         "d_tau_expert_expert_m": d_ee,
         "d_tau_ratio": d_ce / d_ee if d_ee > 0 else math.nan,
@@ -238,21 +241,22 @@ def markdown(lk: dict, task_labels: dict[str, str]) -> list[str]:
     L = ["## Flies like its pilot (issue 19)", "",
          "The expert flew the study's evaluation flights itself (same tasks, seeds and starts: "
          f"{lk['expert_flights']} flights). Completed flights only; clone d̄ and expert d̄ per run "
-         "(range over runs); d̄τ* (eq. 13) of each clone flight against the expert's flight of the "
+         "(range over runs) and the ratio of their means; d̄τ* (eq. 13) of each clone flight against the expert's flight of the "
          "same task and seed, beside the expert's run-to-run d̄τ* (each expert flight against its "
          "other seeds' flights); AUC of a flight-split discriminator on 10-s windows (0.5: cannot be "
          "told apart), 95 % bootstrap interval over flights. Definitions: docs/training.md, "
          "\"Flies like its pilot\".", "",
-         "| recipe | task | flights clone / expert | clone d̄ | expert d̄ | d̄τ* clone → expert | "
-         "d̄τ* expert → expert | ratio | AUC (95 % CI) |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+         "| recipe | task | flights clone / expert | clone d̄ | expert d̄ | d̄ ratio | d̄τ* clone → expert | "
+         "d̄τ* expert → expert | d̄τ* ratio | AUC (95 % CI) |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name, row in lk["recipes"].items():
         for t, s in row["tasks"].items():
             L.append(f"| {name} | {task_labels.get(t, t)} | {s['flights']['clone']}/{s['runs']} / "
                      f"{s['flights']['expert']} | {_range(s['clone_d_bar_m'])} m | "
-                     f"{_range(s['expert_d_bar_m'])} m | {_n(s['d_tau_clone_expert_m'])} m | "
+                     f"{_range(s['expert_d_bar_m'])} m | {_n(s.get('d_bar_ratio'), 2)} | "
+                     f"{_n(s['d_tau_clone_expert_m'])} m | "
                      f"{_n(s['d_tau_expert_expert_m'])} m | {_n(s['d_tau_ratio'], 2)} | "
                      f"{_auc(s['discriminator'])} |")  # fmt: skip
-        L.append(f"| {name} | all tasks | | | | | | | {_auc(row['all_tasks'])} |")
+        L.append(f"| {name} | all tasks | | | | | | | | {_auc(row['all_tasks'])} |")
     L += ["", "Behaviour (median [interquartile range] over the flights' events; `flightmath.behaviour`): "
           "reaction time from a waypoint switch to the first deliberate stick response, roll overshoot "
           "(peak bank minus settled bank in a turn), settled bank and radius of the turns, share of "

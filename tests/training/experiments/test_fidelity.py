@@ -91,6 +91,7 @@ def test_a_clone_identical_to_its_pilot():
     np.testing.assert_allclose(s["stick_w1"], 0.0)
     assert s["clone"] == s["expert"]
     assert s["clone_d_bar_m"] == s["expert_d_bar_m"] == [40.0, 41.0, 42.0, 43.0]
+    assert s["d_bar_ratio"] == 1.0
 
 
 def test_a_smooth_clone_30_m_high():
