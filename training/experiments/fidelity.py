@@ -176,8 +176,6 @@ def summarise(cfg, sd, flights: list[dict], plot: bool = True) -> dict:
     if is_kept(mark, work, pngs, fresh=sd.fresh):
         log.info("%s: made from the same flights: kept", mark)
         return read_json(mark)["likeness"]
-    from . import plots  # matplotlib only when plotting
-
     tasks = [t.task for t in cfg.eval_tasks]
     exp_reads = {t: [r for f in experts if f["task"] == t and (r := _read(f))] for t in tasks}
     out: dict = {"recipes": {}, "expert_flights": len(experts), "default_recipe": DEFAULT_RECIPE}
@@ -192,6 +190,8 @@ def summarise(cfg, sd, flights: list[dict], plot: bool = True) -> dict:
             pairs[t] = (clone, ex)
         out["recipes"][recipe.name] = {"tasks": rows, "all_tasks": _pooled_auc(pairs, cfg)}
         if plot:
+            from . import plots  # matplotlib only when plotting
+
             plots.likeness_plot(sd.root / f"likeness_{recipe.name}.png", recipe.name,
                                 {t: (load_track(evaluate.task_path(t))[0], *pairs[t]) for t in tasks})  # fmt: skip
     keep(mark, work, likeness=out)
