@@ -47,6 +47,9 @@ MISSION_TYPES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM")
 WANTED = TELEMETRY_TYPES + MISSION_TYPES + (
     "GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT", "PARAM_VALUE",
 )  # fmt: skip
+#: The types decoded into the columns beside a tlog: the reader's, and STATUSTEXT for the
+#: evaluation's failure reasons (``evaluate.vehicle_alerts``), so one decode serves both.
+COLUMNS = WANTED + ("STATUSTEXT",)
 #: The fields the reader uses, per type (after the source system and component).
 _FIELDS = {
     "LOCAL_POSITION_NED": ("time_boot_ms", "x", "y", "z", "vx", "vy", "vz"),
@@ -61,7 +64,6 @@ _FIELDS = {
     "NAMED_VALUE_FLOAT": ("name", "value"),
     "PARAM_VALUE": ("param_id", "param_value"),
 }
-_POS, _ATT = WANTED.index("LOCAL_POSITION_NED"), WANTED.index("ATTITUDE")
 #: Event kinds in a segment's arrival-ordered stream.
 POSITION, ATTITUDE = 0, 1
 
@@ -136,9 +138,9 @@ def read_vehicle_log(
     try:
         if decoder == "pymavlink":
             cols = tlogcols.TlogColumns(sha256=tlogcols.file_sha256(path), size_bytes=size,
-                                        **tlogcols.pymavlink_columns(path, WANTED))  # fmt: skip
+                                        **tlogcols.pymavlink_columns(path, COLUMNS))  # fmt: skip
         else:
-            cols = tlogcols.tlog_columns(path, WANTED, cache=cache)
+            cols = tlogcols.tlog_columns(path, COLUMNS, cache=cache)
     except Exception as exc:  # pymavlink raises bare exceptions on unreadable files
         raise LogFormatError(f"{path}: cannot read it as a tlog: {exc}") from exc
     return _vehicle_log(path, cols, (vehicle_system, vehicle_component),
@@ -168,8 +170,13 @@ def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLo
     leg_m = None
     params: dict[str, float] = {}
     complete_mission = None
-    srcs = [cols.rows(t, ("_src_system", "_src_component")) for t in WANTED]
-    vals = [cols.rows(t, _FIELDS[t]) for t in WANTED]
+    # Indexed as the columns' own types (a cache may hold more than the reader reads).
+    types = cols.types
+    mine = [t in _FIELDS for t in types]
+    srcs = [cols.rows(t, ("_src_system", "_src_component")) if m else None
+            for t, m in zip(types, mine, strict=True)]  # fmt: skip
+    vals = [cols.rows(t, _FIELDS[t]) if m else None for t, m in zip(types, mine, strict=True)]
+    _POS, _ATT = types.index("LOCAL_POSITION_NED"), types.index("ATTITUDE")
     # The events as a segment holds them: (ATTITUDE or POSITION, time_boot_ms, ...).
     vals[_ATT] = [(ATTITUDE, *v) for v in vals[_ATT]]
     vals[_POS] = [(POSITION, *v) for v in vals[_POS]]
@@ -177,6 +184,8 @@ def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLo
     for k, r in zip(cols.kind.tolist(), cols.row.tolist(), strict=True):
         if k < 0:
             counts["bad_frames" if k == tlogcols.BAD else "unreadable_frames"] += 1
+            continue
+        if not mine[k]:
             continue
         counts["messages_read"] += 1
         f = vals[k][r]
@@ -193,7 +202,7 @@ def _vehicle_log(path, cols, src, backjump_ms, shadow_manual_sysid) -> VehicleLo
             counts["ATTITUDE"] += 1
             seg.events.append(f)
             continue
-        mtype, (sysid, compid) = WANTED[k], srcs[k][r]
+        mtype, (sysid, compid) = types[k], srcs[k][r]
         if (sysid, compid) != src:
             if mtype == "DEBUG_VECT" and text(f[0]) == SHADOW_NAME:
                 counts["shadow_labels"] += 1

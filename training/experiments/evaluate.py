@@ -21,8 +21,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from pymavlink import mavutil
 
+from common import tlogcols
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 from common.tasks import DEPARTURE_ALT_BAND_M, EVAL_BRIDGE_CONFIG, REACHED_M, TASKS
@@ -34,11 +34,12 @@ from flightmath.metrics import (
     mean_passing_distance,
     trajectory_deviation,
 )
+from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track
 
 from ..config import DatasetConfig
-from ..logread import read_vehicle_log
-from ..samples import segment_samples
+from ..dataset import log_samples
+from ..logread import COLUMNS, read_vehicle_log
 from .executors import (
     ExecutorConfig,
     FlightScoring,
@@ -85,10 +86,13 @@ def flight_trajectory(
     cfg = DatasetConfig()
     vlog = read_vehicle_log(tlog)
     offset = vlog.ned_origin_offset(origin) if origin is not None else None
-    parts = [
-        segment_samples(seg, track, cfg, log_id=0, segment_id=i, ned_origin_enu_m=offset).columns
-        for i, seg in enumerate(vlog.segments)
-    ]
+    try:  # as the dataset builder maps the sticks back
+        rc_cal = RcCalibration.from_params(vlog.params)
+    except ValueError:
+        rc_cal = None
+    # Scoring, the diagnosis and the report all ask for the same flight: the pipeline runs
+    # once, into the samples cache beside the tlog (issue 18: no tlog parsed twice).
+    parts = [ss.columns for ss in log_samples(vlog, track, cfg, offset, rc_cal, cache=True)]
     parts = [p for p in parts if len(p["t_s"])]
     if not parts:
         return {"t_s": np.zeros(0), "position_enu_m": np.zeros((0, 3))}
@@ -97,16 +101,13 @@ def flight_trajectory(
 
 
 def vehicle_alerts(tlog: str | Path, max_severity: int = 4) -> list[str]:
-    """The vehicle's STATUSTEXT messages at WARNING or worse (e.g. why it crashed)."""
-    conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
-    out = []
-    try:
-        while (m := conn.recv_match(type="STATUSTEXT")) is not None:
-            if m.get_srcSystem() == 1 and m.severity <= max_severity:
-                out.append(m.text)
-    finally:
-        conn.close()
-    return out
+    """The vehicle's STATUSTEXT messages at WARNING or worse (e.g. why it crashed), from
+    the tlog's cached columns (``common.tlogcols``; equal to pymavlink's reading, tested)."""
+    cols = tlogcols.tlog_columns(tlog, COLUMNS)
+    if "STATUSTEXT" not in cols.tables:
+        return []
+    rows = cols.rows("STATUSTEXT", ("_src_system", "severity", "text"))
+    return [tlogcols.text(t) for src, sev, t in rows if src == 1 and sev <= max_severity]
 
 
 def score_run(

@@ -94,3 +94,33 @@ def test_score_run_carries_the_companions_envelope_events(tmp_path):
     }
     out = score_run(record, track, None, origin)
     assert out["envelope_events"] == events and not out["completed"]
+
+
+def test_vehicle_alerts_from_columns_equal_pymavlinks_reading(tmp_path):
+    """Issue 18: the failure reason is read from the tlog's cached columns, not by a second
+    pymavlink pass; on a log written by our own writer both readings agree."""
+    from pymavlink import mavutil
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+    from common.tlog import TlogWriter
+    from training.experiments.evaluate import vehicle_alerts
+
+    path = tmp_path / "alerts.tlog"
+    texts = [(1, 2, "crashed: below the floor"), (1, 6, "info only"), (2, 1, "not the vehicle"),
+             (1, 4, "rejected 3 overrides"), (1, 0, "x" * 50)]  # fmt: skip
+    with TlogWriter(path) as w:
+        for i, (sysid, severity, text) in enumerate(texts):
+            mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=1)
+            hb = mav.heartbeat_encode(1, 3, 0, 0, 3)
+            w.write(hb.pack(mav), t_unix_s=1e9 + i)
+            st = mav.statustext_encode(severity, text.encode())
+            w.write(st.pack(mav), t_unix_s=1e9 + i + 0.5)
+    conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    ref = []
+    while (m := conn.recv_match(type="STATUSTEXT")) is not None:
+        if m.get_srcSystem() == 1 and m.severity <= 4:
+            ref.append(m.text)
+    assert vehicle_alerts(path) == ref == ["crashed: below the floor", "rejected 3 overrides",
+                                           "x" * 50]  # fmt: skip
+    assert vehicle_alerts(path) == ref  # again, from the cache beside it
+    assert path.with_name(path.name + ".columns.npz").is_file()
