@@ -7,6 +7,8 @@ Both step the same aircraft at the same FDM rate (120 Hz, 0.1 s frames):
                (pymavlink on both sides), i.e. the full MAVLink round trip.
 Prints simulated seconds per wall second for both and their ratio
 (target: lockstep >= 0.7 x raw). Usage: python bench/bench_bridge.py [--sim-s 120]
+``--instructions /tmp/base .`` counts instructions per frame of each checkout's bridge in
+process under valgrind instead (noise-free on a shared machine; issue 18, lever 3).
 """
 
 from __future__ import annotations
@@ -174,13 +176,83 @@ def udp_round_trip_us(n: int = 5000) -> float:
         echo.wait(5)
 
 
+_FRAMES = """
+import os, socket, sys
+root, n, raw = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "raw"
+sys.path.insert(0, root)
+os.chdir(root)
+from pymavlink.dialects.v20 import ardupilotmega as M
+from common.config import load_config
+from common.trackfile import load_track
+from sim_bridge.aircraft import load_aircraft
+from sim_bridge.clock import parse_clock
+from sim_bridge.config import BridgeConfig
+from sim_bridge.server import Bridge
+track, origin = load_track("configs/tracks/task1.yaml")
+b = Bridge(load_config(BridgeConfig, "configs/bridge/eval.yaml"), load_aircraft("f16"),
+           clock=parse_clock("lockstep"), listen=("127.0.0.1", 0), track=track,
+           track_origin=origin, seed=1)
+gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+ov = gcs.rc_channels_override_encode(1, 1, 1500, 1520, 65535, 1500, 65535, 65535, 65535,
+                                     65535).pack(gcs)
+tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+tx.bind(("127.0.0.1", 0))
+for _ in range(n):
+    if raw:
+        b.vehicle.step_raw((0.0, 0.04, 0.0), b.steps_per_frame)
+        continue
+    tx.sendto(ov, b.link.address)
+    for m, peer in b.link.receive():
+        b.handle(m, peer)
+    b.advance()
+    tx.recv(65535)
+"""
+
+
+def instructions_per_frame(root: Path, raw: bool, n: tuple[int, int] = (20, 220)) -> float:
+    """Instructions (valgrind callgrind's Ir) per lockstep frame of checkout ``root``'s
+    bridge in process: override in, receive, handle, step, publish, datagram out; or, with
+    ``raw``, ``Vehicle.step_raw`` alone. Two lengths, so start-up cancels out. Noise-free,
+    unlike any timing on a shared VM; about a minute of valgrind per length."""
+    import re
+    import subprocess
+
+    counts = []
+    for frames in n:
+        out = subprocess.run(
+            ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
+             "-c", _FRAMES, str(root), str(frames), "raw" if raw else "frame"],
+            capture_output=True, text=True, check=True,
+        ).stderr  # fmt: skip
+        counts.append(int(re.search(r"Collected : (\d+)", out).group(1)))
+    return (counts[1] - counts[0]) / (n[1] - n[0])
+
+
+def instructions(roots: list[Path]) -> int:
+    phys = instructions_per_frame(roots[-1], raw=True)
+    print(f"Vehicle.step_raw (JSBSim, 12 steps): {phys / 1e3:8.0f} k instructions per frame")
+    for r in roots:
+        total = instructions_per_frame(r, raw=False)
+        print(
+            f"{r}: frame {total / 1e3:8.0f} k, of which not physics {(total - phys) / 1e3:8.0f} k"
+        )
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-s", type=float, default=300.0, help="simulated seconds per measurement")
     ap.add_argument("--aircraft", default="f16")
     ap.add_argument("--repeat", type=int, default=3, help="alternate raw/lockstep this many times")
     ap.add_argument("--json", help="also write the results here")
+    ap.add_argument(
+        "--instructions", type=Path, nargs="+", metavar="ROOT",
+        help="only count instructions per frame (valgrind) of each checkout's bridge in "
+        "process, e.g. a git worktree of the baseline and this one",
+    )  # fmt: skip
     args = ap.parse_args()
+    if args.instructions:
+        return instructions([r.resolve() for r in args.instructions])
     raws, locks = [], []
     for _ in range(args.repeat):
         raws.append(raw_rate(args.aircraft, args.sim_s))
