@@ -104,7 +104,9 @@ def test_truncated_policy_file_is_a_clear_error(tmp_path):
 def test_a_batched_tlog_writes_the_same_bytes_and_loses_at_most_what_was_not_flushed(tmp_path):
     """The companion's batched recorder (issue 18): the same file as the unbatched one;
     before close only what was flushed is on disk (a kill -9 loses at most that frame)."""
-    frames = [bytes([0xFD, 9, 0, 0, i % 256, 1, 1, 0, 0, 0]) + bytes(range(i % 50)) for i in range(300)]
+    frames = [
+        bytes([0xFD, 9, 0, 0, i % 256, 1, 1, 0, 0, 0]) + bytes(range(i % 50)) for i in range(300)
+    ]
     plain, batched = tmp_path / "p.tlog", tmp_path / "b.tlog"
     with TlogWriter(plain) as w:
         for i, f in enumerate(frames):
