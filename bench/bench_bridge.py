@@ -222,7 +222,7 @@ def instructions_per_frame(root: Path, raw: bool, n: tuple[int, int] = (20, 220)
         out = subprocess.run(
             ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
              "-c", _FRAMES, str(root), str(frames), "raw" if raw else "frame"],
-            capture_output=True, text=True, check=True,
+            capture_output=True, text=True, check=True, env=dict(os.environ, PYTHONHASHSEED="0"),
         ).stderr  # fmt: skip
         counts.append(int(re.search(r"Collected : (\d+)", out).group(1)))
     return (counts[1] - counts[0]) / (n[1] - n[0])
