@@ -1,4 +1,5 @@
-"""Position/velocity smoothing with a constant-velocity Kalman filter (filterpy).
+"""Position/velocity smoothing with a constant-velocity Kalman filter (filterpy's, or its
+lean twin: the same operations, bit for bit).
 
 The state is [east, north, up, v_east, v_north, v_up] (m, m/s). Measurements
 are position and velocity as reported by the vehicle (LOCAL_POSITION_NED),
@@ -15,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,13 @@ class PositionEstimator:
         """``reference``: run filterpy's KalmanFilter itself instead of ``LeanKalmanFilter``
         (the same numbers, slower)."""
         self.config = config or EstimatorConfig()
-        self._kf = KalmanFilter(dim_x=6, dim_z=6) if reference else LeanKalmanFilter(6)
+        if reference:
+            # imported here: filterpy pulls in scipy.stats (about 1.2 s a process start)
+            from filterpy.kalman import KalmanFilter
+
+            self._kf = KalmanFilter(dim_x=6, dim_z=6)
+        else:
+            self._kf = LeanKalmanFilter(6)
         self._kf.H = np.eye(6)
         self._kf.R = np.diag(
             [self.config.position_sigma_m**2] * 3 + [self.config.velocity_sigma_m_s**2] * 3
