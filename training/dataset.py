@@ -222,10 +222,10 @@ _SAMPLES_CODE = ("training/samples.py", "training/logread.py", "training/config.
 def _code_digest() -> str:
     """sha256 of the code that turns a log into samples, and of numpy's and filterpy's
     versions: a cache made by other code is never used."""
-    import filterpy
+    from importlib.metadata import version  # importing filterpy costs over a second
 
     root = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256(f"{np.__version__} {filterpy.__version__}".encode())
+    h = hashlib.sha256(f"{np.__version__} {version('filterpy')}".encode())
     for p in sorted([*(root / "flightmath").rglob("*.py"), *(root / c for c in _SAMPLES_CODE)]):
         h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
     return h.hexdigest()
