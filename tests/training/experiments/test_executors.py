@@ -112,10 +112,11 @@ def test_ray_flies_the_same_flights_into_the_same_run_folder(tmp_path, embedded_
         assert Path(b["tlog"]).parent == tmp_path / "ray"
     names = {p.name for p in (tmp_path / "local").iterdir()}
     assert names == {p.name for p in (tmp_path / "ray").iterdir()}
-    # the columns cache: scoring decoded each tlog once (training.logread)
+    # the columns and samples caches: scoring decoded each tlog once and ran the pipeline
+    # once (training.logread, evaluate.flight_trajectory), beside the tlog, local and Ray alike
     assert names == {f"run{k:02d}{s}" for k in range(2)
                      for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log",
-                               ".tlog.columns.npz")}  # fmt: skip
+                               ".tlog.columns.npz", ".tlog.samples.npz")}  # fmt: skip
 
 
 def test_ray_reports_failed_flights_and_dead_tasks(tmp_path, embedded_ray):
