@@ -78,13 +78,14 @@ def open_link(device: str, cfg: LinkConfig):
 
 
 def closed_is_link_loss(conn) -> None:
-    """A stream link (tcp:, uds:) that the vehicle closes raises LinkClosedError once.
+    """A stream link (tcp:, uds:, tcpin:) that the vehicle closes raises LinkClosedError once.
 
     pymavlink's own handlers print "EOF on TCP socket" and return; the closed socket stays
     readable, so a receive loop would spin on it (106,944 lines in 1.8 s against a SITL
-    that died). Here the first EOF or reset marks ``conn.link_closed`` with the reason and
-    raises; a write after that raises too instead of going to a dead socket."""
-    if not isinstance(conn, mavutil.mavtcp):  # mavuds is a mavtcp
+    that died). ``tcpin:`` returns empty reads at EOF without a word, and spins the same.
+    Here the first EOF or reset marks ``conn.link_closed`` with the reason and raises; a
+    write after that raises too instead of going to a dead socket."""
+    if not isinstance(conn, (mavutil.mavtcp, mavutil.mavtcpin)):  # mavuds is a mavtcp
         return
     conn.link_closed = None
 
@@ -95,8 +96,22 @@ def closed_is_link_loss(conn) -> None:
 
         return handler
 
-    conn.handle_eof = closed("end of stream (EOF)")
-    conn.handle_disconnect = closed("connection reset by peer")
+    if isinstance(conn, mavutil.mavtcpin):
+        recv = conn.recv
+
+        def watched_recv(n=None):
+            connected = conn.port is not None
+            data = recv(n)
+            if connected and conn.port is None:  # pymavlink closed it on a socket error
+                closed("connection reset by peer")()
+            if connected and isinstance(data, bytes) and not data:  # b"": EOF ("" is EAGAIN)
+                closed("end of stream (EOF)")()
+            return data
+
+        conn.recv = watched_recv
+    else:
+        conn.handle_eof = closed("end of stream (EOF)")
+        conn.handle_disconnect = closed("connection reset by peer")
     write = conn.write
 
     def guarded_write(buf) -> None:

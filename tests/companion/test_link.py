@@ -253,3 +253,32 @@ def test_message_reader_yields_what_recv_match_yields(tmp_path):
     assert fast_hooks == ref_hooks
     assert sum(t != "BAD_DATA" for t, *_ in fast) == len(frames)
     assert any(t == "BAD_DATA" for t, *_ in fast)  # the garbage was seen as such by both
+
+
+def test_a_vehicle_leaving_a_tcpin_link_raises_once():
+    """``tcpin:`` (the companion listens, the vehicle dials in): pymavlink returns empty
+    reads at EOF forever without a word; ours raises LinkClosedError (issue 21)."""
+    import socket
+
+    from common.errors import LinkClosedError
+    from companion.config import LinkConfig
+    from companion.link import link_closed, open_link
+
+    probe = socket.socket()
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()
+    conn = open_link(f"tcpin:127.0.0.1:{port}", LinkConfig())
+    vehicle = socket.create_connection(("127.0.0.1", port))
+    for _ in range(20):  # accepted on the first read
+        conn.recv_match(blocking=True, timeout=0.02)
+        if conn.port is not None:
+            break
+    assert conn.port is not None and link_closed(conn) is None
+    vehicle.close()
+    with pytest.raises(LinkClosedError, match="end of stream"):
+        for _ in range(100):
+            conn.recv_match(blocking=True, timeout=0.05)
+    assert link_closed(conn) == "end of stream (EOF)"
+    with pytest.raises(LinkClosedError, match="not sent"):
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
