@@ -158,6 +158,56 @@ class OptimConfig:
 
 
 @dataclass(frozen=True)
+class ReplayConfig:
+    """Replay of the source data while fine-tuning (docs/training.md, "Retrain for a new
+    aircraft"): rows of the base policy's own dataset mixed into every epoch."""
+
+    data: str | None = None
+    """The source dataset (DATA.npz the base policy learned from, e.g. the F-16's); its kept
+    rows are standardised with the base checkpoint's normalisation, like the new data."""
+    fraction: float = 0.0
+    """Share of each epoch's training rows drawn from ``data``: with N new training rows an
+    epoch holds round(N F / (1 - F)) source rows, drawn afresh each epoch (without
+    replacement while the source has enough rows). 0: off."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.fraction < 1.0:
+            raise ValueError(f"replay.fraction must be in [0, 1), got {self.fraction}")
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    """The levers of ``training finetune`` (issue 20); all off by default, and with all off
+    fine-tuning is bit for bit what it was without them. ``train`` refuses them."""
+
+    replay: ReplayConfig = ReplayConfig()
+    """Replay of the source data."""
+    anchor_l2sp: float = 0.0
+    """L2-SP (Li et al., ICML 2018): alpha of the penalty alpha/2 * sum ||w - w_base||^2
+    over the trained weights and biases, added to each batch's loss; 0: off."""
+    lr_scale: float = 1.0
+    """Every epoch's learning rate times this (a lower rate keeps closer to the base)."""
+
+    def __post_init__(self) -> None:
+        if not self.anchor_l2sp >= 0.0:
+            raise ValueError(f"anchor_l2sp must be >= 0, got {self.anchor_l2sp}")
+        if not self.lr_scale > 0.0:
+            raise ValueError(f"lr_scale must be > 0, got {self.lr_scale}")
+
+    @property
+    def active(self) -> list[str]:
+        """The levers that are on, by config key."""
+        on = []
+        if self.replay.fraction > 0 or self.replay.data is not None:
+            on.append("finetune.replay")
+        if self.anchor_l2sp:
+            on.append("finetune.anchor_l2sp")
+        if self.lr_scale != 1.0:
+            on.append("finetune.lr_scale")
+        return on
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """One training run."""
 
@@ -184,6 +234,8 @@ class TrainConfig:
     ~3x faster); autograd: torch.autograd + torch.optim.Adam (the reference)."""
     freeze_all_but_last: int | None = None
     """Fine-tuning: train only the last k linear layers (None: the whole network)."""
+    finetune: FinetuneConfig = FinetuneConfig()
+    """Fine-tuning levers: replay of the source data, L2-SP anchoring, learning-rate scale."""
     extra: dict = field(default_factory=dict)
     """Free-form notes recorded in the checkpoint."""
 

@@ -20,6 +20,13 @@ own order and noise; the loss is each member's own loss, so the members train
 independently (Adam is per parameter), and the reported loss is their mean.
 The loss is taken on the network's training output: the raw output for the
 ``clip`` and ``linear`` bounds, tanh(raw) for ``tanh``.
+
+L2-SP anchoring (``finetune.anchor_l2sp`` = alpha > 0; Li et al., ICML 2018) adds
+``l2sp_penalty`` = alpha/2 * sum ||w - w0||^2 over the trained parameters to every
+batch's loss, w0 being the weights the engine started from (the base policy's when
+fine-tuning): autograd differentiates it, the other two add its gradient
+alpha * (w - w0) to the loss gradient before Adam. The reported loss is the data
+loss alone. With alpha = 0 no op is added.
 """
 
 from __future__ import annotations
@@ -37,6 +44,15 @@ from .config import TrainConfig
 from .model import PolicyNet
 
 log = logging.getLogger("training.engines")
+
+
+def l2sp_penalty(params, anchors, alpha: float) -> Tensor:
+    """alpha/2 * sum over the tensors of ||p - p0||^2: zero at the anchor, growing with the
+    squared distance from it (L2-SP, Li et al. 2018)."""
+    total = torch.zeros(())
+    for p, p0 in zip(params, anchors, strict=True):
+        total = total + torch.sum((p - p0) ** 2)
+    return total * (alpha / 2.0)
 
 
 def _trainable_from(n_layers: int, freeze_all_but_last: int | None) -> int:
@@ -64,6 +80,9 @@ class AutogradEngine:
         )  # fmt: skip
         self._tanh_out = model.args.output == "tanh"
         self._mae = cfg.loss == "mae"
+        self.anchor = float(cfg.finetune.anchor_l2sp)
+        self.params = params
+        self.p0 = [p.detach().clone() for p in params] if self.anchor else []
 
     def train_epoch(self, z: torch.Tensor, y: torch.Tensor, lr: float) -> float:
         for group in self.opt.param_groups:
@@ -80,8 +99,11 @@ class AutogradEngine:
             diff = out - yb
             per = diff.abs() if self._mae else diff * diff
             loss = per.mean(dim=(-2, -1)).sum()  # each member's own loss
+            objective = loss
+            if self.anchor:
+                objective = loss + l2sp_penalty(self.params, self.p0, self.anchor)
             self.opt.zero_grad(set_to_none=True)
-            loss.backward()
+            objective.backward()
             self.opt.step()
             total += loss.detach() / members * zb.shape[-2]
         return float(total) / max(n, 1)
@@ -127,6 +149,9 @@ class StepEngine:
         self.g_tail = self.grad[self.t0 :]
         self.m = torch.zeros_like(self.p_tail)
         self.v = torch.zeros_like(self.p_tail)
+        self.anchor = float(cfg.finetune.anchor_l2sp)
+        # L2-SP's anchor: the trainable tail as it starts (empty when off)
+        self.p0 = self.p_tail.clone() if self.anchor else torch.empty(0)
         self.step_count = 0
         act = model.args.activation
         self._act = torch.tanh if act == "tanh" else torch.relu
@@ -205,6 +230,8 @@ class StepEngine:
         g = self.g_tail
         if o.weight_decay:
             g = g.add(self.p_tail, alpha=o.weight_decay)
+        if self.anchor:  # d/dw alpha/2 ||w - w0||^2
+            g = g.add(torch.sub(self.p_tail, self.p0), alpha=self.anchor)
         self.m.lerp_(g, 1.0 - o.beta1)
         self.v.mul_(o.beta2).addcmul_(g, g, value=1.0 - o.beta2)
         bc1 = 1.0 - o.beta1**self.step_count
@@ -246,14 +273,15 @@ def _epoch(
     p: Tensor, grad: Tensor, m: Tensor, v: Tensor, denom: Tensor, eps: Tensor,
     step_size: list[float], bc2_sqrt: list[Tensor], beta1c: float, beta2: float, beta2c: float,
     weight_decay: float, grad_scale: float, start: int,
-    batched: bool, tanh_act: bool, tanh_out: bool, mae: bool,
+    batched: bool, tanh_act: bool, tanh_out: bool, mae: bool, anchor: float, p0: Tensor,
 ) -> None:  # fmt: skip
     """Minibatch Adam over batches ``zs[k]`` ([M,] B, 12) -> ``ys[k]`` ([M,] B, 3), all of
     one size B; writes each batch's output error into ``diffs[k]``. Exactly StepEngine's
     ops: ``Wt``/``bias`` are views of the weights (transposed, bias broadcastable), ``acts``
     views of ``act_flat`` (each hidden layer's output), ``ders`` views of ``der_flat``
     (1 - act^2, all layers in two ops); ``step_size[k]`` = -lr / (1 - beta1^t) and
-    ``bc2_sqrt[k]`` = (1 - beta2^t)^0.5 at batch k's Adam step t.
+    ``bc2_sqrt[k]`` = (1 - beta2^t)^0.5 at batch k's Adam step t. ``anchor`` > 0 adds
+    L2-SP's gradient anchor * (p - p0) after the weight decay, as StepEngine does.
     """
     L = len(W)
     for k in range(len(zs)):
@@ -301,6 +329,8 @@ def _epoch(
         gr = grad  # Adam: torch.optim.Adam's single-tensor update, on the trainable tail
         if weight_decay != 0.0:
             gr = gr.add(p, alpha=weight_decay)
+        if anchor != 0.0:
+            gr = gr.add(torch.sub(p, p0), alpha=anchor)
         m.lerp_(gr, beta1c)
         v.mul_(beta2).addcmul_(gr, gr, value=beta2c)
         torch.addcdiv(eps, torch.sqrt(v, out=denom), bc2_sqrt[k], out=denom)  # sqrt(v)/bc2 + eps
@@ -366,7 +396,7 @@ class FastEngine(StepEngine):
                self.g_tail, self.m, self.v, self.denom, self.eps, steps,
                list(torch.tensor(bc2, dtype=torch.float32).unbind(0)), 1.0 - o.beta1, o.beta2,
                1.0 - o.beta2, float(o.weight_decay), grad_scale, self.start, self.members > 1,
-               self._tanh_act, self._tanh_out, self._mae)  # fmt: skip
+               self._tanh_act, self._tanh_out, self._mae, self.anchor, self.p0)  # fmt: skip
         return diffs
 
     def train_epoch(self, z: torch.Tensor, y: torch.Tensor, lr: float) -> float:

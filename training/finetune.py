@@ -1,13 +1,30 @@
 """``python -m training finetune BASE.pt DATA.npz --out MODEL.pt`` (transfer, SPEC.md section 7)
 
 Continue training a pretrained policy on new data (e.g. expert flights of
-another FDM). The network architecture and its input standardisation come from
-the base checkpoint (its first layer is tuned to them); the schedule, loss,
-split and noise come from ``--config`` (the paper's by default; the noise's
-sigma_k is taken over the new training split). The whole network trains by
-default; ``--freeze-all-but-last K`` trains only the last K linear layers.
-``--save-every 0,5,10,20,...`` keeps the policy at those epochs (0 = the base
-policy unchanged, scored on the new data).
+another FDM, or a person's flights through a ground-station joystick). The network
+architecture and its input standardisation come from the base checkpoint (its first
+layer is tuned to them); the schedule, loss, split and noise come from ``--config``
+(the paper's by default; the noise's sigma_k is taken over the new training split).
+``--save-every 0,5,10,20,...`` keeps the policy at those epochs (0 = the base policy
+unchanged, scored on the new data).
+
+Levers against forgetting what the base policy knew (issue 20; docs/training.md,
+"Retrain for a new aircraft"), each a config key under ``finetune:`` and a flag, all
+off by default (and then the result is bit for bit what it was without them):
+
+- ``--replay SOURCE.npz --replay-fraction F``: mix rows of the base policy's own
+  dataset into every epoch (F of each epoch's rows), standardised with the base
+  checkpoint's normalisation like the new data. A source dataset whose feature
+  layout or statistics do not match the base checkpoint is refused.
+- ``--anchor-l2sp ALPHA``: L2-SP, the penalty ALPHA/2 * sum ||w - w_base||^2 over the
+  trained weights added to the loss (Li et al., ICML 2018).
+- ``--lr-scale S``: every epoch's learning rate times S (``--lr`` sets it outright).
+- ``--freeze-all-but-last K``: train only the last K linear layers (K = 1: a linear
+  probe).
+
+DAgger rounds on the new aircraft, starting from the base policy with that aircraft's
+expert as the shadow, are ``python -m training dagger --base BASE.pt --aircraft NAME``
+(docs/training.md).
 """
 
 from __future__ import annotations
@@ -17,14 +34,16 @@ import hashlib
 import logging
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from common.config import to_dict
-from common.errors import BcpilotError
+from common.errors import BcpilotError, ConfigError
 
 from .checkpoint import load_checkpoint
-from .datafile import DatasetError, load_dataset
-from .fit import set_determinism, split_dataset
+from .datafile import Dataset, DatasetError, load_dataset
+from .fit import ReplayRows, set_determinism, split_dataset
+from .model import PolicyNet
 from .train import (
     add_common_arguments,
     config_from_args,
@@ -36,24 +55,117 @@ from .train import (
 
 log = logging.getLogger("training.finetune")
 
+#: A replayed feature whose mean lies more than this many of the base's standard deviations
+#: from the base's mean, or whose spread differs from the base's by more than this factor,
+#: is not the data the base was standardised for (another unit, another layout).
+REPLAY_MAX_MEAN_SHIFT = 3.0
+REPLAY_MAX_STD_RATIO = 4.0
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = __doc__.split("\n\n", 1)[1]
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("base", help="pretrained checkpoint (MODEL.pt)")
     p.add_argument("data", help="dataset of the new task / FDM")
     add_common_arguments(p)
     p.add_argument("--freeze-all-but-last", type=int, metavar="K",
                    help="train only the last K linear layers (default: all)")  # fmt: skip
+    p.add_argument("--replay", metavar="SOURCE.npz",
+                   help="replay the base policy's own dataset (its kept rows, standardised "
+                        "with the base's normalisation) while fine-tuning; needs a fraction "
+                        "(config finetune.replay.data)")  # fmt: skip
+    p.add_argument("--replay-fraction", type=float, metavar="F",
+                   help="share of each epoch's training rows drawn from the replayed data, "
+                        "0 <= F < 1 (config finetune.replay.fraction; 0: off)")  # fmt: skip
+    p.add_argument("--anchor-l2sp", type=float, metavar="ALPHA",
+                   help="L2-SP: add ALPHA/2 * sum ||w - w_base||^2 over the trained weights "
+                        "to the loss (config finetune.anchor_l2sp; 0: off)")  # fmt: skip
+    p.add_argument("--lr-scale", type=float, metavar="S",
+                   help="multiply every epoch's learning rate by S, e.g. 0.1 (config "
+                        "finetune.lr_scale; default 1)")  # fmt: skip
+
+
+def levers_from_args(args: argparse.Namespace) -> dict:
+    """The config overrides of the lever flags given (none: the config's own)."""
+    ft: dict = {}
+    replay: dict = {}
+    if args.replay is not None:
+        replay["data"] = args.replay
+    if args.replay_fraction is not None:
+        replay["fraction"] = args.replay_fraction
+    if replay:
+        ft["replay"] = replay
+    if args.anchor_l2sp is not None:
+        ft["anchor_l2sp"] = args.anchor_l2sp
+    if args.lr_scale is not None:
+        ft["lr_scale"] = args.lr_scale
+    return {"finetune": ft} if ft else {}
+
+
+def load_replay(path: str | Path, base: dict, model: PolicyNet) -> tuple[ReplayRows, Dataset]:
+    """The kept rows of the source dataset at ``path``, checked against the base checkpoint:
+    the same feature spec and layout, and statistics that the base's normalisation fits.
+    DatasetError naming what does not match."""
+    ds = load_dataset(path)  # refuses another feature spec than this runtime's
+    spec_d, spec_b = ds.meta.get("feature_spec") or {}, base.get("feature_spec") or {}
+    diff = [k for k in sorted(set(spec_d) | set(spec_b)) if spec_d.get(k) != spec_b.get(k)]
+    if diff:
+        raise DatasetError(f"replay dataset {path}: feature spec differs from the base "
+                           f"checkpoint's in {diff}")  # fmt: skip
+    rows = ds.kept()
+    x, u = np.asarray(rows["x"], float), np.asarray(rows["u"], float)
+    args = model.args
+    if x.ndim != 2 or x.shape[1] != args.n_inputs or u.ndim != 2 or u.shape[1] != args.n_outputs:
+        raise DatasetError(f"replay dataset {path}: rows are x {x.shape[1:]}, u {u.shape[1:]}; "
+                           f"the base network takes {args.n_inputs} inputs and gives "
+                           f"{args.n_outputs} outputs")  # fmt: skip
+    if len(x) == 0:
+        raise DatasetError(f"replay dataset {path}: it keeps no rows")
+    norm = base.get("normalisation") or {}
+    if norm.get("standardize"):
+        names = list(spec_b.get("names") or [f"x{i}" for i in range(x.shape[1])])
+        mean_b = np.asarray(norm["mean"], float)
+        std_b = np.asarray(norm["std"], float)
+        std_b = np.where(std_b > 0, std_b, 1.0)
+        shift = (x.mean(axis=0) - mean_b) / std_b
+        std_r = x.std(axis=0)
+        ratio = np.where(std_r > 0, std_r / std_b, np.inf)
+        bad = [
+            f"{names[i]} (mean {shift[i]:+.1f} base std from the base's, spread x{ratio[i]:.2g})"
+            for i in range(len(names))
+            if abs(shift[i]) > REPLAY_MAX_MEAN_SHIFT
+            or not 1 / REPLAY_MAX_STD_RATIO <= ratio[i] <= REPLAY_MAX_STD_RATIO
+        ]
+        if bad:
+            raise DatasetError(
+                f"replay dataset {path} does not match the base checkpoint's normalisation: "
+                + "; ".join(bad)
+                + ". Replay the data the base policy was trained on (its checkpoint names "
+                f"{(base.get('data') or {}).get('dataset')!r})"
+            )
+    else:
+        log.info("the base checkpoint does not standardise its inputs: replayed rows are used "
+                 "as they are")  # fmt: skip
+    return ReplayRows(x=x, u=u), ds
 
 
 def run(args: argparse.Namespace) -> int:
-    extra = {}
+    extra = levers_from_args(args)
     if args.freeze_all_but_last is not None:
         extra["freeze_all_but_last"] = args.freeze_all_but_last
     try:
         cfg = config_from_args(args, extra)
+        rp = cfg.finetune.replay
+        if rp.data is not None and rp.fraction == 0:
+            raise ConfigError(f"--replay {rp.data}: give the share of each epoch it fills, "
+                              "--replay-fraction F (or finetune.replay.fraction)")  # fmt: skip
+        if rp.fraction > 0 and rp.data is None:
+            raise ConfigError("finetune.replay.fraction > 0 needs the source dataset: "
+                              "--replay SOURCE.npz (or finetune.replay.data)")  # fmt: skip
         save_epochs = parse_epochs(args.save_every, cfg.epochs)
         model, base = load_checkpoint(args.base)
         ds = load_dataset(args.data)
+        replay, replay_ds = (None, None) if rp.data is None else load_replay(rp.data, base, model)
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
     except (BcpilotError, DatasetError, ValueError) as exc:
@@ -74,15 +186,26 @@ def run(args: argparse.Namespace) -> int:
     gen = torch.Generator().manual_seed(cfg.seed)
     trained = "all layers" if cfg.freeze_all_but_last is None else (
         f"the last {cfg.freeze_all_but_last} of {n_layers} layers")  # fmt: skip
-    log.info("fine-tuning %s (epoch %s) on %d samples, %s", args.base, base.get("epoch"),
-             split.info["train"], trained)  # fmt: skip
+    levers = cfg.finetune.active
+    log.info("fine-tuning %s (epoch %s) on %d samples, %s%s", args.base, base.get("epoch"),
+             split.info["train"], trained,
+             f"; levers: {', '.join(levers)}" if levers else "")  # fmt: skip
+    data = data_provenance(args.data, ds, split)
+    if replay is not None:
+        data["replay"] = {
+            "dataset": str(rp.data),
+            "dataset_sha256": hashlib.sha256(Path(rp.data).read_bytes()).hexdigest(),
+            "rows": len(replay.x),
+            "fraction": rp.fraction,
+            "dataset_counts": replay_ds.meta.get("counts"),
+        }
     info = {
         "kind": "finetune",
         "feature_spec": base["feature_spec"],
         "normalisation": normalisation_info(model, bool(base["normalisation"]["standardize"])),
         "train_config": to_dict(cfg),
         "config_file": args.config,
-        "data": data_provenance(args.data, ds, split),
+        "data": data,
         "base": {
             "path": str(args.base),
             "sha256": hashlib.sha256(Path(args.base).read_bytes()).hexdigest(),
@@ -93,5 +216,5 @@ def run(args: argparse.Namespace) -> int:
         },
     }
     run_fit(model, split, cfg, info, generator=gen, out=Path(args.out), save_epochs=save_epochs,
-            progress=not args.no_progress, plot=not args.no_plot)  # fmt: skip
+            progress=not args.no_progress, plot=not args.no_plot, replay=replay)  # fmt: skip
     return 0

@@ -7,6 +7,15 @@ split); one pass of minibatch Adam; then score the deployed policy (bounded
 output, no noise) on the training and validation splits. Everything random
 comes from one ``torch.Generator`` seeded from the config, and torch runs
 deterministically on ``threads`` CPU threads, so a seed gives the same run.
+
+Fine-tuning levers (``cfg.finetune``, all off by default and then without a single
+extra op or random draw): replay mixes rows of the source dataset (``replay``,
+standardised with the model's own normalisation, i.e. the base checkpoint's) into
+each epoch's training rows before the shuffle, at ``finetune.replay.fraction`` of
+them, drawn afresh each epoch from the same generator; ``finetune.lr_scale``
+multiplies every epoch's learning rate; ``finetune.anchor_l2sp`` is applied by the
+engines (``training.engines``) and its penalty recorded per epoch as
+``l2sp_penalty``.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from tqdm import tqdm
 
 from .config import OptimConfig, TrainConfig
 from .datafile import Dataset
-from .engines import make_engine
+from .engines import l2sp_penalty, make_engine
 from .model import PolicyNet
 from .preprocess import input_noise_std, lap_groups, split_mask
 
@@ -83,6 +92,21 @@ def split_dataset(ds: Dataset, cfg: TrainConfig) -> SplitData:
     return SplitData(rows["x"][train], rows["u"][train], rows["x"][~train], rows["u"][~train], info)
 
 
+@dataclass(frozen=True)
+class ReplayRows:
+    """Source rows replayed while fine-tuning (``finetune.replay``)."""
+
+    x: np.ndarray
+    """(Ns, 12) source states (raw units; fit standardises them with the model)."""
+    u: np.ndarray
+    """(Ns, 3) their labels."""
+
+
+def replay_rows_per_epoch(n_new: int, fraction: float) -> int:
+    """Source rows in an epoch of ``n_new`` new rows so that they are ``fraction`` of it."""
+    return 0 if fraction <= 0 else int(round(n_new * fraction / (1.0 - fraction)))
+
+
 def policy_loss(model: PolicyNet, x: np.ndarray, u: np.ndarray, loss: str) -> float:
     """The loss of the deployed (bounded) policy on (x, u); NaN for no rows."""
     if len(x) == 0:
@@ -100,12 +124,18 @@ def fit(
     generator: torch.Generator,
     on_epoch: Callable[[int, dict], None] | None = None,
     progress: bool = True,
+    replay: ReplayRows | None = None,
 ) -> dict:
     """Train ``model`` in place for ``cfg.epochs``; returns the loss history.
 
     ``on_epoch(epoch, history)`` runs after each epoch (and once for epoch 0,
     before training) with the model's weights current, e.g. to save it.
+    ``replay``: the source rows that ``cfg.finetune.replay.fraction`` mixes in.
     """
+    ft = cfg.finetune
+    n_replay = replay_rows_per_epoch(len(data.x_train), ft.replay.fraction)
+    if n_replay and (replay is None or len(replay.x) == 0):
+        raise ValueError("finetune.replay.fraction > 0 needs the source rows to replay")
     x_tr = torch.as_tensor(data.x_train, dtype=torch.float32)
     y_tr = torch.as_tensor(data.u_train, dtype=torch.float32)
     with torch.no_grad():
@@ -115,9 +145,18 @@ def fit(
         noise_z = sigma / model.input_std  # the same noise, in standardised units
     else:
         noise_z = None
+    if n_replay:
+        with torch.no_grad():
+            z_src = model.standardise(torch.as_tensor(replay.x, dtype=torch.float32))
+        y_src = torch.as_tensor(replay.u, dtype=torch.float32)
+        log.info("replay: %d of the %d source rows in each epoch (%.0f %% of its %d rows)",
+                 n_replay, len(z_src), 100 * ft.replay.fraction, n_replay + len(z_tr))  # fmt: skip
+    anchors = [p.detach().clone() for p in model.parameters()] if ft.anchor_l2sp else None
     engine = make_engine(model, cfg)
     history: dict = {k: [] for k in ("epoch", "lr", "train_loss", "train_clean_loss", "val_loss")}
     history["time_s"] = []
+    if anchors is not None:
+        history["l2sp_penalty"] = []
 
     def record(epoch: int, lr: float, train_loss: float, t: float) -> None:
         history["epoch"].append(epoch)
@@ -126,11 +165,15 @@ def fit(
         history["train_clean_loss"].append(policy_loss(model, data.x_train, data.u_train, cfg.loss))
         history["val_loss"].append(policy_loss(model, data.x_val, data.u_val, cfg.loss))
         history["time_s"].append(t)
+        if anchors is not None:
+            with torch.no_grad():
+                pen = l2sp_penalty(list(model.parameters()), anchors, ft.anchor_l2sp)
+            history["l2sp_penalty"].append(float(pen))
         if on_epoch is not None:
             on_epoch(epoch, history)
 
     record(0, float("nan"), float("nan"), 0.0)
-    n = len(z_tr)
+    n = len(z_tr) + n_replay
     t_start = time.perf_counter()
     # A bar on a terminal; in a log (make demo > demo.log), a line every 10 epochs instead.
     on_tty = progress and sys.stderr.isatty()
@@ -138,11 +181,20 @@ def fit(
     members = model.args.members
     for epoch in bar:
         lr = lr_at(epoch, cfg.optim)
+        if ft.lr_scale != 1.0:
+            lr *= ft.lr_scale
+        z_ep, y_ep = z_tr, y_tr
+        if n_replay:  # this epoch's source rows, then one shuffle of new and source together
+            if n_replay <= len(z_src):
+                pick = torch.randperm(len(z_src), generator=generator)[:n_replay]
+            else:
+                pick = torch.randint(len(z_src), (n_replay,), generator=generator)
+            z_ep, y_ep = torch.cat([z_tr, z_src[pick]]), torch.cat([y_tr, y_src[pick]])
         if members == 1:
             perm = torch.randperm(n, generator=generator)
         else:  # each member its own batch order (and below its own noise)
             perm = torch.stack([torch.randperm(n, generator=generator) for _ in range(members)])
-        z, y = z_tr[perm], y_tr[perm]  # ([M,] Nt, 12), ([M,] Nt, 3) in this epoch's order
+        z, y = z_ep[perm], y_ep[perm]  # ([M,] Nt, 12), ([M,] Nt, 3) in this epoch's order
         if noise_z is not None:
             z = z + torch.randn(z.shape, generator=generator) * noise_z
         train_loss = engine.train_epoch(z, y, lr)

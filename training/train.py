@@ -123,8 +123,10 @@ def run_fit(
     save_epochs: set[int],
     progress: bool,
     plot: bool,
+    replay=None,
 ) -> dict:
-    """fit() with checkpoints at ``save_epochs`` and at the end; returns the history."""
+    """fit() with checkpoints at ``save_epochs`` and at the end; returns the history.
+    ``replay``: the source rows of fine-tuning's replay (``fit.ReplayRows``)."""
 
     def on_epoch(epoch: int, history: dict) -> None:
         if epoch in save_epochs:
@@ -132,7 +134,8 @@ def run_fit(
             save_checkpoint(p, model, _ckpt_info(info, epoch, history))
             log.info("epoch %d: saved %s and %s", epoch, p, policy_path_for(p).name)
 
-    history = fit(model, split, cfg, generator=generator, on_epoch=on_epoch, progress=progress)
+    history = fit(model, split, cfg, generator=generator, on_epoch=on_epoch, progress=progress,
+                  replay=replay)  # fmt: skip
     save_checkpoint(out, model, _ckpt_info(info, cfg.epochs, history))
     write_json_atomic(out.with_name(out.stem + ".history.json"), history)
     if plot:
@@ -207,6 +210,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         cfg = config_from_args(args)
+        if cfg.finetune.active:
+            raise ConfigError(f"{args.config}: {', '.join(cfg.finetune.active)} set: these "
+                              "levers apply to `python -m training finetune`, not to training "
+                              "from scratch")  # fmt: skip
         save_epochs = parse_epochs(args.save_every, cfg.epochs)
         ds = load_training_data(args.data)
         set_determinism(cfg.threads)

@@ -70,6 +70,8 @@ VARIANTS = {
     "weight-decay": {"optim": {"weight_decay": 1e-3}},
     "tail-batch": {"batch_size": 24},  # the last batch of each epoch is shorter
     "other-widths": {"model": {"hidden": [16, 24]}},
+    "anchor-l2sp": {"finetune": {"anchor_l2sp": 0.5}},  # L2-SP's gradient in both engines
+    "anchor-frozen": {"finetune": {"anchor_l2sp": 0.5}, "freeze_all_but_last": 2},
 }
 
 
