@@ -9,6 +9,7 @@ import math
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -225,6 +226,19 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    try:
+        return fly(args, state=state)
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def fly(args, *, state: dict | None = None, open_conn=open_link) -> int:
+    """Connect, set up and fly as ``args`` say; the exit code. ``main`` is the process's
+    driver (signals, logging); the in-process driver calls this with ``open_conn``
+    giving a ``companion.loopback`` connection, so both run this one start-up and loop.
+    ``state`` is shared with the caller's signal handler."""
+    state = state if state is not None else {"companion": None, "conn": None, "found_mode": None}
     recorder: TlogWriter | None = None
     record_tmp: Path | None = None
     summary: dict = {}
@@ -246,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError(f"--leg-m must be > 0, got {args.leg_m}")
         track, origin = load_track(args.track) if args.track else (None, None)
         goal = _goal(args, track) if track is not None else None  # fail before connecting
-        conn = open_link(args.connect, config.link)
+        conn = open_conn(args.connect, config.link)
         state["conn"] = conn
         if args.record:
             out = Path(args.record)
@@ -313,6 +327,7 @@ def main(argv: list[str] | None = None) -> int:
             airspeed_hold=hold,
             flush_record=recorder.flush if recorder is not None else None,
             progress_bar=not args.quiet and sys.stderr.isatty(),
+            clock=getattr(conn, "clock", time.monotonic),  # in-process: the virtual clock
         )
         state["companion"] = comp
         with logging_redirect_tqdm():
@@ -333,8 +348,6 @@ def main(argv: list[str] | None = None) -> int:
         _release_quietly(state["conn"])
         code, summary = EXIT_ERROR, {"exit_code": EXIT_ERROR, "exit_reason": str(exc)}
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_DFL)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         if state["found_mode"] is not None:  # in the tlog too: the recorder is still open
             summary["handback"] = hand_back(state["conn"], state["found_mode"], code,
                                            config and config.handback)  # fmt: skip

@@ -117,7 +117,11 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-def _run(args) -> int:
+def build_bridge(args, *, memory_link: bool = False, wall_clock=None):
+    """The ``Bridge`` these arguments describe; with ``memory_link`` it has no socket
+    (``sim_bridge.loopback``: the in-process driver), else it listens on ``--listen``."""
+    import time
+
     from .server import Bridge  # after logging is configured
 
     cfg = load_config(BridgeConfig, args.config) if args.config else BridgeConfig()
@@ -128,14 +132,28 @@ def _run(args) -> int:
         track, origin = load_track(args.mission)
     key_file = args.signing_key or cfg.signing_key_file
     key = load_signing_key(os.path.expanduser(key_file)) if key_file else None
+    factory = None
+    if memory_link:
+        from .loopback import MemoryLink
+
+        def factory(rejects):
+            return MemoryLink(rejects=rejects, signing_key=key, peer_timeout_s=cfg.peer_timeout_s)
+
+    bridge = Bridge(
+        cfg, aircraft, clock=clock, listen=args.listen, out=tuple(args.out),
+        track=track, track_origin=origin, seed=args.seed, signing_key=key,
+        link_factory=factory, wall_clock=wall_clock or time.monotonic,
+    )  # fmt: skip
+    return bridge, aircraft, track, key
+
+
+def _run(args) -> int:
     try:
-        bridge = Bridge(
-            cfg, aircraft, clock=clock, listen=args.listen, out=tuple(args.out),
-            track=track, track_origin=origin, seed=args.seed, signing_key=key,
-        )  # fmt: skip
+        bridge, aircraft, track, key = build_bridge(args)
     except OSError as exc:
         log.error("cannot listen on %s:%d: %s", args.listen[0], args.listen[1], exc.strerror or exc)
         return 1
+    clock = bridge.clock
     host, port = bridge.link.address
     log.info("listening on %s:%d (clock %s)", host, port, clock)
     log.info(

@@ -56,15 +56,19 @@ class Link:
         peer_timeout_s: float = 30.0,
         max_peers: int = 32,
     ) -> None:
-        self.rejects = rejects
-        self.signing_key = signing_key
-        self.peer_timeout_s = peer_timeout_s
-        self.max_peers = max_peers
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind((host, port))
         self.sock.setblocking(False)
         self.address = self.sock.getsockname()
+        self._init_link(rejects, signing_key, out, peer_timeout_s, max_peers)
+
+    def _init_link(self, rejects, signing_key, out, peer_timeout_s, max_peers) -> None:
+        """Everything but the socket: peers, parsers, the packing sender."""
+        self.rejects = rejects
+        self.signing_key = signing_key
+        self.peer_timeout_s = peer_timeout_s
+        self.max_peers = max_peers
         # pymavlink packs every message (``msg.pack(sender)``: header with the link's
         # sequence number, CRC, signature when signing is on); this class numbers them as
         # ``MAVLink.send`` would and puts the bytes on the socket itself.
@@ -90,14 +94,7 @@ class Link:
         """Everything waiting on the socket, decoded: [(message, peer)], bad data counted."""
         out: list[tuple[object, Peer]] = []
         now = time.monotonic()
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError as exc:  # e.g. ICMP errors surfaced on the socket
-                log.debug("recvfrom: %s", exc)
-                break
+        for data, addr in self._datagrams():
             self.rx_datagrams += 1
             peer = self.peers.get(addr)
             new = peer is None
@@ -120,6 +117,17 @@ class Link:
                 if new:
                     self._add_peer(peer)
         return out
+
+    def _datagrams(self):
+        """(bytes, address) for each datagram waiting on the socket."""
+        while True:
+            try:
+                yield self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as exc:  # e.g. ICMP errors surfaced on the socket
+                log.debug("recvfrom: %s", exc)
+                return
 
     def _count_bad(self, m) -> bool:
         mtype = m.get_type()
@@ -228,11 +236,13 @@ class Link:
         """Answer one peer only (mission and parameter replies). The link's sequence
         number advances, so other peers see a gap there, as on an ArduPilot channel with
         several ground stations."""
-        buf = self._pack(msg)
+        self._send_one(self._pack(msg), peer.addr)
+
+    def _send_one(self, data: bytes, addr) -> None:
         try:
-            self.sock.sendto(buf, peer.addr)
+            self.sock.sendto(data, addr)
         except OSError as exc:
-            log.debug("sendto %s: %s", peer.addr, exc)
+            log.debug("sendto %s: %s", addr, exc)
 
     def close(self) -> None:
         self.sock.close()

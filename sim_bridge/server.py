@@ -67,8 +67,14 @@ class Bridge:
         track_origin: GeoOrigin | None = None,
         seed: int = 0,
         signing_key: bytes | None = None,
+        link_factory=None,
+        wall_clock=time.monotonic,
     ) -> None:
+        """``link_factory(rejects)`` replaces the UDP socket (``sim_bridge.loopback``'s
+        ``MemoryLink``: the in-process driver), ``wall_clock`` the monotonic clock that
+        paces holds, timeouts and wall heartbeats (that driver's virtual clock)."""
         self.cfg = cfg
+        self.wall_clock = wall_clock
         self.clock = clock
         self.seed = seed
         self.rejects = Rejects()
@@ -88,14 +94,17 @@ class Bridge:
         )
         self.steps_per_frame = self.vehicle.steps_for(cfg.control_period_s)
         self.period_s = cfg.control_period_s
-        self.link = Link(
-            listen[0],
-            listen[1],
-            rejects=self.rejects,
-            signing_key=signing_key,
-            out=out,
-            peer_timeout_s=cfg.peer_timeout_s,
-        )
+        if link_factory is not None:
+            self.link = link_factory(self.rejects)
+        else:
+            self.link = Link(
+                listen[0],
+                listen[1],
+                rejects=self.rejects,
+                signing_key=signing_key,
+                out=out,
+                peer_timeout_s=cfg.peer_timeout_s,
+            )
         self.inputs = StickInputs(
             rejects=self.rejects,
             gcs_sysid=cfg.gcs_sysid,
@@ -240,7 +249,7 @@ class Bridge:
             self.link.send(tm.statustext(M.MAV_SEVERITY_CRITICAL if on else M.MAV_SEVERITY_INFO,
                                          text))  # fmt: skip
         self.link.send(tm.heartbeat(self.system_status, self.mode))
-        self.last_hb_wall_s = time.monotonic()
+        self.last_hb_wall_s = self.wall_clock()
 
     def throttle_pwm(self) -> int:
         # RC_CHANNELS reports it every frame; it changes only with the throttle or with
@@ -304,71 +313,85 @@ class Bridge:
 
     # -- loop ---------------------------------------------------------------
     def run(self) -> None:
-        """Serve until ``stopping`` is set (SIGINT / SIGTERM)."""
-        link = self.link
-        sock = [link.fileno()]
-        last_publish_wall = time.monotonic()
-        last_house_wall = last_publish_wall
+        """Serve until ``stopping`` is set (SIGINT / SIGTERM): the socket driver."""
+        sock = [self.link.fileno()]
+        clock = self.wall_clock
+        self.start_serving(clock())
         while not self.stopping:
-            now = time.monotonic()
-            if self.lockstep:
-                wait = _HOLD_REPUBLISH_S if self.holding else self.lockstep_timeout_s
-                deadline = last_publish_wall + wait
-            else:
-                deadline = self.pacer.next_wall_s()
-            deadline = min(deadline, self.last_hb_wall_s + _HEARTBEAT_WALL_S, now + 0.05)
-            timeout = max(0.0, deadline - now)
-            ready, _, _ = select.select(sock, [], [], timeout)
+            ready, _, _ = select.select(sock, [], [], self.wait_s(clock()))
             if ready:
-                for m, peer in link.receive():
-                    self.handle(m, peer)
-            now = time.monotonic()
-            crashed = self.vehicle.crashed is not None
-            if self.lockstep:
-                if self.cmd_pending and not crashed:
-                    self.cmd_pending = False
-                    self.advance()
-                    last_publish_wall = now
-                elif now - last_publish_wall >= (
-                    _HOLD_REPUBLISH_S if (self.holding or crashed) else self.lockstep_timeout_s
-                ):
-                    if self.holding or crashed:
-                        self.republish()
-                    else:
-                        self.lockstep_timeouts += 1
-                        self.rejects.add("lockstep_timeout")
-                        if now - self._last_timeout_log_wall >= 10.0:
-                            self._last_timeout_log_wall = now
-                            log.warning(
-                                "lockstep: no stick command for %.1f s (frame %d, %d timeouts "
-                                "so far); continuing on the last sticks",
-                                self.lockstep_timeout_s,
-                                self.frame,
-                                self.lockstep_timeouts,
-                            )
-                        self.advance()
-                    last_publish_wall = now
+                self.receive()
+            self.service(clock())
+
+    # One iteration of the loop, in three calls, so that another driver (the in-process
+    # one, ``sim_bridge.loopback``) runs the very same frame code without a socket.
+    def start_serving(self, now: float) -> None:
+        self._last_publish_wall = now
+        self._last_house_wall = now
+
+    def wait_s(self, now: float) -> float:
+        """How long the loop may wait for input before ``service`` has work to do."""
+        if self.lockstep:
+            wait = _HOLD_REPUBLISH_S if self.holding else self.lockstep_timeout_s
+            deadline = self._last_publish_wall + wait
+        else:
+            deadline = self.pacer.next_wall_s()
+        deadline = min(deadline, self.last_hb_wall_s + _HEARTBEAT_WALL_S, now + 0.05)
+        return max(0.0, deadline - now)
+
+    def receive(self) -> None:
+        """Handle every message waiting on the link."""
+        for m, peer in self.link.receive():
+            self.handle(m, peer)
+
+    def service(self, now: float) -> None:
+        """Act on what arrived and on the clock: advance, hold, time out, heartbeat."""
+        crashed = self.vehicle.crashed is not None
+        if self.lockstep:
+            if self.cmd_pending and not crashed:
                 self.cmd_pending = False
-            elif now >= self.pacer.next_wall_s():
-                self.cmd_pending = False
-                if crashed:
+                self.advance()
+                self._last_publish_wall = now
+            elif now - self._last_publish_wall >= (
+                _HOLD_REPUBLISH_S if (self.holding or crashed) else self.lockstep_timeout_s
+            ):
+                if self.holding or crashed:
                     self.republish()
                 else:
+                    self.lockstep_timeouts += 1
+                    self.rejects.add("lockstep_timeout")
+                    if now - self._last_timeout_log_wall >= 10.0:
+                        self._last_timeout_log_wall = now
+                        log.warning(
+                            "lockstep: no stick command for %.1f s (frame %d, %d timeouts "
+                            "so far); continuing on the last sticks",
+                            self.lockstep_timeout_s,
+                            self.frame,
+                            self.lockstep_timeouts,
+                        )
                     self.advance()
-                if self.pacer.advanced():
-                    log.warning("fell more than 1 s behind the %s clock; re-anchored", self.clock)
+                self._last_publish_wall = now
+            self.cmd_pending = False
+        elif now >= self.pacer.next_wall_s():
+            self.cmd_pending = False
+            if crashed:
+                self.republish()
             else:
-                self.cmd_pending = False
-            if now - self.last_hb_wall_s >= _HEARTBEAT_WALL_S:
-                self._heartbeat()
-            if now - last_house_wall >= 0.25:
-                last_house_wall = now
-                self._housekeeping()
+                self.advance()
+            if self.pacer.advanced():
+                log.warning("fell more than 1 s behind the %s clock; re-anchored", self.clock)
+        else:
+            self.cmd_pending = False
+        if now - self.last_hb_wall_s >= _HEARTBEAT_WALL_S:
+            self._heartbeat()
+        if now - self._last_house_wall >= 0.25:
+            self._last_house_wall = now
+            self._housekeeping()
 
     def _housekeeping(self) -> None:
         self.mission.poll()
         self.link.expire_peers()
-        now = time.monotonic()
+        now = self.wall_clock()
         if now - getattr(self, "_last_report_wall", 0.0) >= self.cfg.status_interval_s:
             grown = self.rejects.new_since_report()
             if grown:

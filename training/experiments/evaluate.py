@@ -44,6 +44,7 @@ from .executors import (
     ExecutorConfig,
     FlightScoring,
     add_executor_arguments,
+    check_paths,
     executor_from_args,
     make_executor,
 )
@@ -133,7 +134,10 @@ def score_run(
         "tlog": record["tlog"],
         # envelope breaches the companion counted (protection is off in lockstep evaluation)
         "envelope_events": (summary.get("envelope") or {}).get("events"),
+        "path": record.get("path", "mavlink"),  # which path flew it (rollout.EpisodeSpec.path)
     }
+    if "mavlink_check" in record:
+        out["mavlink_check"] = record["mavlink_check"]
     missed = len(dists) - count_reached(dists)
     if out["completed"] and missed:
         out["completed"] = False
@@ -264,8 +268,10 @@ def run_many(
     if not specs:
         return []
     ex = make_executor(executor, workers=workers)
-    return ex.flights(specs, experts, scoring=SCORING, desc=desc, progress=progress,
-                      on_result=on_result)  # fmt: skip
+    results = ex.flights(specs, experts, scoring=SCORING, desc=desc, progress=progress,
+                         on_result=on_result)  # fmt: skip
+    check_paths(results, desc)  # in process: the sample re-flown over MAVLink must agree
+    return results
 
 
 def evaluation_specs(

@@ -57,10 +57,21 @@ class ExecutorConfig:
     retries: int = 1
     """ray only: a task whose worker or node dies is run again this many times, then
     reported as a failed job with the reason."""
+    flights: Literal["inprocess", "mavlink"] = "inprocess"
+    """How its flights fly (never what they fly: ``rollout.EpisodeSpec.path``):
+    ``inprocess``, the bridge's and the companion's own code in one process without
+    sockets (``inprocess.py``); ``mavlink``, two processes over UDP on 127.0.0.1, as a
+    real aircraft's companion flies. Each result says which path flew it."""
+    mavlink_check: int = 1
+    """inprocess: the first this many flights of every batch fly once more over MAVLink
+    and are compared with their in-process flight frame by frame (``pathcheck.py``);
+    ``check_paths`` fails the caller loudly on any difference."""
 
     def __post_init__(self) -> None:
         if self.retries < 0:
             raise ValueError(f"retries must be >= 0, got {self.retries}")
+        if self.mavlink_check < 0:
+            raise ValueError(f"mavlink_check must be >= 0, got {self.mavlink_check}")
         if self.kind == "local" and self.ray_address is not None:
             raise ValueError("ray_address needs kind: ray")
 
@@ -129,7 +140,7 @@ def make_executor(cfg: ExecutorConfig | None = None, *, workers: int | None = No
     """The executor a config names; ``workers`` bounds concurrent jobs (default: cores)."""
     cfg = cfg or ExecutorConfig()
     if cfg.kind == "local":
-        return LocalExecutor(workers)
+        return LocalExecutor(workers, cfg)
     if cfg.kind == "ray":
         from .ray_executor import RayExecutor
 
@@ -138,16 +149,52 @@ def make_executor(cfg: ExecutorConfig | None = None, *, workers: int | None = No
 
 
 def executor_from_args(args, base: ExecutorConfig | None = None) -> ExecutorConfig:
-    """``--executor`` / ``--ray-address`` over a config's executor section."""
+    """``--executor`` / ``--ray-address`` / ``--flights`` over a config's executor section."""
     cfg = base or ExecutorConfig()
     kind = getattr(args, "executor", None) or cfg.kind
     address = getattr(args, "ray_address", None)
     if address is not None and kind != "ray":
         raise ConfigError("--ray-address needs --executor ray")
     try:
-        return replace(cfg, kind=kind, ray_address=address if address else cfg.ray_address)
+        return replace(cfg, kind=kind, ray_address=address if address else cfg.ray_address,
+                       flights=getattr(args, "flights", None) or cfg.flights)  # fmt: skip
     except ValueError as exc:
         raise ConfigError(str(exc)) from exc
+
+
+def plan_paths(specs: Sequence[EpisodeSpec], cfg: ExecutorConfig) -> list[EpisodeSpec]:
+    """The batch's specs on the configured path: in process, the first ``mavlink_check``
+    of them checked against MAVLink (``rollout.EpisodeSpec.path``)."""
+    if cfg.flights == "mavlink":
+        return [replace(s, path="mavlink") for s in specs]
+    return [replace(s, path="checked" if i < cfg.mavlink_check else "inprocess")
+            for i, s in enumerate(specs)]  # fmt: skip
+
+
+class PathMismatchError(BcpilotError):
+    """A flight flown in process differs from the same flight over MAVLink."""
+
+
+def check_paths(results: Sequence[dict], what: str) -> dict:
+    """The MAVLink checks among ``results``: ``{"checked", "identical", "not_comparable"}``
+    counts. Raises PathMismatchError, naming the flights and their first differences, if
+    any checked flight differs: the in-process figures cannot be trusted then."""
+    checks = [(r.get("name", "?"), r["mavlink_check"]) for r in results if "mavlink_check" in r]
+    bad = [(n, c) for n, c in checks if c.get("comparable") and not c.get("identical")]
+    out = {"checked": len(checks),
+           "identical": sum(1 for _, c in checks if c.get("comparable") and c.get("identical")),
+           "not_comparable": sum(1 for _, c in checks if not c.get("comparable"))}  # fmt: skip
+    for name, c in checks:
+        if not c.get("comparable"):
+            log.warning("%s: %s (%s)", what, c.get("why"), name)
+    if bad:
+        lines = "; ".join(f"{n}: {', '.join(c.get('differences', [])[:3])}" for n, c in bad)
+        raise PathMismatchError(
+            f"{what}: {len(bad)} of {len(checks)} flights checked over MAVLink differ from "
+            f"their in-process flight: {lines}. The in-process figures are not the product "
+            "path's; rerun with --flights mavlink and report this as a bug."
+        )
+    return out
 
 
 def add_executor_arguments(p) -> None:
@@ -156,6 +203,10 @@ def add_executor_arguments(p) -> None:
     p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT",
                    help="join this Ray cluster (default with --executor ray: start Ray "
                         "embedded on this machine)")  # fmt: skip
+    p.add_argument("--flights", choices=["inprocess", "mavlink"], default=None,
+                   help="fly in one process without sockets (the default; the first flight "
+                        "of each batch is checked against MAVLink) or over MAVLink UDP "
+                        "(two processes per flight)")  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -226,10 +277,12 @@ class LocalExecutor:
 
     name = "local"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, cfg: ExecutorConfig | None = None) -> None:
         self.workers = workers
+        self.cfg = cfg or ExecutorConfig()
 
     def flights(self, specs, experts, *, scoring, desc, progress, on_result):
+        specs = plan_paths(specs, self.cfg)
         calls = [(scoring.fly_and_score, (s, e)) for s, e in zip(specs, experts, strict=True)]
         return self._pool(calls, Progress(len(specs), desc, "flight", progress), on_result,
                           lambda i, r: f"{specs[i].name}: {r['exit_reason']}")  # fmt: skip

@@ -28,7 +28,7 @@ from pathlib import Path
 from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
-from .executors import ExecutorConfig
+from .executors import ExecutorConfig, check_paths
 from .rollout import EXIT_LINK_LOST
 
 log = logging.getLogger("training.experiments.kept")
@@ -161,6 +161,7 @@ def fly_kept(
         for i, (where, _, _) in enumerate(items)
     ]
     write_json_atomic(store, {"flights": flights, "other_flights": others})
+    check_paths(flights, desc)  # kept ones too: a stored mismatch fails every rerun
     return flights
 
 

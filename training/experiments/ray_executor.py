@@ -33,6 +33,7 @@ from .executors import (
     collect_files,
     make_workspace,
     pack_files,
+    plan_paths,
     rewrite_args,
     run_command_job,
     spec_files,
@@ -165,6 +166,7 @@ class RayExecutor:
 
     def __init__(self, cfg: ExecutorConfig, *, workers: int | None = None) -> None:
         self.ray = ensure_ray(cfg.ray_address)
+        self.cfg = cfg
         self.retries = cfg.retries
         self.workers = workers
         opts = dict(num_cpus=1, max_retries=cfg.retries, retry_exceptions=True)
@@ -207,6 +209,7 @@ class RayExecutor:
         return [results[i] for i in range(n)]
 
     def flights(self, specs, experts, *, scoring, desc, progress, on_result):
+        specs = plan_paths(specs, self.cfg)
         failed_flight, score_record = scoring.failed_flight, scoring.score_record
         cache: dict[str, bytes] = {}
 
