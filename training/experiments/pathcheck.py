@@ -128,3 +128,38 @@ def lockstep_timeouts(bridge_log: str | Path) -> int:
         return 0
     found = _TIMEOUTS.findall(text)
     return int(found[-1]) if found else 0
+
+
+def paths_summary(flights) -> dict:
+    """Which path flew these results, and what their MAVLink checks found."""
+    by_path: dict[str, int] = {}
+    for f in flights:
+        by_path[f.get("path", "mavlink")] = by_path.get(f.get("path", "mavlink"), 0) + 1
+    checks = [f["mavlink_check"] for f in flights if "mavlink_check" in f]
+    return {
+        "flights_by_path": by_path,
+        "mavlink_checks": len(checks),
+        "identical": sum(1 for c in checks if c.get("comparable") and c.get("identical")),
+        "not_comparable": sum(1 for c in checks if not c.get("comparable")),
+        "different": sum(1 for c in checks if c.get("comparable") and not c.get("identical")),
+    }
+
+
+def paths_line(summary: dict | None) -> str:
+    """One sentence for a report: which path flew the figures, and the check."""
+    if not summary:
+        return "Flights: over MAVLink (bridge and companion processes, UDP on 127.0.0.1)."
+    by = summary["flights_by_path"]
+    parts = []
+    if by.get("inprocess"):
+        parts.append(f"{by['inprocess']} in process (the bridge's and the companion's own code "
+                     "in one process, no sockets: `training/experiments/inprocess.py`)")  # fmt: skip
+    if by.get("mavlink"):
+        parts.append(f"{by['mavlink']} over MAVLink (two processes, UDP on 127.0.0.1)")
+    text = "Flights: " + "; ".join(parts) + "."
+    n = summary["mavlink_checks"]
+    if n:
+        text += (f" {n} of them flew again over MAVLink: {summary['identical']} identical frame "
+                 f"by frame, {summary['different']} different, {summary['not_comparable']} not "
+                 "comparable (a MAVLink flight that lost its link or timed out).")  # fmt: skip
+    return text

@@ -10,13 +10,9 @@ import pytest
 
 from common.errors import ConfigError
 from training.experiments.stats import bootstrap_mean_interval, iqm, wilson_interval
-from training.experiments.study import (
-    failure_kind,
-    markdown_table,
-    repeat_command,
-    summarise_task,
-)
+from training.experiments.study import markdown_table, repeat_command
 from training.experiments.study_config import Recipe, StudyConfig, load_study_config
+from training.experiments.study_summary import failure_kind, summarise_task
 
 
 def test_shipped_configs_load_and_keep_dev_and_report_apart():
