@@ -14,7 +14,8 @@ off by default (and then the result is bit for bit what it was without them):
 
 - ``--replay SOURCE.npz --replay-fraction F``: mix rows of the base policy's own
   dataset into every epoch (F of each epoch's rows), standardised with the base
-  checkpoint's normalisation like the new data. A source dataset whose feature
+  checkpoint's normalisation like the new data (``--replay base``: the dataset the
+  base checkpoint names as its training data). A source dataset whose feature
   layout or statistics do not match the base checkpoint is refused.
 - ``--anchor-l2sp ALPHA``: L2-SP, the penalty ALPHA/2 * sum ||w - w_base||^2 over the
   trained weights added to the loss (Li et al., ICML 2018).
@@ -72,8 +73,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="train only the last K linear layers (default: all)")  # fmt: skip
     p.add_argument("--replay", metavar="SOURCE.npz",
                    help="replay the base policy's own dataset (its kept rows, standardised "
-                        "with the base's normalisation) while fine-tuning; needs a fraction "
-                        "(config finetune.replay.data)")  # fmt: skip
+                        "with the base's normalisation) while fine-tuning; 'base': the dataset "
+                        "the base checkpoint was trained on; needs a fraction (config "
+                        "finetune.replay.data)")  # fmt: skip
     p.add_argument("--replay-fraction", type=float, metavar="F",
                    help="share of each epoch's training rows drawn from the replayed data, "
                         "0 <= F < 1 (config finetune.replay.fraction; 0: off)")  # fmt: skip
@@ -100,6 +102,22 @@ def levers_from_args(args: argparse.Namespace) -> dict:
     if args.lr_scale is not None:
         ft["lr_scale"] = args.lr_scale
     return {"finetune": ft} if ft else {}
+
+
+#: ``--replay base``: the dataset the base checkpoint names as its training data.
+REPLAY_BASE = "base"
+
+
+def replay_source(data: str, base: dict, base_path: str | Path) -> str:
+    """The replay dataset's path: ``data`` itself, or for ``base`` the base checkpoint's own
+    training dataset (ConfigError when it names none or the file is gone)."""
+    if data != REPLAY_BASE:
+        return data
+    named = (base.get("data") or {}).get("dataset")
+    if not named or not Path(named).is_file():
+        raise ConfigError(f"--replay base: {base_path} names its training dataset as {named!r}, "
+                          "which is not a file here; give the source dataset's path")  # fmt: skip
+    return str(named)
 
 
 def load_replay(path: str | Path, base: dict, model: PolicyNet) -> tuple[ReplayRows, Dataset]:
@@ -165,7 +183,10 @@ def run(args: argparse.Namespace) -> int:
         save_epochs = parse_epochs(args.save_every, cfg.epochs)
         model, base = load_checkpoint(args.base)
         ds = load_dataset(args.data)
-        replay, replay_ds = (None, None) if rp.data is None else load_replay(rp.data, base, model)
+        replay_path = None if rp.data is None else replay_source(rp.data, base, args.base)
+        replay, replay_ds = (
+            (None, None) if replay_path is None else load_replay(replay_path, base, model)
+        )
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
     except (BcpilotError, DatasetError, ValueError) as exc:
@@ -193,8 +214,8 @@ def run(args: argparse.Namespace) -> int:
     data = data_provenance(args.data, ds, split)
     if replay is not None:
         data["replay"] = {
-            "dataset": str(rp.data),
-            "dataset_sha256": hashlib.sha256(Path(rp.data).read_bytes()).hexdigest(),
+            "dataset": str(replay_path),
+            "dataset_sha256": hashlib.sha256(Path(replay_path).read_bytes()).hexdigest(),
             "rows": len(replay.x),
             "fraction": rp.fraction,
             "dataset_counts": replay_ds.meta.get("counts"),

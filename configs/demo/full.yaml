@@ -18,7 +18,7 @@ baselines: runs/baselines/baselines.json   # the imitation library beside bcpilo
 eval_seed: 1000
 transfer:
   enabled: true
-  aircraft: f15
+  aircraft: [f15, f16_heavy_sluggish]   # two targets (issue 20), each in 05_transfer/NAME/
   demo_flights: 2
   demo_laps_per_flight: 3
   epochs: [5, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100]

@@ -17,7 +17,7 @@ eval_runs: 2
 eval_seed: 1000
 transfer:
   enabled: true
-  aircraft: f15
+  aircraft: [f15, f16_heavy_sluggish]   # each target in 05_transfer/NAME/
   demo_flights: 2
   demo_laps_per_flight: 1
   epochs: [2, 5]

@@ -287,3 +287,25 @@ def test_finetune_help_describes_the_levers(capsys):
     for flag in ("--replay", "--replay-fraction", "--anchor-l2sp", "--lr-scale",
                  "--freeze-all-but-last", "L2-SP", "dagger --base"):  # fmt: skip
         assert flag in text, flag
+
+
+def test_replay_base_is_the_dataset_the_base_learned_from(
+    base, synth_dataset, new_data, tmp_path, caplog
+):
+    base_pt, cfg = base
+    src, _ = synth_dataset
+    out = tmp_path / "b.pt"
+    common = ["--config", cfg, "--epochs", 1, "--no-plot", "--no-progress"]
+    replay = ["--replay", "base", "--replay-fraction", 0.2]
+    assert _finetune(base_pt, new_data, "--out", out, *common, *replay) == 0
+    _, ck = load_checkpoint(out)
+    assert ck["data"]["replay"]["dataset"] == str(src)
+    # a base whose training dataset is not where its checkpoint says: refused, named
+    moved = tmp_path / "moved.npz"
+    Path(new_data).rename(moved)
+    try:
+        assert _finetune(out, moved, "--out", tmp_path / "d.pt", *common, *replay) == 1
+        assert "--replay base" in caplog.text and "not a file here" in caplog.text
+        assert str(new_data) in caplog.text
+    finally:
+        moved.rename(new_data)

@@ -21,6 +21,13 @@ run through the StatePipeline, and the dataset is the same as a fresh build.
 A person can be the shadow instead of the expert: fly the policy with the
 companion and record a ground-station joystick as labels (docs/training.md).
 
+    --base BASE.pt   DAgger on a new aircraft from a pretrained policy (issue 20): round 0
+              is BASE itself (no training), round r flies policy r-1 on ``--aircraft``
+              with that aircraft's expert as the shadow, and policy r is
+              ``python -m training finetune BASE DATASET`` on the aggregate of the new
+              aircraft's demonstrations and every round's flights (with the fine-tuning
+              levers given: --replay, --anchor-l2sp, ...), always from BASE.
+
     select    (``select_candidates`` > 1) networks trained on the last round's data
               with seeds seed, seed + 1000, ... each fly ``select_flights`` flights of
               the demonstration task on the same seeds; the best in closed loop is
@@ -41,9 +48,11 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import shlex
 import shutil
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -52,9 +61,15 @@ from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 
 from . import evaluate
+from .executors import ExecutorConfig
 from .kept import file_sha, fly_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.dagger")
+
+
+def policy_path_for(checkpoint: Path) -> Path:
+    """MODEL.pt -> MODEL.policy.npz (training.checkpoint's rule, without importing torch)."""
+    return checkpoint.with_name(checkpoint.stem + ".policy.npz")
 
 
 #: Candidate c of the selection trains with seed + this * c (apart from other sets' seeds).
@@ -101,38 +116,61 @@ def _run(cmd: list[str], log_file) -> None:
         raise BcpilotError(f"exit {code} from {' '.join(cmd)} (see {log_file.name})")
 
 
+def train_command(
+    data: Path, out: Path, *, train_config: str, seed: int, epochs: int | None,
+    base_policy: Path | None = None, finetune_args: Sequence[str] = (),
+) -> list[str]:  # fmt: skip
+    """``training train DATA`` or, from a pretrained policy, ``training finetune BASE DATA``
+    with the fine-tuning levers ``finetune_args``."""
+    py = [sys.executable, "-m", "training"]
+    if base_policy is None:
+        cmd = [*py, "train", str(data)]
+    else:
+        cmd = [*py, "finetune", str(base_policy), str(data)]
+    cmd += ["--config", train_config, "--out", str(out), "--seed", str(seed), "--no-progress"]
+    if epochs is not None:
+        cmd += ["--epochs", str(epochs)]
+    return cmd + ([*finetune_args] if base_policy is not None else [])
+
+
+def _reads(base_policy: Path | None) -> list:
+    """What a training reads besides its logs (kept keys without a base are as before)."""
+    return [] if base_policy is None else [file_sha(base_policy)]
+
+
 def dataset_and_train(
     tlogs: list[str], out_dir: Path, *, preprocess_config: str, train_config: str, seed: int,
-    epochs: int | None, log_file,
+    epochs: int | None, log_file, base_policy: Path | None = None,
+    finetune_args: Sequence[str] = (), fresh: bool = False,
 ) -> Path:  # fmt: skip
-    """The documented dataset (labels auto) and train commands; returns the checkpoint.
-    Kept where the same commands already ran on the same logs (an interrupted loop resumes
-    at the round it stopped in)."""
+    """The documented dataset (labels auto) and train (or, with ``base_policy``, finetune)
+    commands; returns the checkpoint. Kept where the same commands already ran on the same
+    logs (an interrupted loop resumes at the round it stopped in)."""
     data, policy = out_dir / "dataset.npz", out_dir / "policy.pt"
     py = [sys.executable, "-m", "training"]
     dataset = [*py, "dataset", *tlogs, "--out", str(data), "--config", preprocess_config,
                "--labels", "auto", "--no-progress"]  # fmt: skip
-    train = [*py, "train", str(data), "--config", train_config, "--out", str(policy),
-             "--seed", str(seed), "--no-progress"]  # fmt: skip
-    if epochs is not None:
-        train += ["--epochs", str(epochs)]
+    train = train_command(data, policy, train_config=train_config, seed=seed, epochs=epochs,
+                          base_policy=base_policy, finetune_args=finetune_args)  # fmt: skip
 
     def do() -> None:
         _run(dataset, log_file)
         _run(train, log_file)
 
-    step_kept(out_dir / "train.key.json", key([dataset, train, [file_sha(t) for t in tlogs]]),
-              [data, policy, policy.with_suffix(".policy.npz")], do, what=f"{out_dir} training")  # fmt: skip
+    step_kept(out_dir / "train.key.json",
+              key([dataset, train, [file_sha(t) for t in tlogs], *_reads(base_policy)]),
+              [data, policy, policy.with_suffix(".policy.npz")],
+              do, what=f"{out_dir} training", fresh=fresh)  # fmt: skip
     return policy
 
 
 def fly_round(
-    specs: list, store: Path, *, workers: int | None, desc: str, progress: bool
-) -> list[dict]:
+    specs: list, store: Path, *, workers: int | None, desc: str, progress: bool,
+    executor: ExecutorConfig | None = None, fresh: bool = False,
+) -> list[dict]:  # fmt: skip
     """Fly ``specs``, keeping the flights ``store`` already holds (same spec and policy)."""
-    return fly_kept(
-        [({}, s, None) for s in specs], store, workers=workers, desc=desc, progress=progress
-    )
+    return fly_kept([({}, s, None) for s in specs], store, workers=workers, desc=desc,
+                    progress=progress, executor=executor, fresh=fresh)  # fmt: skip
 
 
 def flight_rank(flights: list[dict]) -> tuple:
@@ -145,45 +183,61 @@ def flight_rank(flights: list[dict]) -> tuple:
     return (-done, -passed, sum(d) / len(d) if d else math.inf)
 
 
+FLIGHT_KEYS = ("name", "seed", "completed", "waypoints_passed", "d_bar_m", "failure", "tlog")
+
+
+def fly_candidates(
+    policies: list[Path], out_dir: Path, *, aircraft: str, task: str, runs: int,
+    flight_seed: int, laps: int | None = None, waypoints: int | None = None,
+    bridge_config: str | None, workers: int | None, progress: bool,
+    executor: ExecutorConfig | None = None, fresh: bool = False,
+) -> tuple[list[list[dict]], int]:  # fmt: skip
+    """Fly every policy ``runs`` times on the same seeds (flight_seed, flight_seed + 1, ...)
+    into ``out_dir/cand<c>/``; (each candidate's flights, the index of the best by
+    ``flight_rank``). Flights already flown with the same spec and policy are kept."""
+    flown = []
+    for c, pol in enumerate(policies):
+        specs = evaluate.evaluation_specs(
+            pilot=evaluate.pilot_arg(str(pol)), task=task, out_dir=out_dir / f"cand{c}",
+            aircraft=aircraft, runs=runs, seed0=flight_seed, laps=laps, waypoints=waypoints,
+            prefix="select_", bridge_config=bridge_config,
+        )  # fmt: skip
+        res = fly_round(specs, out_dir / f"cand{c}" / "flights.json", workers=workers,
+                        desc=f"select candidate {c}", progress=progress, executor=executor,
+                        fresh=fresh)  # fmt: skip
+        flown.append([{k: f.get(k) for k in FLIGHT_KEYS} for f in res])
+    return flown, min(range(len(flown)), key=lambda i: flight_rank(flown[i]))
+
+
 def select_by_flights(
     data: Path, first: Path, out_dir: Path, settings: DaggerSettings, *, aircraft: str, task: str,
     train_config: str, seed: int, flight_seed: int, epochs: int | None, bridge_config: str | None,
-    workers: int | None, progress: bool, log_file,
+    workers: int | None, progress: bool, log_file, base_policy: Path | None = None,
+    finetune_args: Sequence[str] = (), executor: ExecutorConfig | None = None,
 ) -> tuple[Path, dict]:  # fmt: skip
-    """Train candidates 1.. on ``data`` (candidate 0 is ``first``), fly each on the same
-    seeds and return the best policy and the record of the selection."""
-    py = [sys.executable, "-m", "training"]
+    """Train candidates 1.. on ``data`` (candidate 0 is ``first``; with ``base_policy`` each
+    fine-tunes it), fly each on the same seeds and return the best policy and the record of
+    the selection."""
     candidates = [first]
     for c in range(1, settings.select_candidates):
         out = out_dir / f"cand{c}" / "policy.pt"
-        cmd = [*py, "train", str(data), "--config", train_config, "--out", str(out),
-               "--seed", str(seed + CANDIDATE_SEED_STRIDE * c), "--no-progress"]  # fmt: skip
-        if epochs is not None:
-            cmd += ["--epochs", str(epochs)]
-        step_kept(out.with_name("train.key.json"), key([cmd, file_sha(data)]),
+        cmd = train_command(data, out, train_config=train_config,
+                            seed=seed + CANDIDATE_SEED_STRIDE * c, epochs=epochs,
+                            base_policy=base_policy, finetune_args=finetune_args)  # fmt: skip
+        step_kept(out.with_name("train.key.json"), key([cmd, file_sha(data), *_reads(base_policy)]),
                   [out, out.with_suffix(".policy.npz")], lambda cmd=cmd: _run(cmd, log_file),
                   what=f"select: candidate {c}")  # fmt: skip
         candidates.append(out)
-    rows = []
-    for c, pol in enumerate(candidates):
-        specs = evaluate.evaluation_specs(
-            pilot=evaluate.pilot_arg(str(pol)), task=task, out_dir=out_dir / f"cand{c}",
-            aircraft=aircraft, runs=settings.select_flights, seed0=flight_seed,
-            laps=settings.laps_per_flight, prefix="select_", bridge_config=bridge_config,
-        )  # fmt: skip
-        runs = fly_round(specs, out_dir / f"cand{c}" / "flights.json", workers=workers,
-                         desc=f"select candidate {c}", progress=progress)  # fmt: skip
-        flights = [{k: f.get(k) for k in ("name", "seed", "completed", "waypoints_passed",
-                    "d_bar_m", "failure", "tlog")} for f in runs]  # fmt: skip
-        rows.append(
-            {
-                "candidate": c,
-                "seed": seed + CANDIDATE_SEED_STRIDE * c,
-                "policy": str(pol),
-                "flights": flights,
-            }
-        )
-    best = min(range(len(rows)), key=lambda i: flight_rank(rows[i]["flights"]))
+    flown, best = fly_candidates(
+        candidates, out_dir, aircraft=aircraft, task=task, runs=settings.select_flights,
+        flight_seed=flight_seed, laps=settings.laps_per_flight, bridge_config=bridge_config,
+        workers=workers, progress=progress, executor=executor,
+    )  # fmt: skip
+    rows = [
+        {"candidate": c, "seed": seed + CANDIDATE_SEED_STRIDE * c, "policy": str(pol),
+         "flights": flights}
+        for c, (pol, flights) in enumerate(zip(candidates, flown, strict=True))
+    ]  # fmt: skip
     for r in rows:
         log.info("select: candidate %d (seed %d): %d/%d flights completed%s", r["candidate"],
                  r["seed"], sum(bool(f["completed"]) for f in r["flights"]), len(r["flights"]),
@@ -196,18 +250,33 @@ def run_dagger(
     task: str = "task1", preprocess_config: str = "configs/train/preprocess.yaml",
     train_config: str = "configs/train/paper.yaml", seed: int = 0, flight_seed: int = 30000,
     epochs: int | None = None, bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
-    workers: int | None = 1, progress: bool = False,
+    workers: int | None = 1, progress: bool = False, base_policy: str | Path | None = None,
+    finetune_args: Sequence[str] = (), executor: ExecutorConfig | None = None,
+    fresh: bool = False,
 ) -> dict:  # fmt: skip
     """Rounds of fly -> relabel -> aggregate -> retrain; returns the record (dagger.json).
-    Round r's flights use bridge seeds flight_seed + 100 r + f."""
+    Round r's flights use bridge seeds flight_seed + 100 r + f.
+
+    ``base_policy``: DAgger from a pretrained policy (a new aircraft, issue 20): round 0's
+    policy is that checkpoint, untouched, and every round's policy fine-tunes it (with
+    ``finetune_args``, e.g. ["--replay", SRC, "--replay-fraction", "0.3"]) on the aggregate
+    of ``demo_tlogs`` and the rounds' flights."""
     if not demo_tlogs:
         raise BcpilotError("dagger: no demonstration tlogs")
     out_dir.mkdir(parents=True, exist_ok=True)
     tlogs = [str(t) for t in demo_tlogs]
     rounds = []
+    base = None if base_policy is None else Path(base_policy)
+    if base is not None and not base.is_file():
+        raise BcpilotError(f"dagger --base {base}: no such checkpoint")
+    train_kw = dict(preprocess_config=preprocess_config, train_config=train_config, seed=seed,
+                    epochs=epochs, base_policy=base, finetune_args=tuple(finetune_args),
+                    fresh=fresh)  # fmt: skip
     with open(out_dir / "dagger.log", "a") as lf:  # a resumed loop adds to its log
-        policy = dataset_and_train(tlogs, out_dir / "round0", preprocess_config=preprocess_config,
-                                   train_config=train_config, seed=seed, epochs=epochs, log_file=lf)  # fmt: skip
+        if base is None:
+            policy = dataset_and_train(tlogs, out_dir / "round0", log_file=lf, **train_kw)
+        else:
+            policy = base
         rounds.append({"round": 0, "tlogs": list(tlogs), "policy": str(policy), "flights": []})
         for r in range(1, settings.rounds + 1):
             rd = out_dir / f"round{r}"
@@ -218,17 +287,16 @@ def run_dagger(
             )  # fmt: skip
             specs = [replace(s, shadow=settings.shadow) for s in specs]
             runs = fly_round(specs, rd / "flights.json", workers=workers,
-                             desc=f"dagger round {r}", progress=progress)  # fmt: skip
+                             desc=f"dagger round {r}", progress=progress, executor=executor,
+                             fresh=fresh)  # fmt: skip
             new = [r_["tlog"] for r_ in runs if r_["tlog"] and Path(r_["tlog"]).is_file()]
             if not new:
                 raise BcpilotError(f"dagger round {r}: no flight left a tlog")
             tlogs += new
-            policy = dataset_and_train(tlogs, rd, preprocess_config=preprocess_config,
-                                       train_config=train_config, seed=seed, epochs=epochs, log_file=lf)  # fmt: skip
+            policy = dataset_and_train(tlogs, rd, log_file=lf, **train_kw)
             rounds.append({
                 "round": r, "tlogs": list(tlogs), "policy": str(policy),
-                "flights": [{k: f.get(k) for k in ("name", "seed", "completed", "waypoints_passed",
-                             "d_bar_m", "failure", "tlog")} for f in runs],
+                "flights": [{k: f.get(k) for k in FLIGHT_KEYS} for f in runs],
             })  # fmt: skip
             log.info("dagger round %d: %d/%d flights completed; %d logs aggregated", r,
                      sum(f["completed"] for f in runs), len(runs), len(tlogs))  # fmt: skip
@@ -240,16 +308,19 @@ def run_dagger(
                 task=task, train_config=train_config, seed=seed,
                 flight_seed=flight_seed + 100 * (settings.rounds + 1), epochs=epochs,
                 bridge_config=bridge_config, workers=workers, progress=progress, log_file=lf,
+                base_policy=base, finetune_args=tuple(finetune_args), executor=executor,
             )  # fmt: skip
     final = out_dir / "policy.pt"
-    for suffix in (".pt", ".policy.npz"):
-        src = policy.with_name("policy" + suffix)
-        tmp = final.with_name(f".policy{suffix}.tmp")
+    for src, dst in ((policy, final), (policy_path_for(policy), policy_path_for(final))):
+        tmp = dst.with_name(f".{dst.name}.tmp")
         shutil.copyfile(src, tmp)
-        tmp.replace(final.with_name("policy" + suffix))
+        tmp.replace(dst)
     record = {"settings": to_dict(settings), "rounds": rounds, "selection": selection,
               "policy": str(final),
               "train_config": train_config, "preprocess_config": preprocess_config, "seed": seed}  # fmt: skip
+    if base is not None:
+        record["base_policy"] = str(base)
+        record["finetune_args"] = list(finetune_args)
     write_json_atomic(out_dir / "dagger.json", record)
     return record
 
@@ -280,6 +351,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="flights of the task per candidate, the same seeds for each: bridge "
                         "seeds FLIGHT_SEED + 100 (ROUNDS + 1) + f (default 2)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    p.add_argument("--base", metavar="BASE.pt",
+                   help="DAgger on a new aircraft from a pretrained policy: round 0 is BASE "
+                        "itself, every round fine-tunes BASE on the aggregate (DEMOS are the new "
+                        "aircraft's; give --aircraft, whose expert is the shadow)")  # fmt: skip
+    p.add_argument("--finetune-args", default="", metavar="'ARGS'",
+                   help="with --base: fine-tuning levers passed to every round's `training "
+                        "finetune`, e.g. '--replay f16.npz --replay-fraction 0.3'")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -292,7 +370,8 @@ def run(args: argparse.Namespace) -> int:
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,
             flight_seed=args.flight_seed, epochs=args.epochs, bridge_config=args.bridge_config,
-            workers=args.workers, progress=sys.stderr.isatty(),
+            workers=args.workers, progress=sys.stderr.isatty(), base_policy=args.base,
+            finetune_args=shlex.split(args.finetune_args),
         )  # fmt: skip
     except (BcpilotError, ValueError) as exc:
         log.error("%s", exc)

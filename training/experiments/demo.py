@@ -215,7 +215,7 @@ def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
         if rec is None:
             raise BcpilotError(f"transfer.base_recipe {t.base_recipe!r} is not a recipe of "
                                f"{cfg.study_config} ({[r.name for r in scfg.recipes]})")  # fmt: skip
-        if rec.dagger is not None:
+        if rec.dagger is not None and t.dagger is None:
             log.info("transfer: %s's set-0 policy is the base; A and B train by BC on the "
                      "second FDM's demonstrations (no DAgger there)", rec.name)  # fmt: skip
         t = replace(t, demo_flights=scfg.flights_of(rec), demo_laps_per_flight=scfg.laps_of(rec))

@@ -1,29 +1,40 @@
-"""The transfer study (paper section VI; SPEC.md section 7).
+"""The transfer study (paper section VI; SPEC.md section 7), on each target aircraft.
 
-1. Quantify how the second FDM differs (step responses, ``fdm_compare``).
-2. Record expert demonstrations on task 1 with the second FDM (the synthetic
+1. Quantify how the target FDM differs (step responses, ``fdm_compare``).
+2. Record expert demonstrations on task 1 with the target FDM (the synthetic
    pilot flies with its own gains for that aircraft: its "practice").
-3. Policy A: fine-tune the task-1 policy on them; policy B: train from random
-   weights; both keep checkpoints at the configured epochs.
+3. Policy A: fine-tune the task-1 policy on them (with the levers of
+   ``TransferConfig.finetune``: replay of the source data, L2-SP, a learning-rate
+   scale, frozen layers), or with ``dagger`` set, DAgger rounds on the target from
+   the base policy (its expert as the shadow; ``dagger.run_dagger`` with
+   ``base_policy``), A being the last round's fine-tune; policy B: train from random
+   weights on the demonstrations; both keep checkpoints at the configured epochs.
 4. Fly A at epoch 0 (the un-tuned policy) and A, B at every saved epoch,
    ``runs`` seeded runs of at most ``max_waypoints`` waypoints each.
+5. With ``select_against_zero_shot``: the final A and the base fly the same selection
+   flights (other seeds); A is kept only if it flies better. ``final.pt`` is the kept one.
 
-Writes ``transfer.json`` with the curves (d-bar, d-bar tau*, waypoints,
-train/val loss against epochs) that the report plots as the paper's Fig. 8.
+Writes ``NAME/transfer.json`` per target with the curves (d-bar, d-bar tau*,
+waypoints, train/val loss against epochs) that the report plots as the paper's Fig. 8,
+and ``transfer.json`` beside them: the first target's record (what REPORT.md reads)
+with every target's summary under ``targets``.
 """
 
 from __future__ import annotations
 
 import logging
+import shutil
 import subprocess
 import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from common.config import to_dict
 from common.errors import BcpilotError
 from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
+from .dagger import fly_candidates, policy_path_for, run_dagger
 from .demo_config import TransferConfig
 from .executors import ExecutorConfig
 from .fdm_compare import step_responses
@@ -57,18 +68,60 @@ def run_transfer(
     executor: ExecutorConfig | None = None,
     fresh: bool = False,
 ) -> dict:
-    """Policy A (fine-tuned from ``base_policy``) against B (random init) on ``cfg.aircraft``:
-    the second FDM's expert data is flown with ``demo_bridge_config`` and made into a dataset
-    with ``preprocess_config``; A and B train with ``train_config`` (``recipe`` names them).
-    Work whose inputs did not change is kept (``kept``; ``fresh`` redoes it all)."""
+    """Policy A (fine-tuned from ``base_policy``) against B (random init) on every target of
+    ``cfg.aircraft``, each in ``out_dir/NAME/`` (``run_target``); returns the record written
+    to ``out_dir/transfer.json``: the first target's, with each target's summary under
+    ``targets``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    kw = dict(base_policy=base_policy, base_aircraft=base_aircraft, train_config=train_config,
+              preprocess_config=preprocess_config, workers=workers,
+              demo_bridge_config=demo_bridge_config, recipe=recipe, executor=executor,
+              fresh=fresh)  # fmt: skip
+    results = {ac: run_target(cfg, ac, out_dir=out_dir / ac, **kw) for ac in cfg.targets}
+    first = results[cfg.targets[0]]
+    summary = {
+        ac: {
+            "transfer_json": str(out_dir / ac / "transfer.json"),
+            "comparison": r["comparison"],
+            "zero_shot": r["curves"]["A"][0]["aggregate"],
+            "final_a": r["curves"]["A"][-1]["aggregate"],
+            "selection": r["selection"],
+            "final_policy": r["final_policy"],
+        }
+        for ac, r in results.items()
+    }
+    result = {**first, "targets": summary}
+    write_json_atomic(out_dir / "transfer.json", result)
+    return result
+
+
+def run_target(
+    cfg: TransferConfig,
+    aircraft: str,
+    *,
+    base_policy: Path,
+    base_aircraft: str,
+    out_dir: Path,
+    train_config: str,
+    preprocess_config: str,
+    workers: int | None,
+    demo_bridge_config: str | None = evaluate.EVAL_BRIDGE_CONFIG,
+    recipe: str | None = None,
+    executor: ExecutorConfig | None = None,
+    fresh: bool = False,
+) -> dict:
+    """The study on one target ``aircraft``: its expert data is flown with
+    ``demo_bridge_config`` and made into a dataset with ``preprocess_config``; A and B train
+    with ``train_config`` (``recipe`` names them). Work whose inputs did not change is kept
+    (``kept``; ``fresh`` redoes it all). Writes ``out_dir/transfer.json``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     py = [sys.executable, "-m", "training"]
 
     # 1. How different is the second FDM?
-    fdm = {ac: step_responses(ac, workdir=out_dir / "fdm") for ac in (base_aircraft, cfg.aircraft)}
+    fdm = {ac: step_responses(ac, workdir=out_dir / "fdm") for ac in (base_aircraft, aircraft)}
 
     # 2. Expert data with the second FDM.
-    kw = dict(aircraft=cfg.aircraft, task="task1", flights=cfg.demo_flights,
+    kw = dict(aircraft=aircraft, task="task1", flights=cfg.demo_flights,
               laps=cfg.demo_laps_per_flight, seed0=cfg.demo_seed, out_dir=out_dir / "demos",
               bridge_config=demo_bridge_config)  # fmt: skip
     res = json_kept(
@@ -81,7 +134,7 @@ def run_transfer(
     good = [r["tlog"] for r in demos if r["completed"]]
     if not good:
         raise BcpilotError(
-            f"no expert flight on {cfg.aircraft} completed; cannot run the transfer study"
+            f"no expert flight on {aircraft} completed; cannot run the transfer study"
         )
     dataset = out_dir / "dataset.npz"
     cmd = py + ["dataset", *good, "--out", str(dataset), "--config", preprocess_config]
@@ -94,13 +147,31 @@ def run_transfer(
     max_epoch = max(epochs)
     model_a, model_b = out_dir / "A" / "policy_a.pt", out_dir / "B" / "policy_b.pt"
     common = ["--config", train_config, "--epochs", str(max_epoch), "--save-every", save]
-    for what, model, cmd, reads in (
-        ("finetune A", model_a,
-         py + ["finetune", str(base_policy), str(dataset), "--out", str(model_a), *common],
-         [dataset, base_policy]),
+    levers = cfg.finetune.args()
+    trainings = [
         ("train B", model_b, py + ["train", str(dataset), "--out", str(model_b), *common],
          [dataset]),
-    ):  # fmt: skip
+    ]  # fmt: skip
+    dagger_rec = None
+    if cfg.dagger is None:
+        trainings.insert(0, (
+            "finetune A", model_a,
+            py + ["finetune", str(base_policy), str(dataset), "--out", str(model_a), *common,
+                  *levers],
+            [dataset, base_policy],
+        ))  # fmt: skip
+    else:  # DAgger on the target from the base: every round fine-tunes the base
+        dagger_rec = run_dagger(
+            good, out_dir / "A_dagger", cfg.dagger, aircraft=aircraft, task="task1",
+            preprocess_config=preprocess_config, train_config=train_config,
+            flight_seed=cfg.dagger_seed, epochs=max_epoch, bridge_config=demo_bridge_config,
+            workers=workers, base_policy=base_policy,
+            finetune_args=[*levers, "--save-every", save], executor=executor, fresh=fresh,
+        )  # fmt: skip
+        model_a = Path(dagger_rec["rounds"][-1]["policy"])
+        log.info("transfer %s: A is DAgger round %d's fine-tune (%s)", aircraft,
+                 cfg.dagger.rounds, model_a)  # fmt: skip
+    for what, model, cmd, reads in trainings:
         outputs = [model, model.with_suffix(".history.json")]
         outputs += [epoch_checkpoint(model, e) for e in sorted({0, *epochs})]
         step_kept(model.with_name("train.key.json"), key([cmd, [file_sha(f) for f in reads]]),
@@ -118,7 +189,7 @@ def run_transfer(
     for name, epoch, ckpt in points:
         specs = evaluate.evaluation_specs(
             pilot=evaluate.pilot_arg(str(ckpt)), task="task1", out_dir=out_dir / "flights",
-            runs=cfg.runs, seed0=cfg.seed, aircraft=cfg.aircraft, waypoints=cfg.max_waypoints,
+            runs=cfg.runs, seed0=cfg.seed, aircraft=aircraft, waypoints=cfg.max_waypoints,
             prefix=f"{name}_e{epoch:03d}_",
         )  # fmt: skip
         all_specs += specs
@@ -148,8 +219,41 @@ def run_transfer(
             "train_loss": _history_at(hist, "train_loss", epoch),
             "val_loss": _history_at(hist, "val_loss", epoch),
         })  # fmt: skip
+    # 5. Closed-loop selection against epoch 0 (the zero-shot base).
+    final_a = epoch_checkpoint(model_a, max_epoch)
+    selection = None
+    kept_policy = final_a
+    if cfg.select_against_zero_shot:
+        flown, best = fly_candidates(
+            [Path(base_policy), final_a], out_dir / "select", aircraft=aircraft, task="task1",
+            runs=cfg.select_flights, flight_seed=cfg.select_seed, waypoints=cfg.max_waypoints,
+            bridge_config=evaluate.EVAL_BRIDGE_CONFIG, workers=workers, progress=True,
+            executor=executor, fresh=fresh,
+        )  # fmt: skip
+        names = ("zero-shot", "A")
+        kept_policy = (Path(base_policy), final_a)[best]
+        selection = {
+            "candidates": [
+                {"policy": n, "path": str(pth), "flights": f}
+                for n, pth, f in zip(names, (base_policy, final_a), flown, strict=True)
+            ],
+            "kept": names[best],
+            "seeds": [cfg.select_seed + k for k in range(cfg.select_flights)],
+        }
+        log.info("transfer %s: closed-loop selection kept %s", aircraft, names[best])
+    final = out_dir / "final.pt"
+    for src, dst in ((kept_policy, final), (policy_path_for(kept_policy), policy_path_for(final))):
+        tmp = dst.with_name(f".{dst.name}.tmp")
+        shutil.copyfile(src, tmp)
+        tmp.replace(dst)
+
+    config = {k: to_dict(getattr(cfg, k)) for k in cfg.__dataclass_fields__}
     result = {
-        "config": {k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+        "aircraft": aircraft,
+        "config": {**config, "aircraft": aircraft},
+        "selection": selection,
+        "final_policy": str(final),
+        "dagger": dagger_rec,
         "recipe": {
             "name": recipe,
             "base_policy": str(base_policy),
@@ -157,6 +261,7 @@ def run_transfer(
             "train_config": train_config,
             "preprocess_config": preprocess_config,
             "demo_bridge_config": demo_bridge_config,
+            "finetune_args": levers,
         },  # fmt: skip
         "comparison": compare_a_b(curves),
         "fdm_comparison": fdm,

@@ -188,3 +188,60 @@ def test_an_interrupted_loop_resumes_at_the_round_it_stopped_in(tmp_path, monkey
     ran.clear()
     dagger.run_dagger([str(demo)], tmp_path / "d", s, **{**kw, "seed": 8})  # new work
     assert ("round0", "train") in ran
+
+
+def test_dagger_from_a_base_policy_fine_tunes_it_every_round(tmp_path, monkeypatch):
+    """``--base``: round 0 is the base itself (nothing trained), each round's policy is
+    ``training finetune BASE`` with the levers given, and a changed base is new work
+    (``_run`` and ``run_many`` replaced: the commands and what is kept are under test)."""
+    from training.experiments import dagger, evaluate
+
+    ran, flown = [], []
+
+    def fake_run(cmd, _log):
+        out = Path(cmd[cmd.index("--out") + 1])
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_bytes(b"x")
+        if cmd[3] in ("train", "finetune"):
+            out.with_suffix(".policy.npz").write_bytes(b"npz")
+        ran.append(cmd[3:])
+
+    def fake_flights(specs, **_kw):
+        out = []
+        for s in specs:
+            tlog = Path(s.out_dir) / f"{s.name}.tlog"
+            tlog.parent.mkdir(parents=True, exist_ok=True)
+            tlog.write_bytes(b"log")
+            flown.append((s.pilot, s.aircraft, s.shadow))
+            out.append({"name": s.name, "seed": s.seed, "completed": True, "waypoints_passed": 5,
+                        "d_bar_m": 50.0, "failure": None, "tlog": str(tlog)})  # fmt: skip
+        return out
+
+    monkeypatch.setattr(dagger, "_run", fake_run)
+    monkeypatch.setattr(evaluate, "run_many", fake_flights)
+    demo = tmp_path / "demo.tlog"
+    demo.write_bytes(b"demo")
+    base = tmp_path / "base" / "model.pt"
+    base.parent.mkdir()
+    base.write_bytes(b"base")
+    base.with_name("model.policy.npz").write_bytes(b"base npz")
+    s = DaggerSettings(rounds=2, flights_per_round=1, laps_per_flight=1)
+    kw = dict(aircraft="f15", train_config="configs/train/bcpilot.yaml", bridge_config=None,
+              base_policy=base, finetune_args=["--replay", "base", "--replay-fraction", "0.3"])  # fmt: skip
+    rec = dagger.run_dagger([str(demo)], tmp_path / "d", s, **kw)
+    assert rec["rounds"][0]["policy"] == str(base) and rec["base_policy"] == str(base)
+    assert [c[0] for c in ran] == ["dataset", "finetune", "dataset", "finetune"]  # no round 0
+    for c in ran[1::2]:
+        assert c[1] == str(base) and c[-4:] == ["--replay", "base", "--replay-fraction", "0.3"]
+    assert flown[0] == (evaluate.pilot_arg(str(base)), "f15", "expert")  # the base flies first
+    assert flown[1][0] == evaluate.pilot_arg(str(tmp_path / "d" / "round1" / "policy.pt"))
+    ran.clear()
+    dagger.run_dagger([str(demo)], tmp_path / "d", s, **kw)
+    assert ran == []  # everything kept
+    base.write_bytes(b"another base")
+    dagger.run_dagger([str(demo)], tmp_path / "d", s, **kw)
+    assert [c[0] for c in ran] == ["dataset", "finetune"] * 2  # a new base: trained again
+    with pytest.raises(Exception, match="no such checkpoint"):
+        dagger.run_dagger(
+            [str(demo)], tmp_path / "e", s, **{**kw, "base_policy": tmp_path / "x.pt"}
+        )
