@@ -7,13 +7,17 @@ Issue 18, lever 1 ("profile first"). In one run, side by side:
              configs/bridge/eval.yaml --mission TRACK`` and ``python -m companion
              --mission-from-vehicle --record --summary`` against it, as
              ``training/experiments/rollout.py`` starts them, from one or more checkouts
-             (``--root``: a git worktree of an older commit is the baseline).
+             (``--root``: a git worktree of an older commit is the baseline);
+  inprocess -- with ``--inprocess``, the same flight from the same arguments in one
+             process (``training/experiments/inprocess.py``: the bridge's and the
+             companion's own code, no sockets), for each root that has it.
 It prints simulated seconds per wall second for both, their ratio (target >= 0.5), and,
 with ``--profile``, a per-frame budget of each process from py-spy (``py-spy record
 --nonblocking --pid``, attached to both processes of a separate flight): microseconds of
 busy time per frame under the main loop, by function, as a tree two levels deep.
 
-Usage: python bench/bench_flight.py [--laps 3] [--repeat 3] [--profile] [--root /tmp/base --root .]
+Usage: python bench/bench_flight.py [--laps 3] [--repeat 3] [--profile] [--inprocess]
+       [--root /tmp/base --root .]
 """
 
 from __future__ import annotations
@@ -187,6 +191,43 @@ def _frame_clock(tlog: Path) -> tuple[float, float, list[float]]:
     return (ms[-1] - ms[0]) / 1000.0, stamps[ms[-1]] - stamps[ms[0]], [stamps[k] for k in ms]
 
 
+_CHILD = """
+import sys, json
+from training.experiments.rollout import EpisodeSpec
+from training.experiments.inprocess import fly_inprocess
+a = json.loads(sys.argv[1])
+r = fly_inprocess(EpisodeSpec(**a))
+sys.exit(r["exit_code"])
+"""
+
+
+def fly_inprocess(root: Path, args, out: Path) -> dict:
+    """The same flight in one process (``inprocess.fly_inprocess``) from checkout ``root``;
+    its rate from its tlog, its CPU from /proc (one process: reported as ``companion``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    spec = dict(name="flight", out_dir=str(out), pilot=args.pilot, track=args.track,
+                aircraft=args.aircraft, seed=args.seed, laps=args.laps,
+                bridge_config=args.bridge_config, path="inprocess")  # fmt: skip
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONUNBUFFERED="1")
+    t_start = time.monotonic()
+    proc = subprocess.Popen([sys.executable, "-c", _CHILD, json.dumps(spec)], cwd=root, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    cpu = _cpu_samples(proc.pid, proc, args.wall_timeout_s)
+    code = proc.wait()
+    wall_all = time.monotonic() - t_start
+    if code != 0:
+        raise RuntimeError(f"in-process flight exited {code}; see {out / 'flight.companion.log'}")
+    tlog = out / "flight.tlog"
+    sim_s, wall_s, stamps = _frame_clock(tlog)
+    cpu_frame = _cpu_per_frame(cpu, stamps)
+    for k in ("bridge", "bridge_user", "bridge_sys"):  # one process: counted once
+        cpu_frame.pop(k, None)
+    return {"root": str(root), "path": "inprocess", "sim_s": sim_s, "flight_wall_s": wall_s,
+            "frames": len(stamps) - 1, "sim_s_per_wall_s": sim_s / wall_s,
+            "wall_s_with_start_up": wall_all, "cpu_us_per_frame": cpu_frame,
+            "summary": json.loads((out / "flight.summary.json").read_text())}  # fmt: skip
+
+
 # ---------------------------------------------------------------- py-spy budget
 def budget(path: Path, frames: int, rate_hz: int, anchor: tuple[tuple[str, ...], str]) -> dict:
     """Busy microseconds per frame under the anchor loop, by callee (two levels)."""
@@ -266,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="raw / flight per root, alternating")
     ap.add_argument("--raw-sim-s", type=float, default=300.0, help="simulated s of raw JSBSim")
     ap.add_argument("--profile", action="store_true", help="one more flight per root under py-spy")
+    ap.add_argument("--inprocess", action="store_true",
+                    help="also fly each root in one process (where the root has inprocess.py)")  # fmt: skip
     ap.add_argument("--rate-hz", type=int, default=250, help="py-spy samples per second")
     ap.add_argument("--min-us", type=float, default=10.0, help="budget lines shown from here")
     ap.add_argument("--top", type=int, default=20, help="functions listed by inclusive time")
@@ -274,7 +317,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, help="also write the results here")
     args = ap.parse_args(argv)
     roots = [r.resolve() for r in (args.root or [REPO])]
-    res: dict = {"raw": [], "flights": {str(r): [] for r in roots}, "profiles": {}}
+    res: dict = {"raw": [], "flights": {str(r): [] for r in roots}, "profiles": {},
+                 "inprocess": {}}  # fmt: skip
+    inproc = [r for r in roots if args.inprocess
+              and (r / "training/experiments/inprocess.py").is_file()]  # fmt: skip
+    for r in inproc:
+        res["inprocess"][str(r)] = []
     with tempfile.TemporaryDirectory() as tmp:
         work = args.keep or Path(tmp)
         for i in range(args.repeat):
@@ -285,6 +333,12 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"[{i + 1}/{args.repeat}] raw {res['raw'][-1]:6.1f}  {r}: "
                       f"{rec['sim_s_per_wall_s']:6.1f} sim s/s ({rec['frames']} frames)",
                       flush=True)  # fmt: skip
+                if r in inproc:
+                    rec = fly_inprocess(r, args, work / f"m{j}_{i}")
+                    res["inprocess"][str(r)].append(rec)
+                    print(f"[{i + 1}/{args.repeat}]             {r} in process: "
+                          f"{rec['sim_s_per_wall_s']:6.1f} sim s/s ({rec['frames']} frames)",
+                          flush=True)  # fmt: skip
         if args.profile:
             for j, r in enumerate(roots):
                 res["profiles"][str(r)] = fly(r, args, work / f"p{j}", profile=True)["budget"]
@@ -305,6 +359,17 @@ def main(argv: list[str] | None = None) -> int:
             print("  CPU per frame (/proc, utime + stime): " + ", ".join(
                 f"{k} {_spread([c[k] for c in cpu], 0)} us" for k in (
                     "bridge", "bridge_sys", "companion", "companion_sys", "wall")))  # fmt: skip
+        mem = res["inprocess"].get(str(r), [])
+        if mem:
+            rates_m = [f["sim_s_per_wall_s"] for f in mem]
+            print(f"  in process: {_spread(rates_m)} sim s / wall s; ratio to raw "
+                  f"{_spread([f / w for f, w in zip(rates_m, raw, strict=True)], 2)}; "
+                  f"{_spread([f / m for f, m in zip(rates_m, rates, strict=True)], 2)}x the "
+                  f"MAVLink flight of the same repeat; CPU "
+                  f"{_spread([f['cpu_us_per_frame'].get('companion', 0) for f in mem], 0)} us "
+                  "per frame; d-bar " + ", ".join(
+                      f"{f['summary']['d_bar_m']:.3f}" for f in mem) + " m (MAVLink: " + ", ".join(
+                      f"{f['summary']['d_bar_m']:.3f}" for f in res["flights"][str(r)]) + " m)")  # fmt: skip
         for k, b in res["profiles"].get(str(r), {}).items():
             print(f"  {k} (py-spy, {args.rate_hz} Hz):")
             print_budget(b, args.min_us, args.top)
