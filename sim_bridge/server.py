@@ -28,18 +28,15 @@ from .clock import ClockSpec, Pacer
 from .commands import CommandHandler
 from .config import BridgeConfig
 from .counters import QUIET, Rejects
-from .disturbance import SurfaceDisturbance
 from .failsafe import GcsFailsafe
+from .frame import FrameCore, initial_condition
 from .ftp import FtpServer
-from .inputs import StickInputs
-from .jitter import jitter_initial
 from .link import Link
 from .mission import MissionStore
 from .params import ParamTable
 from .params_set import build_params
-from .realism import Realism
 from .streams import StreamSchedule
-from .vehicle import InitialCondition, Vehicle, VehicleState
+from .vehicle import InitialCondition, VehicleState
 
 log = logging.getLogger("sim_bridge")
 M = mavlink2
@@ -78,21 +75,13 @@ class Bridge:
         self.clock = clock
         self.seed = seed
         self.rejects = Rejects()
-        ic = cfg.initial
-        if track is not None and track_origin is not None:
-            origin = track_origin
-            if cfg.initial_from_mission:
-                lat, lon, alt = origin.to_geodetic(track.start_enu)
-                hdg = math.degrees(track.start_heading_rad) % 360.0
-                ic = InitialCondition(lat, lon, alt, ic.airspeed_kcas, hdg)
-        else:
-            origin = GeoOrigin(ic.lat_deg, ic.lon_deg)
-        self.origin = origin
-        self.default_ic = ic
-        self.vehicle = Vehicle(
-            aircraft, ic, fdm_rate_hz=cfg.fdm_rate_hz, envelope=cfg.envelope, origin=origin
-        )
-        self.steps_per_frame = self.vehicle.steps_for(cfg.control_period_s)
+        ic, origin = initial_condition(cfg, track, track_origin)
+        # the physics of a frame (frame.py); the rest of this class is the vehicle's MAVLink
+        self.core = FrameCore(cfg, aircraft, ic, origin, rejects=self.rejects)
+        self.origin, self.default_ic = origin, ic
+        self.vehicle, self.inputs = self.core.vehicle, self.core.inputs
+        self.realism, self.disturbance = self.core.realism, self.core.disturbance
+        self.steps_per_frame = self.core.steps_per_frame
         self.period_s = cfg.control_period_s
         if link_factory is not None:
             self.link = link_factory(self.rejects)
@@ -105,12 +94,6 @@ class Bridge:
                 out=out,
                 peer_timeout_s=cfg.peer_timeout_s,
             )
-        self.inputs = StickInputs(
-            rejects=self.rejects,
-            gcs_sysid=cfg.gcs_sysid,
-            timeout_s=cfg.rc_override_timeout_s,
-            reversed_=cfg.reversed.as_tuple(),
-        )
         self.streams = StreamSchedule(
             cfg.streams.as_dict(),
             pinned=LOCKSTEP_FRAME_STREAMS if clock.mode == "lockstep" else frozenset(),
@@ -123,8 +106,6 @@ class Bridge:
         self._failsafe_on = False
         if track is not None and track_origin is not None:
             self.mission.preload(mission_to_items(track_to_mission(track, track_origin), 0, 0))
-        self.realism = Realism(cfg.realism, self.period_s, origin)
-        self.disturbance = SurfaceDisturbance(cfg.surface_disturbance, self.period_s)
         self.params = ParamTable(
             build_params(self),
             rejects=self.rejects,
@@ -150,14 +131,8 @@ class Bridge:
         self, seed: int, ic: InitialCondition | None = None, *, publish: bool = True
     ) -> None:
         self.seed = seed
-        self.vehicle.reset(
-            jitter_initial(ic or self.default_ic, self.cfg.initial_jitter, seed, self.origin)
-        )
-        self.realism.reset(seed, self.vehicle)  # noise seed, wind, turbulence
-        self.disturbance.reset(seed)
-        self.inputs.reset()
+        observed = self.core.start_episode(seed, ic)  # frame 0
         self.streams.reset_clock()
-        self.frame = 0
         self.holding = self.lockstep  # lockstep holds at frame 0 until the first command
         self.cmd_pending = False
         self.crash_reported = False
@@ -166,7 +141,7 @@ class Bridge:
         self.last_hb_wall_s = 0.0
         if self.pacer is not None:
             self.pacer.rebase()
-        self.state = self.realism.observe(self.vehicle.state())
+        self.state = observed
         # ArduPlane's home is where it armed: here, the ground below the start.
         truth = self.vehicle.state()
         self.mission.set_home(truth.lat_deg, truth.lon_deg, truth.alt_m - truth.alt_agl_m)
@@ -184,8 +159,13 @@ class Bridge:
         self.link.send(tm.statustext(M.MAV_SEVERITY_INFO, f"episode reset, seed {self.seed}"))
 
     @property
+    def frame(self) -> int:
+        """The control frame (``FrameCore.frame``): sim time is frame x period."""
+        return self.core.frame
+
+    @property
     def t_s(self) -> float:
-        return self.frame * self.period_s
+        return self.core.frame * self.period_s
 
     @property
     def system_status(self) -> int:
@@ -265,18 +245,9 @@ class Bridge:
     def advance(self) -> None:
         """Apply the sticks, step one control period, publish the next frame."""
         v = self.vehicle
-        self.inputs.expire(self.t_s)
-        if self.throttle_from_rc:
-            thr = self.inputs.throttle()
-            if thr is not None:
-                v.set_throttle(thr)
-        # Only MANUAL passes the pilot's sticks; the bridge has no autopilot to fly another
-        # mode, so there it centres them.
-        sticks = self.inputs.sticks() if self.mode == MODE_MANUAL else (0.0, 0.0, 0.0)
-        v.step_raw(self.disturbance.apply(sticks, self.t_s), self.steps_per_frame)
-        self.frame += 1
+        self.state = self.core.step(manual=self.mode == MODE_MANUAL,
+                                    throttle_from_rc=self.throttle_from_rc)  # fmt: skip
         self.holding = False
-        self.state = self.realism.observe(v.state())
         if v.crashed is not None and not self.crash_reported:
             self.crash_reported = True
             log.error("CRASH at t=%.1f s: %s; stepping stopped until reset", self.t_s, v.crashed)

@@ -40,7 +40,7 @@ _TIMEOUTS = re.compile(r"lockstep_timeout=(\d+)")
 def flight_frames(tlog: str | Path) -> dict[str, np.ndarray]:
     """Per frame (unique ATTITUDE stamp, in order): ``ms``, each vehicle table's fields
     at that stamp (NaN where the vehicle sent none) and the answers after it."""
-    cols = tlog_columns(tlog, _TYPES)
+    cols = tlog_columns(tlog, _TYPES, cache=False)  # a check leaves no files behind
     att = cols.tables["ATTITUDE"]
     ms_all = att["time_boot_ms"].astype(np.int64)
     ms, first = np.unique(ms_all, return_index=True)

@@ -108,6 +108,12 @@ def remote_flight(spec_fields: dict, files: dict[str, bytes]) -> dict:
             p = Path(record[key])
             if p.is_file():
                 artefacts[key] = p.read_bytes()
+        if "mavlink_check" in record:  # its MAVLink twin's files come back beside it
+            twin = Path(record["mavlink_check"]["tlog"]).with_suffix("")
+            for key, suffix in ARTEFACTS.items():
+                p = Path(str(twin) + suffix)
+                if p.is_file():
+                    artefacts[f"mavlink_check.{key}"] = p.read_bytes()
         return {"record": record, "artefacts": artefacts, "node": os.uname().nodename}
     finally:
         shutil.rmtree(root, ignore_errors=True)
@@ -145,18 +151,28 @@ def write_flight(spec: EpisodeSpec, out: dict) -> dict:
     stem = Path(spec.out_dir) / spec.name
     stem.parent.mkdir(parents=True, exist_ok=True)
     for key, suffix in ARTEFACTS.items():
-        dest = Path(str(stem) + suffix)
-        data = out["artefacts"].get(key)
-        if data is None:
-            dest.unlink(missing_ok=True)
-        else:
-            tmp = dest.with_name(f".{dest.name}.part")
-            tmp.write_bytes(data)
-            tmp.replace(dest)
-        record[key] = str(dest)
+        record[key] = _write_artefact(Path(str(stem) + suffix), out["artefacts"].get(key))
+    if "mavlink_check" in record:
+        check = record["mavlink_check"] = dict(record["mavlink_check"])
+        twin = Path(f"{stem}-mavlink")
+        for key, suffix in ARTEFACTS.items():
+            path = _write_artefact(Path(str(twin) + suffix),
+                                   out["artefacts"].get(f"mavlink_check.{key}"))  # fmt: skip
+            if key == "tlog":
+                check["tlog"] = path
     record["spec"] = asdict(spec)
     record["node"] = out.get("node")
     return record
+
+
+def _write_artefact(dest: Path, data: bytes | None) -> str:
+    if data is None:
+        dest.unlink(missing_ok=True)
+    else:
+        tmp = dest.with_name(f".{dest.name}.part")
+        tmp.write_bytes(data)
+        tmp.replace(dest)
+    return str(dest)
 
 
 class RayExecutor:

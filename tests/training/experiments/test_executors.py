@@ -114,9 +114,16 @@ def test_ray_flies_the_same_flights_into_the_same_run_folder(tmp_path, embedded_
     assert names == {p.name for p in (tmp_path / "ray").iterdir()}
     # the columns and samples caches: scoring decoded each tlog once and ran the pipeline
     # once (training.logread, evaluate.flight_trajectory), beside the tlog, local and Ray alike
+    # and the first flight flew again over MAVLink (ExecutorConfig.mavlink_check), its
+    # twin's files brought back from Ray too
     assert names == {f"run{k:02d}{s}" for k in range(2)
                      for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log",
-                               ".tlog.columns.npz", ".tlog.samples.npz")}  # fmt: skip
+                               ".tlog.columns.npz", ".tlog.samples.npz")} | {
+        f"run00-mavlink{s}" for s in (".tlog", ".summary.json", ".bridge.log", ".companion.log")
+    }  # fmt: skip
+    assert [r["path"] for r in far] == ["inprocess", "inprocess"]
+    check = far[0]["mavlink_check"]
+    assert check["identical"] and Path(check["tlog"]).parent == tmp_path / "ray"
 
 
 def test_ray_reports_failed_flights_and_dead_tasks(tmp_path, embedded_ray):
