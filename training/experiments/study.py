@@ -3,7 +3,8 @@
 For each recipe (a row) and each of K independent demonstration sets (a different
 expert seed), the documented commands run as a user would run them:
 
-    demos    expert flights over real MAVLink (bridge + companion, lockstep), recorded as tlogs
+    demos    expert flights (bridge + companion, lockstep; in process, a sample checked
+             over MAVLink: ``ExecutorConfig.flights``), recorded as tlogs
     train    python -m training dataset TLOGS --config P ; python -m training train --config T
     eval     every set's policy flies tasks 1-3 from the same N evaluation seeds
     diagnose open-loop error per axis on the other sets' demonstrations, and where each
@@ -16,7 +17,8 @@ Run folder::
 
     demos/<demo settings>/set<j>/   expert tlogs + demos.json (shared by recipes)
     <recipe>/set<j>/                dataset.npz, policy.pt (+ .policy.npz), logs, eval/<task>/
-    flights.json, study.json, study.png, STUDY.md, timings.json
+    flights.json, study.json, study.png, STUDY.md, timings.json, utilisation.json (CPU
+    time per stage against wall time x cores: ``utilisation.py``)
 
 Stages re-run alone from the files of the earlier ones (``--stages``), and a stage
 re-run keeps the work whose inputs did not change (the same flight specs, the same
@@ -47,6 +49,7 @@ from .kept import fly_kept, is_kept, keep, key
 from .study_config import Recipe, StudyConfig, load_study_config
 from .study_summary import summarise, write_markdown
 from .study_tables import markdown_table, per_set_tables
+from .utilisation import StageMeter, write_stage
 
 __all__ = ["markdown_table", "per_set_tables", "run_study", "StudyDir", "STAGES"]
 
@@ -377,18 +380,20 @@ def run_study(
     timings = read_json(sd.timings) if sd.timings.exists() else {}
     for stage in stages:
         log.info("=== study stage %s ===", stage)
-        t0 = time.monotonic()
-        if stage == "summary":
-            stage_summary(cfg, sd, command)
-        elif stage == "diagnose":
-            from .diagnose import diagnose
+        with StageMeter() as meter:
+            if stage == "summary":
+                stage_summary(cfg, sd, command)
+            elif stage == "diagnose":
+                from .diagnose import diagnose
 
-            diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
-        else:
-            {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
-        timings[stage] = time.monotonic() - t0
+                diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
+            else:
+                {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
+        timings[stage] = meter.wall_s
         write_json_atomic(sd.timings, timings)
-        print(f"[study] stage {stage:<8} {timings[stage]:7.1f} s", file=sys.stderr)
+        write_stage(sd.root / "utilisation.json", stage, meter)
+        print(f"[study] stage {stage:<8} {timings[stage]:7.1f} s, CPU {meter.cpu_s:7.1f} s "
+              f"({meter.utilisation:.0%} of {meter.cores} cores)", file=sys.stderr)  # fmt: skip
     return timings
 
 
