@@ -6,8 +6,13 @@ demonstration sets x N = 4 seeds x tasks 1-3, every stage from scratch with
 total against the 15-minute target (ratio = total / 900 s, <= 1 meets it), the
 flights flown and their rate, and which stage dominates.
 
+With ``--root`` (repeatable) the same study runs from each checkout in turn (a git
+worktree of the baseline commit, then this one) and the stages are printed side by
+side with their ratio and each stage's utilisation (CPU time over wall x cores, from
+``utilisation.json`` where the checkout writes it).
+
 Usage: python bench/bench_study.py [--config configs/study/default.yaml] [--seeds dev|report]
-       [--keep DIR]   (keep the run folder there instead of a temporary one)
+       [--root /tmp/base --root .] [--keep DIR] [--json FILE]
 """
 
 from __future__ import annotations
@@ -26,40 +31,77 @@ REPO = Path(__file__).resolve().parent.parent
 TARGET_S = 15 * 60
 
 
+def run_one(root: Path, config: Path, seeds: str, run_dir: Path, extra: list[str]) -> dict:
+    """One study from checkout ``root`` (its own code, ``config`` for all); its figures."""
+    cmd = [sys.executable, "-m", "training", "study", "--config", str(config), "--seeds", seeds,
+           "--run-dir", str(run_dir), "--fresh", *extra]  # fmt: skip
+    print(f"$ (cd {root}) " + " ".join(cmd), flush=True)
+    env = dict(os.environ, PYTHONPATH=str(root))
+    t0 = time.monotonic()
+    res = subprocess.run(cmd, cwd=root, env=env, stdout=subprocess.DEVNULL)
+    total = time.monotonic() - t0
+    if res.returncode != 0:
+        raise RuntimeError(f"study from {root} failed with exit code {res.returncode}")
+    timings = json.loads((run_dir / "timings.json").read_text())
+    util = run_dir / "utilisation.json"
+    return {"root": str(root), "total_s": total, "timings": timings,
+            "utilisation": json.loads(util.read_text()) if util.is_file() else {},
+            "flights": json.loads((run_dir / "flights.json").read_text())["flights"]}  # fmt: skip
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--config", default="configs/study/default.yaml")
+    ap.add_argument("--config", default="configs/study/default.yaml",
+                    help="study config (read from this checkout, used for every root)")  # fmt: skip
     ap.add_argument("--seeds", choices=["dev", "report"], default="dev",
                     help="seed range (default dev: a benchmark is not a figure)")  # fmt: skip
-    ap.add_argument("--keep", default=None, help="run folder to keep (default: a temporary one)")
+    ap.add_argument("--root", type=Path, action="append",
+                    help="checkout whose code runs the study (repeatable, run in turn: a git "
+                         "worktree of the baseline commit first, then this one); default: this")  # fmt: skip
+    ap.add_argument("--extra", default="", help="more study arguments for every root")
+    ap.add_argument("--keep", default=None, help="keep the run folders here (default: temporary)")
+    ap.add_argument("--json", type=Path, help="also write the figures here")
     args = ap.parse_args()
+    roots = [r.resolve() for r in (args.root or [REPO])]
+    config = (REPO / args.config).resolve()
+    runs = []
     with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
-        run_dir = Path(args.keep or tmp) / "study"
-        cmd = [sys.executable, "-m", "training", "study", "--config", args.config, "--seeds", args.seeds,
-               "--run-dir", str(run_dir), "--fresh"]  # fmt: skip
-        print("$ " + " ".join(cmd), flush=True)
-        t0 = time.monotonic()
-        res = subprocess.run(cmd, cwd=REPO, stdout=subprocess.DEVNULL)
-        total = time.monotonic() - t0
-        if res.returncode != 0:
-            print(f"study failed with exit code {res.returncode}", file=sys.stderr)
-            return 1
-        timings = json.loads((run_dir / "timings.json").read_text())
-        flights = json.loads((run_dir / "flights.json").read_text())["flights"]
+        for i, root in enumerate(roots):
+            runs.append(run_one(root, config, args.seeds, Path(args.keep or tmp) / f"study{i}",
+                                args.extra.split()))  # fmt: skip
     print(f"\nmachine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; {time.strftime('%Y-%m-%d %H:%M %Z')}")  # fmt: skip
-    print(f"{'stage':<10} {'wall s':>8} {'share':>7}")
-    for stage, s in timings.items():
-        print(f"{stage:<10} {s:8.1f} {s / total:7.1%}")
-    print(f"{'total':<10} {total:8.1f}   target {TARGET_S} s: ratio {total / TARGET_S:.2f} "
-          f"({'met' if total <= TARGET_S else 'MISSED'})")  # fmt: skip
-    sim_s = sum(f.get("sim_s") or 0.0 for f in flights)
-    print(f"evaluation: {len(flights)} flights, {sim_s:.0f} simulated s, "
-          f"{len(flights) / timings['eval'] * 60:.1f} flights/min, "
-          f"{sim_s / timings['eval']:.0f} simulated s per wall s")  # fmt: skip
-    print(f"dominant stage: {max(timings, key=timings.get)}")
+          f"{platform.python_version()}; {time.strftime('%Y-%m-%d %H:%M %Z')}; config {args.config}, "
+          f"{args.seeds} seeds")  # fmt: skip
+    stages = list(runs[0]["timings"])
+    print(f"{'stage':<10}" + "".join(f" {Path(r['root']).name[:18]:>20}" for r in runs)
+          + ("   ratio first/last" if len(runs) > 1 else ""))  # fmt: skip
+    for stage in stages:
+        cells = []
+        for r in runs:
+            u = r["utilisation"].get(stage, {}).get("utilisation")
+            cells.append(f"{r['timings'].get(stage, float('nan')):8.1f} s" + (
+                f" ({u:4.0%} busy)" if u is not None else " " * 12))  # fmt: skip
+        ratio = ""
+        if len(runs) > 1 and runs[-1]["timings"].get(stage):
+            ratio = f"   {runs[0]['timings'].get(stage, float('nan')) / runs[-1]['timings'][stage]:.2f}x"
+        print(f"{stage:<10}" + "".join(f" {c:>20}" for c in cells) + ratio)
+    print(f"{'total':<10}" + "".join(f" {r['total_s']:8.1f} s{'':12}" for r in runs)
+          + (f"   {runs[0]['total_s'] / runs[-1]['total_s']:.2f}x (target >= 5x)" if len(runs) > 1
+             else f"   target {TARGET_S} s: ratio {runs[0]['total_s'] / TARGET_S:.2f}"))  # fmt: skip
+    for r in runs:
+        flights = r["flights"]
+        sim_s = sum(f.get("sim_s") or 0.0 for f in flights)
+        paths = {}
+        for f in flights:
+            paths[f.get("path", "mavlink")] = paths.get(f.get("path", "mavlink"), 0) + 1
+        print(f"{r['root']}: evaluation {len(flights)} flights {paths}, {sim_s:.0f} simulated s, "
+              f"{sim_s / r['timings']['eval']:.0f} simulated s per wall s; completed "
+              f"{sum(bool(f.get('completed')) for f in flights)}/{len(flights)}")  # fmt: skip
+    if args.json:
+        args.json.write_text(json.dumps([{k: v for k, v in r.items() if k != "flights"}
+                                         for r in runs], indent=2))  # fmt: skip
     return 0
 
 
