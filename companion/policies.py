@@ -4,6 +4,20 @@ A policy sees one ``flightmath.pipeline.Frame`` per telemetry frame (10 Hz)
 and returns u = [aileron, elevator, rudder] in [-1, 1] (SPEC.md section 2).
 The companion never trusts the output: ``companion.safety`` replaces a bad
 action by neutral and counts it.
+
+A policy file may carry a **sampling** record (``meta["sampling"]``, written by
+``python -m training export --stick-noise DATA.npz`` / ``--member-per-segment``;
+docs/likeness.md): instead of the deterministic ensemble mean, the clone then flies
+
+- ``member: per_segment``: one ensemble member, drawn afresh at every waypoint switch
+  (each member is one plausible pilot; the mean of five is none of them), and/or
+- ``noise: {kind: ar1, rho, sigma, scale}``: stick noise with the texture of the expert's
+  residuals, an AR(1) process per axis (``StickNoise``) fitted to the expert's
+  demonstrations minus the policy's own answer on them (``flightmath.behaviour.fit_ar1``).
+
+Every draw comes from a generator spawned at ``reset`` from the companion's (``--seed``):
+the same seed gives the same flight. A file without the record (every file written before
+it existed, and the default recipe's) flies the mean, as before.
 """
 
 from __future__ import annotations
@@ -16,10 +30,14 @@ import numpy as np
 from common.errors import CheckpointError, ConfigError
 from common.policy_file import load_policy_file
 from flightmath.features import N_ACTIONS, N_FEATURES
+from flightmath.mlp import NumpyMLP
 from flightmath.pipeline import Frame
 from flightmath.tracks import Track
 
 NEUTRAL = np.zeros(N_ACTIONS)
+#: The sampling record a policy file may carry (``meta["sampling"]["version"]``).
+SAMPLING_VERSION = 1
+MEMBER_MODES = ("mean", "per_segment")
 
 
 @runtime_checkable
@@ -45,11 +63,39 @@ class NeutralPolicy:
         return NEUTRAL.copy()
 
 
+class StickNoise:
+    """AR(1) stick noise per axis: n_k = rho n_(k-1) + sqrt(1 - rho^2) s e_k with
+    s = scale * sigma (the stationary std), e_k ~ N(0, 1); n_0 is drawn from the stationary
+    law, so the noise has the same texture from the first frame."""
+
+    def __init__(self, rho, sigma, scale: float = 1.0) -> None:
+        self.rho = np.asarray(rho, dtype=float)
+        self.sigma = float(scale) * np.asarray(sigma, dtype=float)
+        if self.rho.shape != (N_ACTIONS,) or self.sigma.shape != (N_ACTIONS,):
+            raise ValueError(f"rho and sigma need {N_ACTIONS} values each")
+        if not (np.all(np.abs(self.rho) < 1) and np.all(self.sigma >= 0)):
+            raise ValueError("AR(1) noise needs |rho| < 1 and sigma * scale >= 0")
+        self._innov = self.sigma * np.sqrt(1.0 - self.rho**2)
+        self._rng = np.random.default_rng(0)
+        self._n = np.zeros(N_ACTIONS)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._n = self.sigma * rng.standard_normal(N_ACTIONS)
+
+    def step(self) -> np.ndarray:
+        """The noise of this frame (advances the process one frame)."""
+        n = self._n
+        self._n = self.rho * n + self._innov * self._rng.standard_normal(N_ACTIONS)
+        return n
+
+
 class BCPolicy:
     """A behaviour-cloned network exported by training, run in plain numpy.
 
     Refuses a file whose feature spec differs from this runtime's (the error
-    names the difference) or whose network does not map 12 -> 3.
+    names the difference) or whose network does not map 12 -> 3. A file with a sampling
+    record flies as it says (module docstring); an unknown record is refused.
     """
 
     name = "bc"
@@ -62,12 +108,69 @@ class BCPolicy:
                 f"{self.path}: network maps {self.net.n_inputs} -> {self.net.n_outputs}, "
                 f"the companion needs {N_FEATURES} -> {N_ACTIONS}"
             )
+        self.member_mode, self.noise, self._members = "mean", None, None
+        sampling = self.meta.get("sampling")
+        if sampling is not None:
+            self._read_sampling(sampling)
+        self._rng = np.random.default_rng(0)
+        self._member = 0
+        self._member_k: int | None = None
+
+    def _read_sampling(self, s) -> None:
+        where = f"{self.path}: sampling record {s!r}"
+        if not isinstance(s, dict) or s.get("version") != SAMPLING_VERSION:
+            raise CheckpointError(f"{where}: this runtime reads version {SAMPLING_VERSION}")
+        unknown = set(s) - {"version", "member", "noise"}
+        if unknown or s.get("member", "mean") not in MEMBER_MODES:
+            raise CheckpointError(f"{where}: unknown keys {sorted(unknown)} or member mode "
+                                  f"(known: {', '.join(MEMBER_MODES)})")  # fmt: skip
+        self.member_mode = s.get("member", "mean")
+        if self.member_mode == "per_segment":
+            if self.net.members < 2:
+                raise CheckpointError(f"{where}: member per_segment needs an ensemble")
+            self._members = [member_net(self.net, m) for m in range(self.net.members)]
+        noise = s.get("noise")
+        if noise is not None:
+            if not isinstance(noise, dict) or noise.get("kind") != "ar1":
+                raise CheckpointError(f"{where}: noise kind must be ar1")
+            try:
+                self.noise = StickNoise(noise["rho"], noise["sigma"], noise.get("scale", 1.0))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise CheckpointError(f"{where}: bad AR(1) noise: {exc}") from exc
+        if self.member_mode != "mean" or self.noise is not None:
+            self.name = "bc-sampling"
+
+    @property
+    def samples(self) -> bool:
+        """Whether this policy draws (a sampling record), or flies the deterministic mean."""
+        return self.member_mode != "mean" or self.noise is not None
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
-        pass
+        self._member_k = None
+        if self.samples:  # the mean policy draws nothing: the companion's stream is untouched
+            self._rng = np.random.default_rng(rng.integers(2**63))
+            if self.noise is not None:
+                self.noise.reset(np.random.default_rng(self._rng.integers(2**63)))
 
     def act(self, frame: Frame) -> np.ndarray:
-        return self.net(frame.x)
+        if self._members is not None:
+            if frame.waypoint_k != self._member_k:  # a new segment: follow another member
+                self._member_k = frame.waypoint_k
+                self._member = int(self._rng.integers(len(self._members)))
+            u = self._members[self._member](frame.x)
+        else:
+            u = self.net(frame.x)
+        if self.noise is not None:
+            u = np.clip(u + self.noise.step(), -1.0, 1.0)
+        return u
+
+
+def member_net(net: NumpyMLP, m: int) -> NumpyMLP:
+    """Member ``m`` of an ensemble as a network of its own (same normalisation and range)."""
+    std = 1.0 / net.input_inv_std
+    return NumpyMLP([w[m] for w in net.weights], [b[m] for b in net.biases],
+                    activation=net.activation, output=net.output, input_mean=net.input_mean,
+                    input_std=std, input_range=net.input_range)  # fmt: skip
 
 
 def policy_file_for(path: str) -> Path:
@@ -86,16 +189,24 @@ def policy_file_for(path: str) -> Path:
 
 
 def make_policy(spec: str, *, aircraft: str = "f16", expert_config: str | None = None) -> Policy:
-    """``neutral``, ``expert`` or ``bc:PATH`` -> a Policy (ConfigError/CheckpointError otherwise)."""
+    """``neutral``, ``expert[:OUTPUT]`` or ``bc:PATH`` -> a Policy (ConfigError/CheckpointError
+    otherwise). OUTPUT says what the expert answers (``ExpertPilot.OUTPUTS``): ``act`` (its
+    whole path: delay, hand lag, tremor; the default), ``no-tremor`` (delay and hand lag, the
+    tremor drawn but not added) or ``decision`` (its noise-free decision on the frame itself);
+    the variants exist for shadow labels (``--shadow expert:no-tremor``, docs/likeness.md)."""
     if spec == "neutral":
         return NeutralPolicy()
-    if spec == "expert":
+    if spec == "expert" or spec.startswith("expert:"):
         from .pilots.expert import ExpertPilot, load_expert_config
 
-        return ExpertPilot(load_expert_config(expert_config or aircraft))
+        output = spec.partition(":")[2] or "act"
+        if output not in ExpertPilot.OUTPUTS:
+            raise ConfigError(f"pilot {spec!r}: the expert's output is one of "
+                              f"{', '.join(ExpertPilot.OUTPUTS)}")  # fmt: skip
+        return ExpertPilot(load_expert_config(expert_config or aircraft), output=output)
     if spec.startswith("bc:"):
         path = spec[3:]
         if not path:
             raise ConfigError("--pilot bc:PATH needs a policy file path after 'bc:'")
         return BCPolicy(policy_file_for(path))
-    raise ConfigError(f"unknown pilot {spec!r}: use expert, neutral or bc:PATH")
+    raise ConfigError(f"unknown pilot {spec!r}: use expert[:OUTPUT], neutral or bc:PATH")

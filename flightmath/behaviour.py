@@ -23,6 +23,10 @@ large-stick share            1       share of frames with ||u|| > 0.6 (``large_s
 stick roughness              stick   mean |u_k - u_(k-1)| per axis (``stick_roughness``)
 ===========================  ======  ==============================================
 
+``fit_ar1`` fits the texture of a stick residual (the pilot's stick minus a policy's) as a
+first-order autoregressive process per axis, the noise model a sampling policy carries
+(``companion.policies.StickNoise``, docs/likeness.md).
+
 Sticks are in [-1, 1] (aileron, elevator, rudder); bank is ATTITUDE roll, rad in, degrees
 out where the name says so. A turn is a stretch of at least ``TURN_MIN_S`` with |bank| above
 ``TURN_BANK_DEG`` on one side. No I/O here: ``training.experiments.likeness`` reads the logs.
@@ -217,6 +221,50 @@ def stick_roughness(u: np.ndarray) -> np.ndarray:
     """Mean |u_k - u_(k-1)| per axis (stick units per frame): the texture of the inputs."""
     u = np.asarray(u, dtype=float)
     return np.abs(np.diff(u, axis=0)).mean(axis=0) if len(u) > 1 else np.full(u.shape[1], np.nan)
+
+
+def consecutive(t_s: np.ndarray, group: np.ndarray | None = None, max_dt_s: float = 0.15):
+    """Boolean mask: row k follows row k-1 as the next control frame (same ``group``, e.g.
+    one log's segment, and 0 < t_k - t_(k-1) <= ``max_dt_s``). Row 0 is never consecutive."""
+    t = np.asarray(t_s, dtype=float)
+    ok = np.zeros(len(t), dtype=bool)
+    if len(t) > 1:
+        dt = np.diff(t)
+        ok[1:] = (dt > 0) & (dt <= max_dt_s)
+        if group is not None:
+            g = np.asarray(group)
+            ok[1:] &= g[1:] == g[:-1]
+    return ok
+
+
+def fit_ar1(r: np.ndarray, follows: np.ndarray) -> dict[str, list[float]]:
+    """Per-axis AR(1) fit of a residual ``r`` (N, A): n_k = rho n_(k-1) + sqrt(1 - rho^2)
+    sigma e_k, e_k ~ N(0, 1), so sigma is the stationary standard deviation.
+
+    ``follows[k]`` says row k is the frame after row k-1 (``consecutive``); only those
+    pairs enter rho. The pooled mean is removed first (a policy's bias is not texture).
+    rho is the lag-1 autocorrelation over the pairs, clipped to [-0.99, 0.99]; sigma the
+    pooled standard deviation. The fit reproduces the residual's variance and its mean
+    squared frame-to-frame change, 2 sigma^2 (1 - rho). Returns {"rho", "sigma", "mean",
+    "rows", "pairs"}; ValueError with fewer than 10 pairs."""
+    r = np.asarray(r, dtype=float)
+    follows = np.asarray(follows, dtype=bool)
+    if r.ndim != 2 or len(follows) != len(r):
+        raise ValueError(f"residual {r.shape} and follows {follows.shape} do not match")
+    pairs = int(np.count_nonzero(follows[1:])) if len(r) else 0
+    if pairs < 10:
+        raise ValueError(f"AR(1) fit needs at least 10 consecutive pairs, got {pairs}")
+    mean = r.mean(axis=0)
+    c = r - mean
+    sigma = c.std(axis=0)
+    k = np.flatnonzero(follows)
+    cur, prev = c[k], c[k - 1]
+    denom = np.sqrt((cur**2).sum(axis=0) * (prev**2).sum(axis=0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = np.where(denom > 0, (cur * prev).sum(axis=0) / denom, 0.0)
+    rho = np.clip(rho, -0.99, 0.99)
+    return {"rho": rho.tolist(), "sigma": sigma.tolist(), "mean": mean.tolist(),
+            "rows": int(len(r)), "pairs": pairs}  # fmt: skip
 
 
 # ---------------------------------------------------------------------------

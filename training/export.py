@@ -1,26 +1,110 @@
-"""``python -m training export MODEL.pt [--out MODEL.policy.npz]``
+"""``python -m training export MODEL.pt [--out MODEL.policy.npz] [sampling options]``
 
 Writes the numpy policy file (``common.policy_file``) the companion flies with
 ``--pilot bc:PATH``. Training already writes one next to every checkpoint;
 this re-exports, e.g. after copying a checkpoint or to another path.
+
+Sampling (issue 19, docs/likeness.md; default off: the file flies the deterministic mean):
+
+- ``--stick-noise DATA.npz``: fit an AR(1) process per axis (``flightmath.behaviour.fit_ar1``)
+  to the residuals of the exported policy on that dataset's demonstrations (the labels
+  minus the policy's answer on the same states, original rows in frame order, mirrored
+  twins left out) and store it in the file; ``--noise-scale S`` multiplies its sigma;
+- ``--member-per-segment``: the companion follows one ensemble member per segment
+  (drawn at every waypoint switch) instead of their mean.
+
+The file then carries ``meta["sampling"]`` (``companion.policies``: version, member mode,
+noise with rho, sigma, scale and what it was fitted on), and the companion draws from
+its own seed. ``attach_sampling`` does the same to an existing policy file.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import logging
+from pathlib import Path
 
-from common.errors import BcpilotError
-from common.policy_file import load_policy_file
+import numpy as np
+
+from common.atomic import atomic_write
+from common.errors import BcpilotError, CheckpointError
+from common.policy_file import POLICY_FORMAT, load_policy_file
+from flightmath.behaviour import consecutive, fit_ar1
+from flightmath.mlp import NumpyMLP
 
 from .checkpoint import export_policy, load_checkpoint, policy_path_for
+from .datafile import load_dataset
 
 log = logging.getLogger("training.export")
+#: companion.policies.SAMPLING_VERSION (training never imports the companion).
+SAMPLING_VERSION = 1
+
+
+def residual_noise(net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0) -> dict:
+    """The AR(1) noise record of ``net``'s residuals on a dataset's demonstrations: rows not
+    mirrored, grouped by (log, segment) and ordered by time; only consecutive frames
+    (``behaviour.consecutive``) pair up for rho."""
+    if not scale >= 0:
+        raise BcpilotError(f"--noise-scale must be >= 0, got {scale}")
+    ds = load_dataset(data_path)
+    c = ds.columns
+    rows = np.flatnonzero(~c["mirrored"].astype(bool))
+    group = c["log_id"][rows].astype(np.int64) * 1_000_000 + c["segment_id"][rows]
+    rows = rows[np.lexsort((c["t_s"][rows], group))]
+    group = c["log_id"][rows].astype(np.int64) * 1_000_000 + c["segment_id"][rows]
+    residual = c["u"][rows] - net(c["x"][rows])
+    try:
+        fit = fit_ar1(residual, consecutive(c["t_s"][rows], group))
+    except ValueError as exc:
+        raise BcpilotError(f"{data_path}: {exc}") from exc
+    sha = hashlib.sha256(Path(data_path).read_bytes()).hexdigest()
+    return {
+        "kind": "ar1",
+        "rho": fit["rho"],
+        "sigma": fit["sigma"],
+        "scale": float(scale),
+        "fitted_on": {
+            "dataset": str(data_path),
+            "dataset_sha256": sha,
+            "rows": fit["rows"],
+            "pairs": fit["pairs"],
+            "residual_mean": fit["mean"],
+        },  # fmt: skip
+    }
+
+
+def attach_sampling(path: str | Path, *, noise: dict | None = None, member: str = "mean") -> Path:
+    """Rewrite a policy file with a sampling record (atomically; arrays unchanged). No noise
+    and the mean member mode remove the record: the file flies the mean again."""
+    path = Path(path)
+    load_policy_file(path)  # refuse a file the companion would refuse
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    if meta.get("format") != POLICY_FORMAT:
+        raise CheckpointError(f"{path}: not a {POLICY_FORMAT} file")
+    if noise is None and member == "mean":
+        meta.pop("sampling", None)
+    else:
+        meta["sampling"] = {"version": SAMPLING_VERSION, "member": member, "noise": noise}
+    arrays["meta"] = np.array(json.dumps(meta))
+    with atomic_write(path) as fh:
+        np.savez(fh, **arrays)
+    return path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("checkpoint", help="checkpoint from train/finetune (MODEL.pt)")
     p.add_argument("--out", help="policy file to write (default: MODEL.policy.npz beside it)")
+    p.add_argument("--stick-noise", metavar="DATA.npz",
+                   help="carry AR(1) stick noise fitted to the policy's residuals on this "
+                   "dataset's demonstrations (a sampling policy; default: none)")  # fmt: skip
+    p.add_argument("--noise-scale", type=float, default=1.0,
+                   help="multiply the fitted noise's sigma (default 1)")  # fmt: skip
+    p.add_argument("--member-per-segment", action="store_true",
+                   help="fly one ensemble member per segment, drawn at each waypoint switch")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -28,7 +112,19 @@ def run(args: argparse.Namespace) -> int:
     try:
         model, ckpt = load_checkpoint(args.checkpoint)
         export_policy(model, ckpt, out, checkpoint_path=args.checkpoint)
-        load_policy_file(out)  # the companion's loader must accept it
+        net, _ = load_policy_file(out)  # the companion's loader must accept it
+        noise = None
+        if args.stick_noise:
+            noise = residual_noise(net, args.stick_noise, scale=args.noise_scale)
+            log.info("stick noise from %s: rho %s, sigma %s (x %g)", args.stick_noise,
+                     np.round(noise["rho"], 3).tolist(), np.round(noise["sigma"], 3).tolist(),
+                     args.noise_scale)  # fmt: skip
+        member = "per_segment" if args.member_per_segment else "mean"
+        if member != "mean" and net.members < 2:
+            raise CheckpointError(f"{args.checkpoint}: --member-per-segment needs an ensemble")
+        if noise is not None or member != "mean":
+            attach_sampling(out, noise=noise, member=member)
+            load_policy_file(out)
     except BcpilotError as exc:
         log.error("%s", exc)
         return 1

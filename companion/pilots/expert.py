@@ -30,6 +30,13 @@ The control law (the pilot's rule of thumb, all inputs from x_t):
     elevator   de = pull_per_g (1/cos(phi) - 1) + k_pitch (theta* - theta) - k_pitch_damp theta_dot
     rudder     dr = rudder_per_aileron da
 
+What it answers (``output``, for shadow labels; docs/likeness.md): ``act``, the stick
+its hand puts in (all of the above; the default, and what it flies), ``no-tremor``, the
+same path without the tremor (the action it would have taken, delay and lag included:
+what can be learnt; the tremor is still drawn, so the other draws are those of ``act``
+and the answer is ``act``'s minus the tremor), or ``decision``, the noise-free stick it
+wants for the frame itself (no delay, hand or tremor).
+
 "Practice" for a new aircraft is a YAML file of these gains
 (``configs/companion/expert_<aircraft>.yaml``). Every random draw comes from
 the generator passed to ``reset``: the same seed gives the same flight.
@@ -150,9 +157,16 @@ class ExpertPilot:
     """The human-like synthetic pilot; satisfies ``companion.policies.Policy``."""
 
     name = "expert"
+    #: What ``act`` answers (module docstring).
+    OUTPUTS = ("act", "no-tremor", "decision")
 
-    def __init__(self, config: ExpertConfig) -> None:
+    def __init__(self, config: ExpertConfig, *, output: str = "act") -> None:
+        if output not in self.OUTPUTS:
+            raise ValueError(f"output must be one of {self.OUTPUTS}, got {output!r}")
         self.config = config
+        self.output = output
+        if output != "act":
+            self.name = f"expert:{output}"
         self._track: Track | None = None
         self._rng = np.random.default_rng(0)
         # Enough frames for the longest delay at 10 Hz telemetry, with margin.
@@ -180,6 +194,8 @@ class ExpertPilot:
         self._seen.append(frame)
         h = self.config.human
         delay_s = self._rng.uniform(*h.reaction_delay_s)
+        if self.output == "decision":
+            return self.decide(frame)
         perceived = min(self._seen, key=lambda f: abs(f.t_s - (frame.t_s - delay_s)))
         wanted = self.decide(perceived)
         dt = 0.1 if self._t_last is None else max(0.0, frame.t_s - self._t_last)
@@ -193,6 +209,8 @@ class ExpertPilot:
             rho = math.exp(-dt / h.tremor_tau_s)
             noise = self._rng.normal(size=3)
             self._tremor = rho * self._tremor + sigma * math.sqrt(1 - rho * rho) * noise
+        if self.output == "no-tremor":
+            return np.clip(self._stick, -1.0, 1.0)
         return np.clip(self._stick + self._tremor, -1.0, 1.0)
 
     def decide(self, f: Frame) -> np.ndarray:

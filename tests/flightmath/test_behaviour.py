@@ -140,3 +140,49 @@ def test_flight_behaviour_collects_every_metric():
     assert out["roll_overshoot_deg"] == [pytest.approx(10.0, abs=0.05)]
     assert len(out["turn_bank_deg"]) == len(out["turn_radius_m"]) == 1
     assert len(out["roughness"]) == 3
+
+
+# ---------------------------------------------------------------------------
+# AR(1) texture fit (the sampling policy's noise model)
+# ---------------------------------------------------------------------------
+
+
+def _ar1(n, rho, sigma, seed):
+    rng = np.random.default_rng(seed)
+    rho, sigma = np.asarray(rho), np.asarray(sigma)
+    x = np.zeros((n, len(rho)))
+    x[0] = sigma * rng.standard_normal(len(rho))
+    for k in range(1, n):
+        x[k] = rho * x[k - 1] + sigma * np.sqrt(1 - rho**2) * rng.standard_normal(len(rho))
+    return x
+
+
+def test_fit_ar1_recovers_known_rho_and_sigma():
+    r = _ar1(20000, [0.0, 0.7, -0.3], [0.1, 0.03, 0.005], seed=2)
+    fit = bh.fit_ar1(r + [0.2, 0.0, -0.1], bh.consecutive(np.arange(len(r)) * DT))
+    np.testing.assert_allclose(fit["rho"], [0.0, 0.7, -0.3], atol=0.03)
+    np.testing.assert_allclose(fit["sigma"], [0.1, 0.03, 0.005], rtol=0.05)
+    np.testing.assert_allclose(fit["mean"], [0.2, 0.0, -0.1], atol=0.01)  # bias removed
+    assert fit["pairs"] == len(r) - 1
+
+
+def test_fit_ar1_pairs_only_consecutive_frames_of_one_group():
+    """Two smooth segments far apart: the jump between them is no frame-to-frame change."""
+    a = _ar1(3000, [0.95], [0.1], seed=3) + 5.0
+    b = _ar1(3000, [0.95], [0.1], seed=4) - 5.0
+    r = np.vstack([a, b])
+    t = np.concatenate([np.arange(3000), np.arange(3000)]) * DT  # time restarts: a reset
+    group = np.repeat([0, 1], 3000)
+    ok = bh.consecutive(t, group)
+    assert not ok[0] and not ok[3000] and ok[1:3000].all() and ok[3001:].all()
+    within = bh.fit_ar1(r - np.repeat([[5.0], [-5.0]], 3000, axis=0), ok)
+    assert within["rho"][0] == pytest.approx(0.95, abs=0.02)
+    # a gap in time also breaks the pairs
+    t_gap = np.arange(6000) * DT
+    t_gap[3000:] += 10.0
+    assert not bh.consecutive(t_gap)[3000] and bh.consecutive(t_gap)[2999]
+
+
+def test_fit_ar1_refuses_too_little_data():
+    with pytest.raises(ValueError, match="at least 10"):
+        bh.fit_ar1(np.zeros((5, 3)), np.ones(5, dtype=bool))

@@ -1,0 +1,134 @@
+"""The sampling BC policy (issue 19, lever 2): a policy file's sampling record, AR(1) stick
+noise and one ensemble member per segment, drawn from the companion's seed."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from common.errors import CheckpointError
+from common.policy_file import load_policy_file, save_policy_file
+from companion.policies import BCPolicy, StickNoise, make_policy, member_net
+from flightmath.features import feature_spec
+from flightmath.pipeline import StatePipeline
+from flightmath.tracks import polygon_track
+
+TRACK = polygon_track("t1", n_sides=5, leg_m=15000, turn_deg=72, alt_m=1524.0)
+SIZES = [12, 16, 16, 3]
+NOISE = {"kind": "ar1", "rho": [0.5, 0.2, 0.0], "sigma": [0.1, 0.04, 0.01], "scale": 1.0}
+
+
+def _policy_file(path, *, members=3, sampling=None, seed=0):
+    rng = np.random.default_rng(seed)
+    lead = (members,) if members > 1 else ()
+    ws = [rng.normal(0, 0.4, (*lead, o, i)) for i, o in zip(SIZES[:-1], SIZES[1:], strict=True)]
+    bs = [rng.normal(0, 0.1, (*lead, o)) for o in SIZES[1:]]
+    meta = {"feature_spec": feature_spec()}
+    if sampling is not None:
+        meta["sampling"] = sampling
+    save_policy_file(path, weights=ws, biases=bs, activation="tanh", output="clip",
+                     input_mean=np.zeros(12), input_std=np.ones(12), meta=meta)  # fmt: skip
+    return path
+
+
+def _frames(n=300):
+    """Frames along task 1 (waypoint_k advances every 60 frames, as if waypoints passed)."""
+    rng = np.random.default_rng(1)
+    pipe = StatePipeline(TRACK)
+    out = []
+    for i in range(n):
+        t = 0.1 * i
+        pipe.on_position(t, np.array([10.0, 250.0 * t, 1524.0]), np.array([0.0, 250.0, 0.0]))
+        f = pipe.on_attitude(t, *rng.normal(0, 0.3, 3), *rng.normal(0, 0.1, 3))
+        out.append(dataclasses.replace(f, waypoint_k=i // 60))
+    return out
+
+
+def _fly(policy, frames, seed):
+    policy.reset(TRACK, rng=np.random.default_rng(seed))
+    return np.array([policy.act(f) for f in frames])
+
+
+def test_a_file_without_a_record_flies_the_mean_and_draws_nothing(tmp_path):
+    p = make_policy(f"bc:{_policy_file(tmp_path / 'p.npz')}")
+    assert p.name == "bc" and not p.samples
+    frames = _frames(50)
+    rng = np.random.default_rng(5)
+    p.reset(TRACK, rng=rng)
+    u = np.array([p.act(f) for f in frames])
+    np.testing.assert_allclose(u, p.net(np.array([f.x for f in frames])), atol=1e-12)
+    assert rng.integers(2**63) == np.random.default_rng(5).integers(2**63)  # untouched
+
+
+def test_ar1_noise_is_seeded_and_has_the_fitted_texture(tmp_path):
+    rec = {"version": 1, "member": "mean", "noise": NOISE}
+    p = BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec))
+    assert p.name == "bc-sampling" and p.samples
+    frames = _frames(300)
+    a, b, c = _fly(p, frames, 7), _fly(p, frames, 7), _fly(p, frames, 8)
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 1e-3
+    mean = p.net(np.array([f.x for f in frames]))
+    assert np.abs(a - mean).max() > 0.05 and np.all(np.abs(a) <= 1.0)
+
+
+def test_stick_noise_process_statistics():
+    n = StickNoise(NOISE["rho"], NOISE["sigma"], scale=2.0)
+    n.reset(np.random.default_rng(0))
+    x = np.array([n.step() for _ in range(40000)])
+    np.testing.assert_allclose(x.std(axis=0), 2.0 * np.array(NOISE["sigma"]), rtol=0.05)
+    lag1 = [np.corrcoef(x[1:, k], x[:-1, k])[0, 1] for k in range(3)]
+    np.testing.assert_allclose(lag1, NOISE["rho"], atol=0.03)
+    with pytest.raises(ValueError):
+        StickNoise([1.0, 0, 0], [0.1, 0.1, 0.1])
+
+
+def test_member_per_segment_follows_one_member_until_the_waypoint_changes(tmp_path):
+    rec = {"version": 1, "member": "per_segment", "noise": None}
+    path = _policy_file(tmp_path / "p.npz", members=3, sampling=rec)
+    p = BCPolicy(path)
+    net, _ = load_policy_file(path)
+    members = [member_net(net, m) for m in range(3)]
+    frames = _frames(300)
+    x = np.array([f.x for f in frames])
+    np.testing.assert_allclose(np.mean([m(x) for m in members], axis=0), net(x), atol=1e-12)
+    u = _fly(p, frames, 3)
+    chosen = []
+    for seg in range(5):  # each segment is exactly one member's answers
+        rows = slice(60 * seg, 60 * seg + 60)
+        hits = [m for m in range(3) if np.allclose(u[rows], members[m](x[rows]), atol=1e-12)]
+        assert len(hits) == 1
+        chosen.append(hits[0])
+    assert len(set(chosen)) > 1  # segments follow different members
+    np.testing.assert_array_equal(_fly(p, frames, 3), u)  # the same seed, the same members
+    assert any(not np.allclose(_fly(p, frames, s), u) for s in range(4, 12))
+
+
+@pytest.mark.parametrize(
+    "record, why",
+    [
+        ({"version": 2, "member": "mean", "noise": None}, "version"),
+        ({"version": 1, "member": "vote", "noise": None}, "member"),
+        ({"version": 1, "member": "mean", "noise": None, "temperature": 1}, "unknown keys"),
+        ({"version": 1, "member": "mean", "noise": {"kind": "gauss"}}, "ar1"),
+        ({"version": 1, "member": "mean", "noise": {"kind": "ar1", "rho": [0, 0]}}, "AR"),
+    ],
+)
+def test_an_unknown_record_is_refused(tmp_path, record, why):
+    path = _policy_file(tmp_path / "p.npz", sampling=record)
+    with pytest.raises(CheckpointError, match=why):
+        BCPolicy(path)
+
+
+def test_member_per_segment_needs_an_ensemble(tmp_path):
+    rec = {"version": 1, "member": "per_segment", "noise": None}
+    with pytest.raises(CheckpointError, match="ensemble"):
+        BCPolicy(_policy_file(tmp_path / "p.npz", members=1, sampling=rec))
+
+
+def test_the_record_is_plain_json_in_the_file(tmp_path):
+    rec = {"version": 1, "member": "mean", "noise": NOISE}
+    path = _policy_file(tmp_path / "p.npz", sampling=rec)
+    with np.load(path) as z:
+        assert json.loads(str(z["meta"]))["sampling"] == rec

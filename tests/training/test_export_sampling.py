@@ -1,0 +1,87 @@
+"""``training export`` sampling options (issue 19, lever 2): AR(1) stick noise fitted to the
+policy's residuals on a dataset, one member per segment; off by default (real torch
+training on the synthetic flight)."""
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from common.policy_file import load_policy_file
+from companion.policies import BCPolicy
+from training import export, train
+from training.datafile import save_dataset
+from training.export import attach_sampling, residual_noise
+
+REPO = Path(__file__).resolve().parents[2]
+BCPILOT = str(REPO / "configs" / "train" / "bcpilot.yaml")
+
+
+def _run(module, *argv) -> int:
+    p = argparse.ArgumentParser()
+    module.add_arguments(p)
+    return module.run(p.parse_args([str(a) for a in argv]))
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory, synth_dataset):
+    data, _ = synth_dataset
+    out = tmp_path_factory.mktemp("export") / "m.pt"
+    assert _run(train, data, "--out", out, "--config", BCPILOT, "--epochs", 1, "--no-plot",
+                "--no-progress") == 0  # fmt: skip
+    return out
+
+
+def _meta(path) -> dict:
+    with np.load(path) as z:
+        return json.loads(str(z["meta"]))
+
+
+def test_default_export_carries_no_sampling(model, tmp_path):
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out) == 0
+    assert "sampling" not in _meta(out)
+    assert not BCPolicy(out).samples
+
+
+def test_stick_noise_and_member_options_make_a_sampling_policy(model, synth_dataset, tmp_path):
+    data, _ = synth_dataset
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--stick-noise", data, "--noise-scale", 0.5,
+                "--member-per-segment") == 0  # fmt: skip
+    rec = _meta(out)["sampling"]
+    assert rec["version"] == 1 and rec["member"] == "per_segment"
+    assert rec["noise"]["kind"] == "ar1" and rec["noise"]["scale"] == 0.5
+    assert rec["noise"]["fitted_on"]["dataset"] == str(data)
+    p = BCPolicy(out)
+    assert p.samples and p.member_mode == "per_segment"
+    np.testing.assert_allclose(p.noise.sigma, 0.5 * np.array(rec["noise"]["sigma"]))
+    attach_sampling(out)  # no noise, mean: the record goes, the file flies the mean again
+    assert "sampling" not in _meta(out) and not BCPolicy(out).samples
+
+
+def test_residual_noise_recovers_a_known_texture(model, synth_dataset, tmp_path):
+    """Labels = the policy's answer + AR(1) noise of known rho/sigma on the original rows
+    (mirrored twins get other noise): the fit finds that noise and skips the twins."""
+    _, ds = synth_dataset
+    net, _ = load_policy_file(model.with_name(model.stem + ".policy.npz"))
+    cols = {k: v.copy() for k, v in ds.columns.items()}
+    rng = np.random.default_rng(0)
+    rho, sigma = np.array([0.6, 0.0, 0.3]), np.array([0.1, 0.05, 0.02])
+    u = net(cols["x"])
+    orig = np.flatnonzero(~cols["mirrored"])
+    noise = np.zeros((len(orig), 3))
+    for k in range(len(orig)):
+        prev = noise[k - 1] if k else sigma * rng.standard_normal(3)
+        noise[k] = rho * prev + sigma * np.sqrt(1 - rho**2) * rng.standard_normal(3)
+    u[orig] += noise
+    twins = np.flatnonzero(cols["mirrored"])
+    u[twins] += 0.5 * rng.standard_normal((len(twins), 3))  # would ruin a fit that used them
+    cols["u"] = u
+    path = save_dataset(tmp_path / "d.npz", cols, ds.meta)
+    rec = residual_noise(net, path)
+    np.testing.assert_allclose(rec["rho"], rho, atol=0.06)
+    np.testing.assert_allclose(rec["sigma"], sigma, rtol=0.1)
+    assert rec["fitted_on"]["rows"] == len(orig)
