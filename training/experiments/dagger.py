@@ -61,7 +61,7 @@ from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
 
 from . import evaluate
-from .executors import ExecutorConfig
+from .executors import ExecutorConfig, add_executor_arguments, executor_from_args
 from .kept import file_sha, fly_kept, key, step_kept
 
 log = logging.getLogger("training.experiments.dagger")
@@ -351,6 +351,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="flights of the task per candidate, the same seeds for each: bridge "
                         "seeds FLIGHT_SEED + 100 (ROUNDS + 1) + f (default 2)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
+    add_executor_arguments(p)
     p.add_argument("--base", metavar="BASE.pt",
                    help="DAgger on a new aircraft from a pretrained policy: round 0 is BASE "
                         "itself, every round fine-tunes BASE on the aggregate (DEMOS are the new "
@@ -371,7 +372,7 @@ def run(args: argparse.Namespace) -> int:
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,
             flight_seed=args.flight_seed, epochs=args.epochs, bridge_config=args.bridge_config,
             workers=args.workers, progress=sys.stderr.isatty(), base_policy=args.base,
-            finetune_args=shlex.split(args.finetune_args),
+            finetune_args=shlex.split(args.finetune_args), executor=executor_from_args(args),
         )  # fmt: skip
     except (BcpilotError, ValueError) as exc:
         log.error("%s", exc)

@@ -149,15 +149,18 @@ def make_executor(cfg: ExecutorConfig | None = None, *, workers: int | None = No
 
 
 def executor_from_args(args, base: ExecutorConfig | None = None) -> ExecutorConfig:
-    """``--executor`` / ``--ray-address`` / ``--flights`` over a config's executor section."""
+    """``--executor`` / ``--ray-address`` / ``--flight-path`` / ``--mavlink-check`` over a
+    config's executor section."""
     cfg = base or ExecutorConfig()
     kind = getattr(args, "executor", None) or cfg.kind
     address = getattr(args, "ray_address", None)
     if address is not None and kind != "ray":
         raise ConfigError("--ray-address needs --executor ray")
     try:
+        check = getattr(args, "mavlink_check", None)
         return replace(cfg, kind=kind, ray_address=address if address else cfg.ray_address,
-                       flights=getattr(args, "flights", None) or cfg.flights)  # fmt: skip
+                       flights=getattr(args, "flight_path", None) or cfg.flights,
+                       mavlink_check=cfg.mavlink_check if check is None else check)  # fmt: skip
     except ValueError as exc:
         raise ConfigError(str(exc)) from exc
 
@@ -192,7 +195,7 @@ def check_paths(results: Sequence[dict], what: str) -> dict:
         raise PathMismatchError(
             f"{what}: {len(bad)} of {len(checks)} flights checked over MAVLink differ from "
             f"their in-process flight: {lines}. The in-process figures are not the product "
-            "path's; rerun with --flights mavlink and report this as a bug."
+            "path's; rerun with --flight-path mavlink and report this as a bug."
         )
     return out
 
@@ -203,10 +206,12 @@ def add_executor_arguments(p) -> None:
     p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT",
                    help="join this Ray cluster (default with --executor ray: start Ray "
                         "embedded on this machine)")  # fmt: skip
-    p.add_argument("--flights", choices=["inprocess", "mavlink"], default=None,
-                   help="fly in one process without sockets (the default; the first flight "
-                        "of each batch is checked against MAVLink) or over MAVLink UDP "
-                        "(two processes per flight)")  # fmt: skip
+    p.add_argument("--flight-path", choices=["inprocess", "mavlink"], default=None,
+                   help="fly in one process without sockets (the default) or over MAVLink "
+                        "UDP, two processes per flight")  # fmt: skip
+    p.add_argument("--mavlink-check", type=int, default=None, metavar="N",
+                   help="in process: fly the first N flights of each batch again over MAVLink "
+                        "and stop if any differs frame by frame (default 1; 0: none)")  # fmt: skip
 
 
 # ---------------------------------------------------------------------------

@@ -158,6 +158,8 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
             "--config", recipe.train_config, "--preprocess-config", recipe.preprocess_config,
             "--seed", str(cfg.train_seed(j)), "--flight-seed", str(cfg.dagger_seed0(j)),
             "--workers", "1",
+            # its flights are training data: the study checks the path on its own stages'
+            "--flight-path", cfg.executor.flights, "--mavlink-check", "0",
         )  # fmt: skip
         if recipe.demo_bridge_config:
             cmd += ["--bridge-config", recipe.demo_bridge_config]
@@ -197,7 +199,10 @@ def train_job(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> Command
                       [str(sd.set_dir(recipe, j))])  # fmt: skip
 
 
-def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
+def stage_train(cfg: StudyConfig, sd: StudyDir, on_trained=None) -> None:
+    """Every set's dataset and training; ``on_trained(recipe, set)`` as each policy lands
+    (or is kept), for the flights that may start then (``overlap.EvalAhead``)."""
+    on_trained = on_trained or (lambda _recipe, _j: None)
     jobs = {(r.name, j): train_job(cfg, sd, r, j) for r in cfg.recipes for j in range(cfg.sets)}
     marks = {k: sd.root / k[0] / f"set{k[1]}" / "train.key.json" for k in jobs}
     keys = {k: key([job.commands, _demo_keys(sd, cfg, k)]) for k, job in jobs.items()}
@@ -206,6 +211,7 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
         if is_kept(marks[k], keys[k], [sd.policy(r, k[1])], fresh=sd.fresh):
             log.info("%s set %d: already trained with the same commands and data: kept", *k)
             del jobs[k]
+            on_trained(*k)
     if not jobs:
         return
     order = list(jobs)
@@ -218,6 +224,7 @@ def stage_train(cfg: StudyConfig, sd: StudyDir) -> None:
         else:
             log.info("trained %s set %d", *k)
             keep(marks[k], keys[k], commands=jobs[k].commands)
+            on_trained(*k)
 
     ex = make_executor(cfg.executor, workers=cfg.workers)
     ex.commands([jobs[k] for k in order], desc="datasets + training", progress=True,
@@ -265,14 +272,17 @@ def _no_policy_record(where: dict, spec) -> dict:
             "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": ""}  # fmt: skip
 
 
-def stage_eval(cfg: StudyConfig, sd: StudyDir) -> None:
+def stage_eval(cfg: StudyConfig, sd: StudyDir, *, fresh: bool | None = None) -> None:
+    """Every set's evaluation flights (``fresh``: None follows the run's ``--fresh``;
+    False keeps the flights this run flew ahead, during training)."""
+    fresh = sd.fresh if fresh is None else fresh
     items = eval_specs(cfg, sd)
     missing = {
         i: _no_policy_record(where, s)
         for i, (where, s, _) in enumerate(items)
         if not Path(s.pilot.removeprefix("bc:")).is_file()
     }
-    fly_kept(items, sd.flights, fresh=sd.fresh, unflyable=missing, workers=cfg.workers,
+    fly_kept(items, sd.flights, fresh=fresh, unflyable=missing, workers=cfg.workers,
              desc="study flights", executor=cfg.executor)  # fmt: skip
     if cfg.expert_row:  # the expert as a row: the same flights, flown by the expert
         fidelity.fly_expert(cfg, sd, items)
@@ -378,8 +388,12 @@ def run_study(
     root.mkdir(parents=True, exist_ok=True)
     write_json_atomic(sd.config, {"config": to_dict(cfg), "command": command})
     timings = read_json(sd.timings) if sd.timings.exists() else {}
+    # in-process flights of trained sets fly while the others still train (overlap.py)
+    ahead = "train" in stages and "eval" in stages and cfg.executor.flights == "inprocess"
+    flown_ahead = 0
     for stage in stages:
         log.info("=== study stage %s ===", stage)
+        extra = {}
         with StageMeter() as meter:
             if stage == "summary":
                 stage_summary(cfg, sd, command)
@@ -387,14 +401,36 @@ def run_study(
                 from .diagnose import diagnose
 
                 diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
+            elif stage == "train" and ahead:
+                flown_ahead = _train_with_eval_ahead(cfg, sd)
+                extra["eval_flights_flown_ahead"] = flown_ahead
+            elif stage == "eval":
+                stage_eval(cfg, sd, fresh=False if flown_ahead else None)
             else:
-                {"demos": stage_demos, "train": stage_train, "eval": stage_eval}[stage](cfg, sd)
+                {"demos": stage_demos, "train": stage_train}[stage](cfg, sd)
         timings[stage] = meter.wall_s
         write_json_atomic(sd.timings, timings)
-        write_stage(sd.root / "utilisation.json", stage, meter)
+        write_stage(sd.root / "utilisation.json", stage, meter, **extra)
         print(f"[study] stage {stage:<8} {timings[stage]:7.1f} s, CPU {meter.cpu_s:7.1f} s "
               f"({meter.utilisation:.0%} of {meter.cores} cores)", file=sys.stderr)  # fmt: skip
     return timings
+
+
+def _train_with_eval_ahead(cfg: StudyConfig, sd: StudyDir) -> int:
+    """The train stage, with each trained set's evaluation flights flown beside it."""
+    from .overlap import EvalAhead
+
+    def items_of(recipe: str, j: int) -> list:
+        return [it for it in eval_specs(cfg, sd) if (it[0]["recipe"], it[0]["set"]) == (recipe, j)
+                and Path(it[1].pilot.removeprefix("bc:")).is_file()]  # fmt: skip
+
+    ahead = EvalAhead(items_of, sd.flights, fresh=sd.fresh, executor=cfg.executor)
+    try:
+        stage_train(cfg, sd, on_trained=ahead.trained)
+    finally:
+        flown = ahead.finish()
+    log.info("%d evaluation flights flew during training", flown)
+    return flown
 
 
 def run(args: argparse.Namespace) -> int:

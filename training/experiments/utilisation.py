@@ -48,8 +48,9 @@ class StageMeter:
                 "cores": self.cores, "utilisation": round(self.utilisation, 3)}  # fmt: skip
 
 
-def write_stage(path: Path, stage: str, meter: StageMeter) -> None:
-    """Add ``stage``'s figures to ``path`` (``utilisation.json`` beside ``timings.json``)."""
+def write_stage(path: Path, stage: str, meter: StageMeter, **extra) -> None:
+    """Add ``stage``'s figures (and ``extra``) to ``path`` (``utilisation.json`` beside
+    ``timings.json``)."""
     data = read_json(path) if path.is_file() else {}
-    data[stage] = meter.record()
+    data[stage] = {**meter.record(), **extra}
     write_json_atomic(path, data)
