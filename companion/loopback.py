@@ -19,6 +19,8 @@ never on how busy the machine is.
 
 from __future__ import annotations
 
+import os
+
 from pymavlink import mavutil
 
 from common import mav as cmav
@@ -100,9 +102,7 @@ def open_loopback(bridge, clock: VirtualClock, cfg: LinkConfig) -> LoopbackConne
     conn = LoopbackConnection(bridge, clock, source_system=cfg.source_system,
                               source_component=cfg.source_component)  # fmt: skip
     if cfg.signing_key_file:
-        from .link import _expand
-
-        key = cmav.load_signing_key(_expand(cfg.signing_key_file))
+        key = cmav.load_signing_key(os.path.expanduser(cfg.signing_key_file))
         conn.setup_signing(key, sign_outgoing=True, link_id=0)
     conn.target_system = cfg.vehicle_system
     conn.target_component = cmav.VEHICLE_COMPID
