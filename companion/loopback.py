@@ -20,6 +20,7 @@ never on how busy the machine is.
 from __future__ import annotations
 
 import os
+import time
 
 from pymavlink import mavutil
 
@@ -29,6 +30,12 @@ from .config import LinkConfig
 
 #: The smallest step of the virtual clock when the bridge has nothing due sooner, s.
 _MIN_STEP_S = 1e-3
+
+
+class WallClockTimeout(Exception):
+    """The in-process flight ran past its wall-clock limit (as ``rollout``'s MAVLink path
+    stops a companion that runs too long): a vehicle that never advances (overrides it
+    refuses, say) would otherwise keep the companion waiting for ever."""
 
 
 class VirtualClock:
@@ -47,7 +54,15 @@ class VirtualClock:
 class LoopbackConnection(mavutil.mavudp):
     """A pymavlink connection to ``bridge`` (a ``Bridge`` built with a ``MemoryLink``)."""
 
-    def __init__(self, bridge, clock: VirtualClock, *, source_system: int, source_component: int):
+    def __init__(
+        self,
+        bridge,
+        clock: VirtualClock,
+        *,
+        source_system: int,
+        source_component: int,
+        wall_timeout_s: float | None = None,
+    ):
         # mavudp's own __init__ opens a socket; this one has the bridge's queues instead
         self.port = None
         self.udp_server = False
@@ -63,6 +78,8 @@ class LoopbackConnection(mavutil.mavudp):
         self.clock = clock
         self._inbox = bridge.link.inbox
         self._outbox = bridge.link.outbox
+        self._deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
+        self.wall_timeout_s = wall_timeout_s
         bridge.start_serving(clock())
 
     def _pump(self) -> None:
@@ -88,6 +105,8 @@ class LoopbackConnection(mavutil.mavudp):
             self._pump()
         if self._outbox:
             return True
+        if self._deadline is not None and time.monotonic() > self._deadline:
+            raise WallClockTimeout(f"no flight end within {self.wall_timeout_s:g} s of wall time")
         wait = min(float(timeout), self.bridge.wait_s(self.clock()))
         self.clock.advance(max(wait, _MIN_STEP_S))
         self._pump()
@@ -97,10 +116,13 @@ class LoopbackConnection(mavutil.mavudp):
         pass
 
 
-def open_loopback(bridge, clock: VirtualClock, cfg: LinkConfig) -> LoopbackConnection:
+def open_loopback(
+    bridge, clock: VirtualClock, cfg: LinkConfig, *, wall_timeout_s: float | None = None
+) -> LoopbackConnection:
     """``companion.link.open_link`` for a bridge in this process (same ids and signing)."""
     conn = LoopbackConnection(bridge, clock, source_system=cfg.source_system,
-                              source_component=cfg.source_component)  # fmt: skip
+                              source_component=cfg.source_component,
+                              wall_timeout_s=wall_timeout_s)  # fmt: skip
     if cfg.signing_key_file:
         key = cmav.load_signing_key(os.path.expanduser(cfg.signing_key_file))
         conn.setup_signing(key, sign_outgoing=True, link_id=0)

@@ -81,7 +81,7 @@ def fly_inprocess(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
     """Fly ``spec`` in this process; the same record as ``rollout.fly_episode``."""
     import companion.cli as ccli
     import sim_bridge.__main__ as bmain
-    from companion.loopback import VirtualClock, open_loopback
+    from companion.loopback import VirtualClock, WallClockTimeout, open_loopback
 
     stem = artefacts(spec)
     absolute = stem.absolute()  # the argv's paths outlive the change of directory
@@ -101,9 +101,11 @@ def fly_inprocess(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
                 cargs = ccli.build_parser().parse_args(
                     companion_argv(spec, "in-process", absolute, cwd)
                 )
-                code = ccli.fly(
-                    cargs, open_conn=lambda _device, cfg: open_loopback(bridge, clock, cfg)
-                )
+                code = ccli.fly(cargs, open_conn=lambda _device, cfg: open_loopback(
+                    bridge, clock, cfg, wall_timeout_s=spec.wall_timeout_s))  # fmt: skip
+            except WallClockTimeout as exc:  # as rollout stops a companion that runs too long
+                print(f"companion: {exc}", file=out)
+                code = -1
             except Exception:  # a bug must cost this flight, not the study: as a crashed process
                 traceback.print_exc(file=out)
                 code = 1

@@ -110,3 +110,32 @@ def test_check_paths_fails_loudly_on_a_difference():
                                           "differences": ["ATTITUDE.roll differs"]}}  # fmt: skip
     with pytest.raises(PathMismatchError, match="d: ATTITUDE.roll differs"):
         executors.check_paths([ok, bad], "t")
+
+
+def test_a_vehicle_that_never_advances_ends_at_the_wall_clock_limit(tmp_path):
+    """A lockstep bridge that refuses every override (another GCS system id) holds frame 0
+    for ever; in process, as over MAVLink, the flight stops at its wall-clock limit."""
+    cfg = tmp_path / "other_gcs.yaml"
+    cfg.write_text("gcs_sysid: 42\n")
+    rec = fly_episode(_spec(tmp_path, "held", bridge_config=str(cfg), wall_timeout_s=3.0))
+    assert rec["exit_code"] == -1 and rec["exit_reason"] == "wall-clock timeout"
+    assert "wall time" in open(rec["companion_log"]).read()
+
+
+def test_a_signed_link_flies_in_process(tmp_path):
+    """MAVLink 2 signing on both ends: the bridge accepts the companion's signed overrides
+    (nothing rejected) and the flight is the unsigned flight, frame for frame."""
+    key = tmp_path / "signing.key"
+    key.write_text("ab" * 32)
+    bcfg, ccfg = tmp_path / "bridge.yaml", tmp_path / "companion.yaml"
+    bcfg.write_text(f"signing_key_file: {key}\ninitial_jitter:\n  position_m: 100.0\n")
+    ccfg.write_text(f"link:\n  signing_key_file: {key}\n")
+    plain = tmp_path / "plain.yaml"
+    plain.write_text("initial_jitter:\n  position_m: 100.0\n")
+    signed = fly_episode(_spec(tmp_path, "signed", bridge_config=str(bcfg),
+                               companion_config=str(ccfg), waypoints=1))  # fmt: skip
+    unsigned = fly_episode(_spec(tmp_path, "unsigned", bridge_config=str(plain), waypoints=1))
+    assert signed["exit_code"] == unsigned["exit_code"] == 0, signed["exit_reason"]
+    assert "rejected: none" in open(signed["bridge_log"]).read()
+    result = pathcheck.compare_flights(signed["tlog"], unsigned["tlog"])
+    assert result["identical"], result["differences"]
