@@ -11,9 +11,10 @@ docs/likeness.md): instead of the deterministic ensemble mean, the clone then fl
 
 - ``member: per_segment``: one ensemble member, drawn afresh at every waypoint switch
   (each member is one plausible pilot; the mean of five is none of them), and/or
-- ``noise: {kind: ar1, rho, sigma, scale}``: stick noise with the texture of the expert's
+- ``noise: {kind: ar1, rho, sigma, scale[, offset]}``: stick noise with the texture of the expert's
   residuals, an AR(1) process per axis (``StickNoise``) fitted to the expert's
-  demonstrations minus the policy's own answer on them (``flightmath.behaviour.fit_ar1``).
+  demonstrations minus the policy's own answer on them (``flightmath.behaviour.fit_ar1``);
+  ``offset``, where present, is the policy's mean residual, added to every frame.
 
 Every draw comes from a generator spawned at ``reset`` from the companion's (``--seed``):
 the same seed gives the same flight. A file without the record (every file written before
@@ -66,13 +67,16 @@ class NeutralPolicy:
 class StickNoise:
     """AR(1) stick noise per axis: n_k = rho n_(k-1) + sqrt(1 - rho^2) s e_k with
     s = scale * sigma (the stationary std), e_k ~ N(0, 1); n_0 is drawn from the stationary
-    law, so the noise has the same texture from the first frame."""
+    law, so the noise has the same texture from the first frame. ``offset`` (not scaled) is
+    added to every frame: the policy's mean residual, where the record carries one."""
 
-    def __init__(self, rho, sigma, scale: float = 1.0) -> None:
+    def __init__(self, rho, sigma, scale: float = 1.0, offset=None) -> None:
         self.rho = np.asarray(rho, dtype=float)
         self.sigma = float(scale) * np.asarray(sigma, dtype=float)
-        if self.rho.shape != (N_ACTIONS,) or self.sigma.shape != (N_ACTIONS,):
-            raise ValueError(f"rho and sigma need {N_ACTIONS} values each")
+        self.offset = np.zeros(N_ACTIONS) if offset is None else np.asarray(offset, dtype=float)
+        shapes = {self.rho.shape, self.sigma.shape, self.offset.shape}
+        if shapes != {(N_ACTIONS,)} or not np.all(np.isfinite(self.offset)):
+            raise ValueError(f"rho, sigma and offset need {N_ACTIONS} finite values each")
         if not (np.all(np.abs(self.rho) < 1) and np.all(self.sigma >= 0)):
             raise ValueError("AR(1) noise needs |rho| < 1 and sigma * scale >= 0")
         self._innov = self.sigma * np.sqrt(1.0 - self.rho**2)
@@ -87,7 +91,7 @@ class StickNoise:
         """The noise of this frame (advances the process one frame)."""
         n = self._n
         self._n = self.rho * n + self._innov * self._rng.standard_normal(N_ACTIONS)
-        return n
+        return n + self.offset
 
 
 class BCPolicy:
@@ -134,7 +138,8 @@ class BCPolicy:
             if not isinstance(noise, dict) or noise.get("kind") != "ar1":
                 raise CheckpointError(f"{where}: noise kind must be ar1")
             try:
-                self.noise = StickNoise(noise["rho"], noise["sigma"], noise.get("scale", 1.0))
+                self.noise = StickNoise(noise["rho"], noise["sigma"], noise.get("scale", 1.0),
+                                        noise.get("offset"))  # fmt: skip
             except (KeyError, TypeError, ValueError) as exc:
                 raise CheckpointError(f"{where}: bad AR(1) noise: {exc}") from exc
         if self.member_mode != "mean" or self.noise is not None:

@@ -10,6 +10,9 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
   to the residuals of the exported policy on that dataset's demonstrations (the labels
   minus the policy's answer on the same states, original rows in frame order, mirrored
   twins left out) and store it in the file; ``--noise-scale S`` multiplies its sigma;
+  ``--noise-offset`` also stores the policy's mean residual over the dataset's training rows
+  (kept originals with their mirrored twins, so a turn's bias and its mirror's cancel and what is left is
+  the bias no mirroring explains, e.g. a constant rudder), added to every frame;
 - ``--member-per-segment``: the companion follows one ensemble member per segment
   (drawn at every waypoint switch) instead of their mean.
 
@@ -42,10 +45,13 @@ log = logging.getLogger("training.export")
 SAMPLING_VERSION = 1
 
 
-def residual_noise(net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0) -> dict:
+def residual_noise(
+    net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0, offset: bool = False
+) -> dict:
     """The AR(1) noise record of ``net``'s residuals on a dataset's demonstrations: rows not
     mirrored, grouped by (log, segment) and ordered by time; only consecutive frames
-    (``behaviour.consecutive``) pair up for rho."""
+    (``behaviour.consecutive``) pair up for rho. ``offset``: also the mean residual over
+    the training rows, twins included (module docstring)."""
     if not scale >= 0:
         raise BcpilotError(f"--noise-scale must be >= 0, got {scale}")
     ds = load_dataset(data_path)
@@ -60,6 +66,10 @@ def residual_noise(net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0) 
     except ValueError as exc:
         raise BcpilotError(f"{data_path}: {exc}") from exc
     sha = hashlib.sha256(Path(data_path).read_bytes()).hexdigest()
+    extra = {}
+    if offset:
+        kept = c["kept"].astype(bool)  # the training rows: each kept original with its twin
+        extra["offset"] = (c["u"][kept] - net(c["x"][kept])).mean(axis=0).tolist()
     return {
         "kind": "ar1",
         "rho": fit["rho"],
@@ -72,6 +82,7 @@ def residual_noise(net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0) 
             "pairs": fit["pairs"],
             "residual_mean": fit["mean"],
         },  # fmt: skip
+        **extra,
     }
 
 
@@ -103,6 +114,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "dataset's demonstrations (a sampling policy; default: none)")  # fmt: skip
     p.add_argument("--noise-scale", type=float, default=1.0,
                    help="multiply the fitted noise's sigma (default 1)")  # fmt: skip
+    p.add_argument("--noise-offset", action="store_true",
+                   help="with --stick-noise: add the policy's mean residual (training rows, twins "
+                   "included) to every frame")  # fmt: skip
     p.add_argument("--member-per-segment", action="store_true",
                    help="fly one ensemble member per segment, drawn at each waypoint switch")  # fmt: skip
 
@@ -115,10 +129,13 @@ def run(args: argparse.Namespace) -> int:
         net, _ = load_policy_file(out)  # the companion's loader must accept it
         noise = None
         if args.stick_noise:
-            noise = residual_noise(net, args.stick_noise, scale=args.noise_scale)
+            noise = residual_noise(net, args.stick_noise, scale=args.noise_scale,
+                                   offset=args.noise_offset)  # fmt: skip
             log.info("stick noise from %s: rho %s, sigma %s (x %g)", args.stick_noise,
                      np.round(noise["rho"], 3).tolist(), np.round(noise["sigma"], 3).tolist(),
                      args.noise_scale)  # fmt: skip
+        elif args.noise_offset:
+            raise BcpilotError("--noise-offset needs --stick-noise DATA.npz")
         member = "per_segment" if args.member_per_segment else "mean"
         if member != "mean" and net.members < 2:
             raise CheckpointError(f"{args.checkpoint}: --member-per-segment needs an ensemble")

@@ -6,6 +6,7 @@
 #   bcpilot_ar1_half AR(1) stick noise fitted to the policy's residuals on its
 #                    demonstrations, sigma x 0.5
 #   bcpilot_ar1      the same noise at its fitted size
+#   bcpilot_ar1_offset  bcpilot_ar1 with the policy's mean residual added to its output
 aircraft: f16
 demo_task: task1
 demo_flights: 2
@@ -35,6 +36,14 @@ recipes:
     epochs: 30
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
   - name: bcpilot_ar1
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/bcpilot.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 2
+    demo_laps_per_flight: 1
+    epochs: 30
+    dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
+  - name: bcpilot_ar1_offset   # bcpilot_ar1 + the policy's mean residual added (--noise-offset)
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml

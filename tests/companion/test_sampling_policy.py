@@ -132,3 +132,13 @@ def test_the_record_is_plain_json_in_the_file(tmp_path):
     path = _policy_file(tmp_path / "p.npz", sampling=rec)
     with np.load(path) as z:
         assert json.loads(str(z["meta"]))["sampling"] == rec
+
+
+def test_the_noise_offset_is_added_to_every_frame():
+    n = StickNoise([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], offset=[0.01, -0.02, 0.003])
+    n.reset(np.random.default_rng(0))
+    np.testing.assert_array_equal(n.step(), [0.01, -0.02, 0.003])
+    old = StickNoise(NOISE["rho"], NOISE["sigma"])  # a record without one: zero offset
+    np.testing.assert_array_equal(old.offset, 0.0)
+    with pytest.raises(ValueError):
+        StickNoise(NOISE["rho"], NOISE["sigma"], offset=[np.nan, 0, 0])

@@ -85,3 +85,21 @@ def test_residual_noise_recovers_a_known_texture(model, synth_dataset, tmp_path)
     np.testing.assert_allclose(rec["rho"], rho, atol=0.06)
     np.testing.assert_allclose(rec["sigma"], sigma, rtol=0.1)
     assert rec["fitted_on"]["rows"] == len(orig)
+
+
+def test_noise_offset_is_the_bias_mirroring_leaves(model, synth_dataset, tmp_path):
+    """A policy that is the labels plus a constant: on the originals and their twins alike
+    the residual is minus that constant, and the offset cancels it."""
+    _, ds = synth_dataset
+    net, _ = load_policy_file(model.with_name(model.stem + ".policy.npz"))
+    cols = {k: v.copy() for k, v in ds.columns.items()}
+    bias = np.array([0.01, -0.02, 0.003])
+    cols["u"] = net(cols["x"]) - bias
+    path = save_dataset(tmp_path / "d.npz", cols, ds.meta)
+    rec = residual_noise(net, path, offset=True)
+    np.testing.assert_allclose(rec["offset"], -bias, atol=1e-12)
+    assert "offset" not in residual_noise(net, path)
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--stick-noise", path, "--noise-offset") == 0
+    np.testing.assert_allclose(BCPolicy(out).noise.offset, -bias, atol=1e-12)
+    assert _run(export, model, "--out", out, "--noise-offset") == 1  # needs --stick-noise
