@@ -1,7 +1,8 @@
 # Issue 19, section 2: the sampling lever against the default recipe on DEV seeds, at the
 # quick study's counts (configs/study/quick.yaml). Every row trains exactly as bcpilot does
 # (same configs, seeds and data: the same weights); the sampling rows then get a noise
-# model attached to their policy file before the eval stage (docs/likeness.md, "Repeat"):
+# model attached to their policy file by the train stage's last command (the recipe's
+# `sampling:` setting: `training export --stick-noise`, docs/likeness.md):
 #   bcpilot          the default: the ensemble's mean
 #   bcpilot_ar1_half AR(1) stick noise fitted to the policy's residuals on its
 #                    demonstrations, sigma x 0.5
@@ -35,6 +36,7 @@ recipes:
     demo_laps_per_flight: 1
     epochs: 30
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
+    sampling: {noise_scale: 0.5}
   - name: bcpilot_ar1
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
@@ -43,6 +45,7 @@ recipes:
     demo_laps_per_flight: 1
     epochs: 30
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
+    sampling: {noise_scale: 1.0}
   - name: bcpilot_ar1_offset   # bcpilot_ar1 + the policy's mean residual added (--noise-offset)
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
@@ -51,3 +54,4 @@ recipes:
     demo_laps_per_flight: 1
     epochs: 30
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
+    sampling: {noise_scale: 1.0, offset: true}

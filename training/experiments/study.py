@@ -143,7 +143,20 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
 
 
 def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> list[list[str]]:
-    """The documented dataset and train commands for one set (what a user would type)."""
+    """The documented dataset and train commands for one set (what a user would type),
+    then the sampling export where the recipe has one."""
+    cmds = _learn_commands(cfg, sd, recipe, j)
+    s = recipe.sampling
+    if s is not None:
+        export = _python_m("training", "export", str(sd.policy(recipe, j)), "--stick-noise",
+                           str(sd.dataset(recipe, j)), "--noise-scale", repr(s.noise_scale))  # fmt: skip
+        export += ["--noise-offset"] if s.offset else []
+        export += ["--member-per-segment"] if s.member_per_segment else []
+        cmds.append(export)
+    return cmds
+
+
+def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> list[list[str]]:
     demos = read_json(sd.demos(recipe, j) / "demos.json")
     tlogs = [r["tlog"] for r in demos["runs"] if r["completed"]]
     if not tlogs:

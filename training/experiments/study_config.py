@@ -45,6 +45,24 @@ class Seeds:
 
 
 @dataclass(frozen=True)
+class SamplingSettings:
+    """A sampling policy (issue 19; docs/likeness.md): after training, ``python -m training
+    export POLICY.pt --stick-noise DEMOS.npz`` attaches AR(1) stick noise fitted to the
+    policy's residuals on its set's demonstrations."""
+
+    noise_scale: float = 1.0
+    """``--noise-scale``: multiply the fitted noise's sigma."""
+    offset: bool = False
+    """``--noise-offset``: add the policy's mean residual to every frame."""
+    member_per_segment: bool = False
+    """``--member-per-segment``: fly one ensemble member, drawn again at each waypoint."""
+
+    def __post_init__(self) -> None:
+        if not (self.noise_scale >= 0 and self.noise_scale == self.noise_scale):
+            raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
+
+
+@dataclass(frozen=True)
 class Recipe:
     """How one demonstration set becomes a policy: the documented record -> dataset ->
     train commands with these configs."""
@@ -71,6 +89,8 @@ class Recipe:
     practice file configs/companion/expert_<aircraft>.yaml)."""
     dagger: DaggerSettings | None = None
     """Train with DAgger (``python -m training dagger``) instead of plain BC."""
+    sampling: SamplingSettings | None = None
+    """Fly a sampling policy: stick noise attached by ``training export`` after training."""
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_-]+", self.name):

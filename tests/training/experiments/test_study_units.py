@@ -56,6 +56,34 @@ def test_a_selecting_dagger_recipe_asks_for_it_and_reserves_its_seeds(tmp_path):
     assert {("train", 11501), ("train", 12501)} <= used  # candidates 1, 2 of set 1
 
 
+def test_a_sampling_recipe_exports_its_noise_after_training_and_flies_in_process(tmp_path):
+    """The likeness rows (configs/study/likeness_levers.yaml): the train job ends with the
+    export that attaches the stick noise, fitted on the set's demonstrations; the DAgger
+    command flies on the study's path and leaves the checks to the study's own stages."""
+    from training.experiments.study import StudyDir, train_commands
+
+    cfg = load_study_config("configs/study/likeness_levers.yaml")
+    sd = StudyDir(tmp_path)
+    rows = {r.name: r for r in cfg.recipes}
+    for r in rows.values():
+        demos = sd.demos(r, 0)
+        demos.mkdir(parents=True, exist_ok=True)
+        (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
+    plain = train_commands(cfg, sd, rows["bcpilot"], 0)
+    assert len(plain) == 1 and "export" not in plain[0]
+    i = plain[0].index("--flight-path")
+    assert plain[0][i : i + 4] == ["--flight-path", "inprocess", "--mavlink-check", "0"]
+    *_, export = train_commands(cfg, sd, rows["bcpilot_ar1_offset"], 0)
+    assert export[2:] == ["training", "export", str(sd.policy(rows["bcpilot_ar1_offset"], 0)),
+                          "--stick-noise", str(sd.dataset(rows["bcpilot_ar1_offset"], 0)),
+                          "--noise-scale", "1.0", "--noise-offset"]  # fmt: skip
+    *_, half = train_commands(cfg, sd, rows["bcpilot_ar1_half"], 0)
+    assert half[-2:] == ["--noise-scale", "0.5"]
+    with pytest.raises(ConfigError, match="noise_scale must be >= 0"):
+        load_study_config("configs/study/likeness_levers.yaml",
+                          {"recipes": [{"name": "x", "sampling": {"noise_scale": -1}}]})  # fmt: skip
+
+
 def test_unknown_keys_and_bad_names_are_refused():
     with pytest.raises(ConfigError, match="unknown key"):
         load_study_config("configs/study/default.yaml", {"setz": 3})
