@@ -80,11 +80,12 @@ def expert_store(root: Path) -> Path:
     return root / "expert_flights.json"
 
 
-def fly_expert(cfg, sd, items: list) -> list[dict]:
-    """Fly (or keep) the expert on the study's evaluation flights (``expert_items``)."""
-    return fly_kept(expert_items(items, sd.root), expert_store(sd.root), fresh=sd.fresh,
-                    workers=cfg.workers, desc="expert on the study flights",
-                    executor=cfg.executor)  # fmt: skip
+def fly_expert(cfg, sd, items: list, *, fresh: bool | None = None) -> list[dict]:
+    """Fly (or keep) the expert on the study's evaluation flights (``expert_items``);
+    ``fresh`` None follows the run's ``--fresh``."""
+    return fly_kept(expert_items(items, sd.root), expert_store(sd.root),
+                    fresh=sd.fresh if fresh is None else fresh, workers=cfg.workers,
+                    desc="expert on the study flights", executor=cfg.executor)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------

@@ -285,9 +285,12 @@ def _no_policy_record(where: dict, spec) -> dict:
             "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": ""}  # fmt: skip
 
 
-def stage_eval(cfg: StudyConfig, sd: StudyDir, *, fresh: bool | None = None) -> None:
-    """Every set's evaluation flights (``fresh``: None follows the run's ``--fresh``;
-    False keeps the flights this run flew ahead, during training)."""
+def stage_eval(
+    cfg: StudyConfig, sd: StudyDir, *, fresh: bool | None = None, expert_fresh: bool | None = None
+) -> None:
+    """Every set's evaluation flights, then the expert's row (``fresh``, ``expert_fresh``:
+    None follows the run's ``--fresh``; False keeps what this run flew ahead, during
+    training)."""
     fresh = sd.fresh if fresh is None else fresh
     items = eval_specs(cfg, sd)
     missing = {
@@ -298,7 +301,7 @@ def stage_eval(cfg: StudyConfig, sd: StudyDir, *, fresh: bool | None = None) -> 
     fly_kept(items, sd.flights, fresh=fresh, unflyable=missing, workers=cfg.workers,
              desc="study flights", executor=cfg.executor)  # fmt: skip
     if cfg.expert_row:  # the expert as a row: the same flights, flown by the expert
-        fidelity.fly_expert(cfg, sd, items)
+        fidelity.fly_expert(cfg, sd, items, fresh=expert_fresh)
 
 
 def _eval_flights(sd: StudyDir) -> list[dict]:
@@ -403,7 +406,7 @@ def run_study(
     timings = read_json(sd.timings) if sd.timings.exists() else {}
     # in-process flights of trained sets fly while the others still train (overlap.py)
     ahead = "train" in stages and "eval" in stages and cfg.executor.flights == "inprocess"
-    flown_ahead = 0
+    flown_ahead = None
     for stage in stages:
         log.info("=== study stage %s ===", stage)
         extra = {}
@@ -416,9 +419,11 @@ def run_study(
                 diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
             elif stage == "train" and ahead:
                 flown_ahead = _train_with_eval_ahead(cfg, sd)
-                extra["eval_flights_flown_ahead"] = flown_ahead
+                extra["eval_flights_flown_ahead"] = flown_ahead["flights"]
             elif stage == "eval":
-                stage_eval(cfg, sd, fresh=False if flown_ahead else None)
+                kept = flown_ahead or {}
+                stage_eval(cfg, sd, fresh=False if kept.get("clone") else None,
+                           expert_fresh=False if kept.get("expert") else None)  # fmt: skip
             else:
                 {"demos": stage_demos, "train": stage_train}[stage](cfg, sd)
         timings[stage] = meter.wall_s
@@ -429,8 +434,9 @@ def run_study(
     return timings
 
 
-def _train_with_eval_ahead(cfg: StudyConfig, sd: StudyDir) -> int:
-    """The train stage, with each trained set's evaluation flights flown beside it."""
+def _train_with_eval_ahead(cfg: StudyConfig, sd: StudyDir) -> dict:
+    """The train stage, with the expert's row and each trained set's evaluation flights
+    flown beside it: how many, and which stores they went to."""
     from .overlap import EvalAhead
 
     def items_of(recipe: str, j: int) -> list:
@@ -438,12 +444,19 @@ def _train_with_eval_ahead(cfg: StudyConfig, sd: StudyDir) -> int:
                 and Path(it[1].pilot.removeprefix("bc:")).is_file()]  # fmt: skip
 
     ahead = EvalAhead(items_of, sd.flights, fresh=sd.fresh, executor=cfg.executor)
+    if cfg.expert_row:  # needs no policy: it may fly from the start
+        ahead.add("the expert's row", fidelity.expert_items(eval_specs(cfg, sd), sd.root),
+                  fidelity.expert_store(sd.root))  # fmt: skip
     try:
         stage_train(cfg, sd, on_trained=ahead.trained)
     finally:
         flown = ahead.finish()
     log.info("%d evaluation flights flew during training", flown)
-    return flown
+    return {
+        "flights": flown,
+        "clone": ahead.wrote(sd.flights),
+        "expert": ahead.wrote(fidelity.expert_store(sd.root)),
+    }
 
 
 def run(args: argparse.Namespace) -> int:

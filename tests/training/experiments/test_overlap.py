@@ -73,3 +73,19 @@ def test_a_failure_in_the_thread_is_raised_by_finish(monkeypatch, tmp_path):
     _wait_for(lambda: ahead.error is not None)
     with pytest.raises(RuntimeError, match="differs"):
         ahead.finish()
+
+
+def test_other_flights_go_to_their_own_store_fresh_once(monkeypatch, tmp_path):
+    """The expert's row (needs no training) is added first, into its own store."""
+    store = Store(monkeypatch)
+    calls = []
+    monkeypatch.setattr(overlap, "fly_kept", lambda items, path, **kw: calls.append(
+        (path.name, kw["fresh"], len(items))))  # fmt: skip
+    ahead = overlap.EvalAhead(_items, tmp_path / "flights.json", fresh=True, executor=None)
+    ahead.add("expert row", _items("expert", 0), tmp_path / "expert_flights.json")
+    ahead.trained("r", 0)
+    _wait_for(lambda: len(calls) == 4)
+    assert ahead.finish() == 8 and store.calls == []
+    assert calls == [("expert_flights.json", True, 2), ("expert_flights.json", False, 2),
+                     ("flights.json", True, 2), ("flights.json", False, 2)]  # fmt: skip
+    assert ahead.wrote(tmp_path / "flights.json") and ahead.wrote(tmp_path / "expert_flights.json")
