@@ -26,6 +26,13 @@ off by default (and then the result is bit for bit what it was without them):
 DAgger rounds on the new aircraft, starting from the base policy with that aircraft's
 expert as the shadow, are ``python -m training dagger --base BASE.pt --aircraft NAME``
 (docs/training.md).
+
+The adopted recipe (dev seeds, docs/training.md "Transfer levers": F-15 156 m plain,
+19 m adopted; heavy F-16 46 m, 13 m): DAgger on the new aircraft with every round's
+fine-tune replaying 30 % of the base's rows (``dagger --base BASE.pt --aircraft NAME
+--finetune-args '--replay base --replay-fraction 0.3'``); without a shadow expert,
+``finetune BASE.pt NEW.npz --replay base --replay-fraction 0.3``. Keep the result only
+if it flies better than BASE on the new aircraft (``training eval`` both, same seeds).
 """
 
 from __future__ import annotations

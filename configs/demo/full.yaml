@@ -27,3 +27,10 @@ transfer:
   seed: 2000
   demo_seed: 500
   base_recipe: bcpilot       # A fine-tunes the study's bcpilot set-0 policy; A and B use its configs
+  # Policy A is the retraining recipe adopted on dev seeds (docs/training.md, "Transfer levers"):
+  # DAgger on the target from the base (its expert the shadow), every round's fine-tune
+  # replaying 30 % F-16 rows, then kept only if it flies better than the untouched base.
+  # Remove these three keys for the paper's plain fine-tune.
+  finetune: {replay_fraction: 0.3}
+  dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+  select_against_zero_shot: true

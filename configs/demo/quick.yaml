@@ -25,4 +25,8 @@ transfer:
   max_waypoints: 3
   seed: 2000
   demo_seed: 500
+  finetune: {replay_fraction: 0.3}   # full.yaml's A at small counts
+  dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
+  select_against_zero_shot: true
+  select_flights: 1
 study_config: configs/study/quick.yaml   # the study's smoke version
