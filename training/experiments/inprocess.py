@@ -146,6 +146,22 @@ def fly_checked(spec: EpisodeSpec, *, cwd: str | Path | None = None) -> dict:
             check["identical"] = False
             check["differences"].insert(0, f"exit {record['exit_code']} in process against "
                                            f"{twin['exit_code']} over MAVLink")  # fmt: skip
+        if not check["identical"]:  # what the two companions saw at start-up, for the report
+            check["summary_differences"] = summary_differences(record.get("summary"),
+                                                               twin.get("summary"))  # fmt: skip
     record["mavlink_check"] = check
     record["path"] = "inprocess"  # its figures are the in-process flight's
     return record
+
+
+#: Summary entries that only the flight and its start-up decide (not wall time): where two
+#: flights of one spec differ, these say what the companions saw differently (a parameter,
+#: rate or origin request that timed out on a loaded machine, say).
+_SUMMARY_KEYS = ("exit_reason", "waypoints_passed", "frames", "frames_without_state",
+                 "rates_hz", "rate_warnings", "stale_events", "envelope", "actions")  # fmt: skip
+
+
+def summary_differences(a: dict | None, b: dict | None) -> dict:
+    """``{key: [in process, over MAVLink]}`` for the summary entries that differ."""
+    a, b = a or {}, b or {}
+    return {k: [a.get(k), b.get(k)] for k in _SUMMARY_KEYS if a.get(k) != b.get(k)}
