@@ -243,6 +243,8 @@ def run_target(
         log.info("transfer %s: closed-loop selection kept %s", aircraft, names[best])
     final = out_dir / "final.pt"
     for src, dst in ((kept_policy, final), (policy_path_for(kept_policy), policy_path_for(final))):
+        if dst.is_file() and file_sha(dst) == file_sha(src):
+            continue  # a rerun that kept the same policy leaves the file as it was
         tmp = dst.with_name(f".{dst.name}.tmp")
         shutil.copyfile(src, tmp)
         tmp.replace(dst)

@@ -197,8 +197,10 @@ def test_stage_rerun_alone(quick_run):
 def test_a_rerun_keeps_the_work_already_done(quick_run):
     """Every stage again in the same folder: no flight is flown and nothing is trained again
     (the tlogs and checkpoints are untouched, the flight records the same)."""
-    files = [quick_run / "03_policy" / "policy.pt", quick_run / "05_transfer" / "A" / "policy_a.pt",
-             quick_run / "05_transfer" / "B" / "policy_b.pt",
+    # the transfer study's checkpoints, per target aircraft (05_transfer/NAME/...)
+    transfer = sorted(quick_run.glob("05_transfer/*/**/*.pt"))
+    assert {p.relative_to(quick_run).parts[1] for p in transfer} == {"f15", "f16_heavy_sluggish"}
+    files = [quick_run / "03_policy" / "policy.pt", *transfer,
              *sorted(quick_run.glob("0[1456]_*/**/*.tlog"))]  # fmt: skip
     assert len(files) > 10
     stamps = {p: p.stat().st_mtime_ns for p in files}
