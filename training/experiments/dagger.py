@@ -95,6 +95,9 @@ class DaggerSettings:
     """Flights of the demonstration task per candidate (the same seeds for each)."""
 
     def __post_init__(self) -> None:
+        if not (self.shadow in ("expert", "neutral") or self.shadow.startswith(("expert:", "bc:"))):
+            raise ValueError(f"shadow {self.shadow!r}: use expert, expert:no-tremor, "
+                             "expert:decision, neutral or bc:POLICY.npz")  # fmt: skip
         for name in ("rounds", "flights_per_round", "laps_per_flight", "select_candidates",
                      "select_flights"):  # fmt: skip
             if getattr(self, name) < (0 if name == "rounds" else 1):
@@ -350,6 +353,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--select-flights", type=int, default=2,
                    help="flights of the task per candidate, the same seeds for each: bridge "
                         "seeds FLIGHT_SEED + 100 (ROUNDS + 1) + f (default 2)")  # fmt: skip
+    p.add_argument("--shadow", default="expert", metavar="SPEC",
+                   help="the shadow pilot whose answers label the rounds' flights (companion "
+                        "--shadow: expert, expert:no-tremor, expert:decision; default expert)")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, help="parallel flights (default: cores)")
     add_executor_arguments(p)
     p.add_argument("--base", metavar="BASE.pt",
@@ -364,7 +370,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         settings = DaggerSettings(rounds=args.rounds, flights_per_round=args.flights,
-                                  laps_per_flight=args.laps,
+                                  laps_per_flight=args.laps, shadow=args.shadow,
                                   select_candidates=args.select_candidates,
                                   select_flights=args.select_flights)  # fmt: skip
         rec = run_dagger(

@@ -171,6 +171,7 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
             "--config", recipe.train_config, "--preprocess-config", recipe.preprocess_config,
             "--seed", str(cfg.train_seed(j)), "--flight-seed", str(cfg.dagger_seed0(j)),
             "--workers", "1",
+            *(["--shadow", d.shadow] if d.shadow != "expert" else []),
             # its flights are training data: the study checks the path on its own stages'
             "--flight-path", cfg.executor.flights, "--mavlink-check", "0",
         )  # fmt: skip
