@@ -96,9 +96,22 @@ def attitude_plot(path: Path, title: str, flights: dict[str, dict]) -> Path:
     return _save(fig, path)
 
 
-def transfer_plot(path: Path, curves: dict[str, list[dict]], max_waypoints: int) -> Path:
-    """Three panels against epochs for policies A and B; hollow markers = not all waypoints."""
+def transfer_plot(
+    path: Path, curves: dict[str, list[dict]], max_waypoints: int, zero_shot: dict | None = None
+) -> Path:
+    """Three panels against epochs for policies A and B; hollow markers = not all waypoints;
+    ``zero_shot`` (A at epoch 0: the untouched policy) as a horizontal line with its 1-sigma
+    band, the bar that retraining has to beat (issue 20)."""
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
+    if zero_shot is not None:
+        z = zero_shot["aggregate"]
+        for ax, key in ((axes[0], "d_bar_m"), (axes[1], "d_tau_m")):
+            y = _f(z.get(key))
+            if np.isfinite(y):
+                ax.axhline(y, color="tab:green", ls=":", label="zero-shot A (epoch 0)")
+                sd = _f(z.get("d_bar_bootstrap_std_m" if key == "d_bar_m" else "d_tau_std_m"))
+                if np.isfinite(sd):
+                    ax.axhspan(y - sd, y + sd, color="tab:green", alpha=0.12)
     colors = {"A": "tab:blue", "B": "tab:red"}
     labels = {"A": "A (fine-tuned from F-16 policy)", "B": "B (random init)"}
     for name, pts in curves.items():

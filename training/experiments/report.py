@@ -113,12 +113,30 @@ def make_figures(rd, ev: dict, tr: dict | None) -> list[tuple[str, str]]:
             p = plots.attitude_plot(rd.figures / f"fig_attitude_{task}.png",
                                     f"{task}, {'lap ' + str(lap + 1) if track.closed else 'the pass'}", flights)  # fmt: skip
             figs.append((p.name, f"Attitude and Euler-angle rates, {task}"))
-    if tr:
-        p = plots.transfer_plot(rd.figures / "fig_transfer.png", tr["curves"], tr["max_waypoints"])
-        figs.append((p.name, "Transfer study: A (fine-tuned) vs B (random init) against epochs"))
-        p = plots.fdm_plot(rd.figures / "fig_fdm.png", tr["fdm_comparison"])
-        figs.append((p.name, "Same stick step on both aircraft"))
+    for name, t in transfer_targets(rd, tr).items():
+        suffix = "" if name == (tr or {}).get("aircraft") else f"_{name}"
+        p = plots.transfer_plot(rd.figures / f"fig_transfer{suffix}.png", t["curves"],
+                                t["max_waypoints"], zero_shot=t["curves"]["A"][0])  # fmt: skip
+        figs.append((p.name, f"Transfer to {name}: A (from the F-16 policy) vs B (random init) "
+                             "against epochs; zero-shot A as a line"))  # fmt: skip
+        p = plots.fdm_plot(rd.figures / f"fig_fdm{suffix}.png", t["fdm_comparison"])
+        figs.append((p.name, f"Same stick step on both aircraft ({name})"))
     return figs
+
+
+def transfer_targets(rd, tr: dict | None) -> dict[str, dict]:
+    """Each target aircraft's transfer record (``05_transfer/NAME/transfer.json``; an older
+    single-target run: the top-level record itself)."""
+    if not tr:
+        return {}
+    out = {}
+    for name, summary in (tr.get("targets") or {}).items():
+        path = Path(summary.get("transfer_json", ""))
+        if not path.is_file():
+            path = rd.transfer / name / "transfer.json"
+        if path.is_file():
+            out[name] = read_json(path)
+    return out or {tr.get("aircraft", "target"): tr}
 
 
 def _task_row(task: str, res: dict | None) -> str:
@@ -212,7 +230,8 @@ def write_report(rd, cfg) -> Path:
                 "",
             ]
     if tr:
-        L += _transfer_section(tr)
+        for t in transfer_targets(rd, tr).values():
+            L += _transfer_section(t)
     L += ["## Figures", ""] + [
         f"![{cap}](figures/{name})\n\n*{cap}* (`figures/{name}`)\n" for name, cap in figs
     ]
@@ -319,7 +338,7 @@ def _baselines_section(cfg) -> list[str]:
 
 def _transfer_section(tr: dict) -> list[str]:
     fdm = tr["fdm_comparison"]
-    L = ["## Transfer to a second FDM (paper section VI)", "",
+    L = [f"## Transfer to a second FDM: {tr.get('aircraft', 'the target')} (paper section VI)", "",
          "Same stick step on both aircraft (lockstep bridge, from the trimmed initial condition):", "",
          "| aircraft | peak roll rate after aileron step | roll after hold | peak load factor after elevator step |", "|---|---|---|---|"]  # fmt: skip
     for ac, r in fdm.items():
@@ -345,6 +364,14 @@ def _transfer_section(tr: dict) -> list[str]:
               f"({', '.join(map(str, cmp['a_better_d_bar_at'])) or 'none'}); waypoints reached within "
               f"{evaluate.REACHED_M:.0f} m over those epochs: A {cmp['waypoints_reached']['A']}, "
               f"B {cmp['waypoints_reached']['B']}. d̄ ± is the bootstrap 1σ over a point's passes."]  # fmt: skip
+    zero, last = tr["curves"]["A"][0], tr["curves"]["A"][-1]
+    L += ["", f"Zero-shot (A at epoch 0, the F-16 policy untouched): d̄ = {_pm(zero['aggregate'])}; "
+          f"A at epoch {last['epoch']}: d̄ = {_pm(last['aggregate'])}. Retraining helps where A "
+          "stays below the zero-shot line (issue 20)."]  # fmt: skip
+    sel = tr.get("selection")
+    if sel:
+        L += ["", f"Closed-loop selection against zero-shot ({len(sel['seeds'])} flights each, seeds "
+              f"{sel['seeds'][0]}+): kept **{sel['kept']}** (`{tr.get('final_policy', '')}`)."]  # fmt: skip
     rec = tr.get("recipe") or {}
     if rec.get("name"):
         L += ["", f"Recipe `{rec['name']}`: A fine-tunes `{rec['base_policy']}` ({rec['base_aircraft']}); "
