@@ -315,6 +315,8 @@ def run_dagger(
             )  # fmt: skip
     final = out_dir / "policy.pt"
     for src, dst in ((policy, final), (policy_path_for(policy), policy_path_for(final))):
+        if dst.is_file() and file_sha(dst) == file_sha(src):
+            continue  # a rerun that kept every round leaves the file as it was
         tmp = dst.with_name(f".{dst.name}.tmp")
         shutil.copyfile(src, tmp)
         tmp.replace(dst)
