@@ -6,11 +6,12 @@ per-frame path twice, interleaved in rounds so that machine load falls on both a
 
 - receive: the vehicle's frames as datagrams into a ``udpin`` link, read by pymavlink's
   ``recv_match`` (the reference) and by ``companion.link.MessageReader``;
-- state: ``StatePipeline`` with filterpy's KalmanFilter (``reference_filter=True``) and with
-  the lean filter, the same messages, ATTITUDE + LOCAL_POSITION_NED per frame;
+- state: ``StatePipeline`` with filterpy's KalmanFilter (``kalman="filterpy"``) and with
+  the per-axis filter (``"axes"``, the default), the same messages, ATTITUDE +
+  LOCAL_POSITION_NED per frame; the lean numpy filter (``"lean"``) is printed beside them;
 - recording: ``TlogWriter`` one ``write`` per record and batched (one per frame).
 
-Both paths give the same results (tests/companion/test_link.py,
+Both paths give the same results (the per-axis filter to rounding, within 1e-9; tests/companion/test_link.py,
 tests/flightmath/test_estimation.py, tests/common/test_jsonio_tlog.py). Printed: microseconds
 per frame for each, and the ratio; the best of the rounds.
 
@@ -84,8 +85,8 @@ def time_receive(frames: list[bytes], fast: bool) -> float:
     return spent
 
 
-def time_state(msgs: list, track, reference: bool) -> float:
-    pipe = StatePipeline(track, reference_filter=reference)
+def time_state(msgs: list, track, kalman: str) -> float:
+    pipe = StatePipeline(track, kalman=kalman)
     t0 = time.perf_counter()
     for m in msgs:
         if m.get_type() == "LOCAL_POSITION_NED":
@@ -128,13 +129,14 @@ def main(argv: list[str] | None = None) -> int:
         pieces = {
             "receive: recv_match": lambda: time_receive(frames, False),
             "receive: MessageReader": lambda: time_receive(frames, True),
-            "state: filterpy": lambda: time_state(state_msgs, track, True),
-            "state: lean filter": lambda: time_state(state_msgs, track, False),
+            "state: filterpy": lambda: time_state(state_msgs, track, "filterpy"),
+            "state: axes filter": lambda: time_state(state_msgs, track, "axes"),
             "record: a write per record": lambda: time_record(msgs, False, Path(tmp) / "a"),
             "record: a write per frame": lambda: time_record(msgs, True, Path(tmp) / "b"),
         }
+        extra = {"state: lean filter": lambda: time_state(state_msgs, track, "lean")}
         for _ in range(args.rounds):
-            for name, f in pieces.items():
+            for name, f in {**pieces, **extra}.items():
                 best[name] = min(best.get(name, float("inf")), f())
     per_frame_us = {k: v / n_frames * 1e6 for k, v in best.items()}
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
@@ -145,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
         a, b = per_frame_us[ref], per_frame_us[new]
         print(f"  {ref:28s} {a:8.1f} us/frame   {new.split(': ')[1]:22s} {b:8.1f} us/frame"
               f"   ratio {a / b:4.2f}x")  # fmt: skip
+    lean, axes = per_frame_us["state: lean filter"], per_frame_us["state: axes filter"]
+    print(f"  {'state: lean filter':28s} {lean:8.1f} us/frame   {'axes filter':22s} {axes:8.1f}"
+          f" us/frame   ratio {lean / axes:4.2f}x")  # fmt: skip
     total_ref, total_new = (
         sum(per_frame_us[k] for k in names[::2]),
         sum(per_frame_us[k] for k in names[1::2]),

@@ -1,5 +1,18 @@
-"""Position/velocity smoothing with a constant-velocity Kalman filter (filterpy's, or its
-lean twin: the same operations, bit for bit).
+"""Position/velocity smoothing with a constant-velocity Kalman filter.
+
+Three implementations of the one filter, chosen by ``PositionEstimator(kalman=...)``:
+
+- ``"axes"`` (the default): the filter as the three independent two-state filters it is.
+  H is the identity, R diagonal, and F and Q couple each axis's position only with its own
+  velocity, so a covariance that starts diagonal never couples two axes: the 6-state
+  filter is exactly three (position, velocity) filters. Each is written out in Python
+  floats (2 x 2 inverse in closed form): the same equations as filterpy's, in another
+  order, so the same numbers up to rounding (``tests/flightmath/test_estimation.py``
+  holds it to filterpy within 1e-9 on the feature rows of recorded flights, issue 18's
+  rule for a faster filter), about 10x faster than the 6 x 6 numpy filter.
+- ``"lean"``: filterpy's ``predict`` and ``update``, the same numpy operations in the same
+  order, bit for bit.
+- ``"filterpy"``: filterpy's ``KalmanFilter`` itself, the reference.
 
 The state is [east, north, up, v_east, v_north, v_up] (m, m/s). Measurements
 are position and velocity as reported by the vehicle (LOCAL_POSITION_NED),
@@ -13,6 +26,7 @@ does not distort a noise-free state.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,7 +72,7 @@ class LeanKalmanFilter:
     same numpy operations in the same order, without what they keep for inspection (the
     prior and posterior copies, a deep copy of z, the likelihood caches): so the same
     floating-point results, bit for bit (``tests/flightmath/test_estimation.py`` holds it
-    to filterpy on recorded flights). filterpy stays the reference (``reference=True``)."""
+    to filterpy on recorded flights). filterpy stays the reference (``kalman="filterpy"``)."""
 
     def __init__(self, dim: int) -> None:
         self.x = np.zeros((dim, 1))
@@ -85,29 +99,138 @@ class LeanKalmanFilter:
         self.P = np.dot(np.dot(I_KH, P), I_KH.T) + np.dot(np.dot(K, R), K.T)
 
 
+class AxesKalmanFilter:
+    """The 6-state constant-velocity filter as three (position, velocity) filters, one per
+    axis, in Python floats: filterpy's predict (P = F P F' + Q) and update (Joseph form,
+    P = (I - K H) P (I - K H)' + K R K'), with H = I and the 2 x 2 inverse in closed form.
+    ``x`` is [e, n, u, v_e, v_n, v_u] like the matrix filters'."""
+
+    def __init__(self, r_position: float, r_velocity: float) -> None:
+        self._rp, self._rv = float(r_position), float(r_velocity)
+        self._x = [0.0] * 6
+        # Per axis a: the 2 x 2 covariance [[p_pp, p_pv], [p_vp, p_vv]] kept unsymmetrised,
+        # as the 6 x 6 filter keeps it.
+        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+        self._dt = 0.0
+        self._q = (0.0, 0.0, 0.0)
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.array(self._x).reshape(6, 1)
+
+    def reset(self, z: list[float]) -> None:
+        """Start at measurement z with the measurement's covariance (P = R)."""
+        self._x = list(z)
+        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+
+    def set_model(self, dt_s: float, accel_sigma: float) -> None:
+        s2 = accel_sigma**2
+        self._dt = dt_s
+        self._q = (dt_s**4 / 4 * s2, dt_s**3 / 2 * s2, dt_s**2 * s2)
+
+    def predict(self) -> None:
+        dt, (q11, q12, q22), x = self._dt, self._q, self._x
+        for a in range(3):
+            x[a] = x[a] + dt * x[a + 3]
+            a11, a12, a21, a22 = self._p[a]
+            b11, b12 = a11 + dt * a21, a12 + dt * a22  # F P
+            self._p[a] = [b11 + b12 * dt + q11, b12 + q12, a21 + a22 * dt + q12, a22 + q22]
+
+    def update(self, z: list[float]) -> None:
+        rp, rv, x = self._rp, self._rv, self._x
+        for a in range(3):
+            p11, p12, p21, p22 = self._p[a]
+            s11, s12, s21, s22 = p11 + rp, p12, p21, p22 + rv
+            det = s11 * s22 - s12 * s21
+            i11, i12, i21, i22 = s22 / det, -s12 / det, -s21 / det, s11 / det
+            k11, k12 = p11 * i11 + p12 * i21, p11 * i12 + p12 * i22
+            k21, k22 = p21 * i11 + p22 * i21, p21 * i12 + p22 * i22
+            yp, yv = z[a] - x[a], z[a + 3] - x[a + 3]
+            x[a] = x[a] + (k11 * yp + k12 * yv)
+            x[a + 3] = x[a + 3] + (k21 * yp + k22 * yv)
+            m11, m12, m21, m22 = 1.0 - k11, -k12, -k21, 1.0 - k22  # I - K
+            c11, c12 = m11 * p11 + m12 * p21, m11 * p12 + m12 * p22  # (I - K) P
+            c21, c22 = m21 * p11 + m22 * p21, m21 * p12 + m22 * p22
+            self._p[a] = [
+                c11 * m11 + c12 * m12 + (k11 * k11 * rp + k12 * k12 * rv),
+                c11 * m21 + c12 * m22 + (k11 * k21 * rp + k12 * k22 * rv),
+                c21 * m11 + c22 * m12 + (k21 * k11 * rp + k22 * k12 * rv),
+                c21 * m21 + c22 * m22 + (k21 * k21 * rp + k22 * k22 * rv),
+            ]
+
+    def predict_to(self, dt_s: float) -> tuple[list[float], list[float]]:
+        x = self._x
+        if dt_s == 0:
+            return x[0:3], x[3:6]
+        return [x[0] + dt_s * x[3], x[1] + dt_s * x[4], x[2] + dt_s * x[5]], x[3:6]
+
+
+class _MatrixFilter:
+    """filterpy's KalmanFilter or its lean twin behind ``AxesKalmanFilter``'s interface."""
+
+    def __init__(self, kf, r_position: float, r_velocity: float) -> None:
+        self._kf = kf
+        kf.H = np.eye(6)
+        kf.R = np.diag([r_position] * 3 + [r_velocity] * 3)
+        self._predict_dt_s: float | None = None
+        self._predict_f: np.ndarray | None = None
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._kf.x
+
+    def reset(self, z: list[float]) -> None:
+        self._kf.x = np.array(z).reshape(6, 1)
+        self._kf.P = self._kf.R.copy()
+
+    def set_model(self, dt_s: float, accel_sigma: float) -> None:
+        self._kf.F = _transition(dt_s)
+        self._kf.Q = _process_noise(dt_s, accel_sigma)
+
+    def predict(self) -> None:
+        self._kf.predict()
+
+    def update(self, z: list[float]) -> None:
+        self._kf.update(np.array(z).reshape(6, 1))
+
+    def predict_to(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        x = self._kf.x.reshape(6)
+        if dt_s != 0:
+            if dt_s != self._predict_dt_s:  # the same dt frame after frame: build F once
+                self._predict_f = _transition(dt_s)
+                self._predict_dt_s = dt_s
+            x = self._predict_f @ x
+        return x[0:3], x[3:6]
+
+
+KALMAN_FILTERS = ("axes", "lean", "filterpy")
+"""``PositionEstimator(kalman=...)``: the per-axis float filter (default), filterpy's
+operations in numpy (bit for bit), filterpy itself (the reference)."""
+
+
 class PositionEstimator:
     """Kalman-filtered position and velocity in the local ENU frame."""
 
-    def __init__(self, config: EstimatorConfig | None = None, *, reference: bool = False) -> None:
-        """``reference``: run filterpy's KalmanFilter itself instead of ``LeanKalmanFilter``
-        (the same numbers, slower)."""
+    def __init__(self, config: EstimatorConfig | None = None, *, kalman: str = "axes") -> None:
+        """``kalman``: which implementation of the filter (``KALMAN_FILTERS``): the same
+        filter, to rounding ("axes") or bit for bit ("lean", "filterpy")."""
         self.config = config or EstimatorConfig()
-        if reference:
+        rp, rv = self.config.position_sigma_m**2, self.config.velocity_sigma_m_s**2
+        if kalman == "axes":
+            self._kf = AxesKalmanFilter(rp, rv)
+        elif kalman == "lean":
+            self._kf = _MatrixFilter(LeanKalmanFilter(6), rp, rv)
+        elif kalman == "filterpy":
             # imported here: filterpy pulls in scipy.stats (about 1.2 s a process start)
             from filterpy.kalman import KalmanFilter
 
-            self._kf = KalmanFilter(dim_x=6, dim_z=6)
+            self._kf = _MatrixFilter(KalmanFilter(dim_x=6, dim_z=6), rp, rv)
         else:
-            self._kf = LeanKalmanFilter(6)
-        self._kf.H = np.eye(6)
-        self._kf.R = np.diag(
-            [self.config.position_sigma_m**2] * 3 + [self.config.velocity_sigma_m_s**2] * 3
-        )
+            raise ValueError(f"kalman={kalman!r}: use one of {', '.join(KALMAN_FILTERS)}")
+        self.kalman = kalman
         self._t_s: float | None = None
         self._model_dt_s: float | None = None  # F and Q are rebuilt only when dt changes
-        self._last_z: np.ndarray | None = None
-        self._predict_dt_s: float | None = None
-        self._predict_f: np.ndarray | None = None
+        self._last_z: list[float] | None = None
 
     @property
     def initialised(self) -> bool:
@@ -117,22 +240,25 @@ class PositionEstimator:
     def t_s(self) -> float | None:
         return self._t_s
 
-    def update(self, t_s: float, position_enu: np.ndarray, velocity_enu: np.ndarray) -> None:
+    def update(self, t_s: float, position_enu, velocity_enu) -> None:
         """Fuse one measurement taken at time ``t_s`` (s). Out-of-order samples are ignored."""
-        z = np.concatenate([np.asarray(position_enu, float), np.asarray(velocity_enu, float)])
-        if not np.all(np.isfinite(z)):
+        e, n, u = position_enu
+        ve, vn, vu = velocity_enu
+        self.update_floats(t_s, e, n, u, ve, vn, vu)
+
+    def update_floats(
+        self, t_s: float, e: float, n: float, u: float, ve: float, vn: float, vu: float
+    ) -> None:
+        """``update`` with the six components as numbers (position m, velocity m/s, ENU)."""
+        z = [float(e), float(n), float(u), float(ve), float(vn), float(vu)]
+        if not all(math.isfinite(v) for v in z):
             return
-        if (
-            self.config.skip_repeated
-            and self._last_z is not None
-            and np.array_equal(z, self._last_z)
-        ):
+        if self.config.skip_repeated and z == self._last_z:
             return
         self._last_z = z
         t_s = t_s - self.config.measurement_delay_s
         if self._t_s is None:
-            self._kf.x = z.reshape(6, 1).copy()
-            self._kf.P = self._kf.R.copy()
+            self._kf.reset(z)
             self._t_s = t_s
             return
         # Vehicle times are whole milliseconds: round away float noise (0.1 vs
@@ -142,22 +268,15 @@ class PositionEstimator:
             return
         if dt > 0:
             if dt != self._model_dt_s:
-                self._kf.F = _transition(dt)
-                self._kf.Q = _process_noise(dt, self.config.accel_sigma_m_s2)
+                self._kf.set_model(dt, self.config.accel_sigma_m_s2)
                 self._model_dt_s = dt
             self._kf.predict()
-        self._kf.update(z.reshape(6, 1))
+        self._kf.update(z)
         self._t_s = t_s
 
     def predict_to(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(position, velocity) extrapolated to ``t_s`` without changing the filter."""
         if self._t_s is None:
             raise RuntimeError("PositionEstimator.predict_to before any measurement")
-        x = self._kf.x.reshape(6)
-        dt = t_s - self._t_s
-        if dt != 0:
-            if dt != self._predict_dt_s:  # the same dt frame after frame: build F once
-                self._predict_f = _transition(dt)
-                self._predict_dt_s = dt
-            x = self._predict_f @ x
-        return x[0:3].copy(), x[3:6].copy()
+        pos, vel = self._kf.predict_to(t_s - self._t_s)
+        return np.array(pos, dtype=float), np.array(vel, dtype=float)

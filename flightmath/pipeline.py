@@ -63,18 +63,18 @@ class StatePipeline:
         estimator: EstimatorConfig | None = None,
         *,
         ned_origin_enu_m: np.ndarray | None = None,
-        reference_filter: bool = False,
+        kalman: str = "axes",
     ) -> None:
         """``ned_origin_enu_m``: where the vehicle's LOCAL_POSITION_NED origin (its EKF
         origin) lies in the track frame (``flightmath.geo.local_origin_offset``); zero when
-        it is the track origin at 0 m MSL, as on bcpilot's bridge. ``reference_filter``:
-        filterpy's own KalmanFilter instead of its lean twin (the same numbers)."""
+        it is the track origin at 0 m MSL, as on bcpilot's bridge. ``kalman``: which
+        implementation of the position filter (``flightmath.estimation.KALMAN_FILTERS``)."""
         self.track = track
         self._ned_e, self._ned_n, self._ned_u = (
             (0.0, 0.0, 0.0) if ned_origin_enu_m is None else (float(v) for v in ned_origin_enu_m)
         )
         self.sequencer = WaypointSequencer(track)
-        self.estimator = PositionEstimator(estimator, reference=reference_filter)
+        self.estimator = PositionEstimator(estimator, kalman=kalman)
         self._yaw = YawUnwrapper()
         self._last_t_s: float | None = None
 
@@ -93,10 +93,14 @@ class StatePipeline:
         vz_m_s: float,
     ) -> None:
         """LOCAL_POSITION_NED fields as sent (x north, y east, z down, from the EKF origin)."""
-        self.on_position(
+        self.estimator.update_floats(
             boot_ms_to_s(time_boot_ms),
-            np.array([y_m + self._ned_e, x_m + self._ned_n, self._ned_u - z_m], dtype=float),
-            np.array([vy_m_s, vx_m_s, -vz_m_s], dtype=float),
+            y_m + self._ned_e,
+            x_m + self._ned_n,
+            self._ned_u - z_m,
+            vy_m_s,
+            vx_m_s,
+            -vz_m_s,
         )
 
     def on_attitude_ms(

@@ -105,19 +105,21 @@ def _recorded_flight(tmp_path, config: str) -> list:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("config", ["configs/bridge/eval.yaml", "configs/bridge/realism.yaml"])
-def test_the_lean_filter_gives_filterpys_feature_rows_on_recorded_flights(tmp_path, config):
-    """Issue 18: the lean Kalman filter against filterpy's on a real flight's messages,
-    clean and with the bridge's GPS realism (noise, a slower sample-and-hold fix): every
-    feature row equal (the operations are the same, so bit for bit; the rule is 1e-9)."""
+def test_the_fast_filters_give_filterpys_feature_rows_on_recorded_flights(tmp_path, config):
+    """Issue 18: the lean and the per-axis Kalman filters against filterpy's on a real
+    flight's messages, clean and with the bridge's GPS realism (noise, a slower
+    sample-and-hold fix). The lean filter does filterpy's operations, so every feature row
+    is equal bit for bit; the per-axis filter reorders them, and the rule for a faster
+    filter is 1e-9 on every feature row."""
     from common.trackfile import load_track
     from flightmath.pipeline import StatePipeline
 
     msgs = _recorded_flight(tmp_path, config)
     track, _ = load_track("configs/tracks/task2.yaml")
     cfg = EstimatorConfig(position_sigma_m=3.0, velocity_sigma_m_s=0.5)  # the realism sigmas
-    rows = {True: [], False: []}
-    for ref in (True, False):
-        pipe = StatePipeline(track, cfg, reference_filter=ref)
+    rows = {k: [] for k in ("filterpy", "lean", "axes")}
+    for kalman in rows:
+        pipe = StatePipeline(track, cfg, kalman=kalman)
         for m in msgs:
             if m.get_type() == "LOCAL_POSITION_NED":
                 pipe.on_local_position_ned(m.time_boot_ms, m.x, m.y, m.z, m.vx, m.vy, m.vz)
@@ -125,22 +127,55 @@ def test_the_lean_filter_gives_filterpys_feature_rows_on_recorded_flights(tmp_pa
                 f = pipe.on_attitude_ms(m.time_boot_ms, m.roll, m.pitch, m.yaw,
                                         m.rollspeed, m.pitchspeed, m.yawspeed)  # fmt: skip
                 if f is not None:
-                    rows[ref].append(np.concatenate([f.x, f.position_enu]))
-    fast, slow = np.array(rows[False]), np.array(rows[True])
-    assert fast.shape == slow.shape and len(fast) > 350
-    np.testing.assert_array_equal(fast, slow)
-    assert np.abs(fast - slow).max() <= 1e-9
+                    rows[kalman].append(np.concatenate([f.x, f.position_enu, f.velocity_enu]))
+    ref, lean, axes = (np.array(rows[k]) for k in ("filterpy", "lean", "axes"))
+    assert lean.shape == ref.shape == axes.shape and len(ref) > 350
+    np.testing.assert_array_equal(lean, ref)
+    assert np.abs(axes - ref).max() <= 1e-9
+
+
+def _noisy_run(kalman: str, seed: int = 3, skip_repeated: bool = True):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0, 30, 0.1)
+    pos, vel = _turning_track(t)
+    cfg = EstimatorConfig(position_sigma_m=5.0, velocity_sigma_m_s=1.0, skip_repeated=skip_repeated)
+    est, out = PositionEstimator(cfg, kalman=kalman), []
+    for i, ti in enumerate(t):
+        j = i - i % 2  # a sample-and-hold fix every other sample: repeats to skip
+        zp, zv = pos[j] + rng.normal(0, 5, 3), vel[j] + rng.normal(0, 1, 3)
+        rng_state = rng.bit_generator.state
+        est.update(ti, zp, zv)
+        if i % 2:
+            rng.bit_generator.state = rng_state
+        out.append(np.concatenate(est.predict_to(ti + 0.05)))
+    return np.array(out), est
 
 
 def test_lean_filter_matches_filterpy_on_noisy_samples():
-    rng = np.random.default_rng(3)
-    t = np.arange(0, 30, 0.1)
-    pos, vel = _turning_track(t)
-    cfg = EstimatorConfig(position_sigma_m=5.0, velocity_sigma_m_s=1.0)
-    a, b = PositionEstimator(cfg), PositionEstimator(cfg, reference=True)
-    for i, ti in enumerate(t):
-        zp, zv = pos[i] + rng.normal(0, 5, 3), vel[i] + rng.normal(0, 1, 3)
-        a.update(ti, zp, zv)
-        b.update(ti, zp, zv)
-        for pa, pb in zip(a.predict_to(ti + 0.05), b.predict_to(ti + 0.05), strict=True):
-            np.testing.assert_array_equal(pa, pb)
+    lean, _ = _noisy_run("lean")
+    ref, _ = _noisy_run("filterpy")
+    np.testing.assert_array_equal(lean, ref)
+
+
+@pytest.mark.parametrize("skip_repeated", [True, False])
+def test_axes_filter_matches_filterpy_to_rounding_on_noisy_samples(skip_repeated):
+    """The per-axis filter is the 6-state filter split exactly: the same estimates to
+    rounding, and the same covariance, which stays block diagonal per axis."""
+    axes, a = _noisy_run("axes", skip_repeated=skip_repeated)
+    ref, b = _noisy_run("filterpy", skip_repeated=skip_repeated)
+    assert np.abs(axes - ref).max() <= 1e-9 * max(1.0, np.abs(ref).max())
+    assert not np.array_equal(axes[5:], np.repeat(axes[5:6], len(axes) - 5, axis=0))  # it moves
+    p_ref = b._kf._kf.P
+    for ax in range(3):
+        idx = [ax, ax + 3]
+        np.testing.assert_allclose(np.array(a._kf._p[ax]).reshape(2, 2),
+                                   p_ref[np.ix_(idx, idx)], rtol=1e-9, atol=1e-12)  # fmt: skip
+    off = p_ref.copy()
+    for ax in range(3):
+        off[np.ix_([ax, ax + 3], [ax, ax + 3])] = 0.0
+    assert np.abs(off).max() <= 1e-12
+
+
+def test_unknown_filter_is_named():
+    with pytest.raises(ValueError, match="kalman='kf'.*axes, lean, filterpy"):
+        PositionEstimator(kalman="kf")
