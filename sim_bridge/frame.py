@@ -17,7 +17,7 @@ import math
 from flightmath.geo import GeoOrigin
 from flightmath.tracks import Track
 
-from .aircraft import AircraftConfig
+from .aircraft import AircraftConfig, draw_variant
 from .config import BridgeConfig
 from .counters import Rejects
 from .disturbance import SurfaceDisturbance
@@ -57,6 +57,9 @@ class FrameCore:
         rejects: Rejects,
     ) -> None:
         self.cfg = cfg
+        self.aircraft = aircraft
+        """The configured aircraft; with ``randomise``, each episode's variant is
+        ``vehicle.aircraft``."""
         self.default_ic = ic
         self.origin = origin
         self.vehicle = Vehicle(
@@ -82,6 +85,7 @@ class FrameCore:
         """Back to ``ic`` (default: the configured start) jittered by ``seed``, frame 0;
         the observed state there."""
         v = self.vehicle
+        v.aircraft = draw_variant(self.aircraft, seed)  # itself unless it randomises
         v.reset(jitter_initial(ic or self.default_ic, self.cfg.initial_jitter, seed, self.origin))
         self.realism.reset(seed, v)  # noise seed, wind, turbulence
         self.disturbance.reset(seed)

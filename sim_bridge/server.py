@@ -23,7 +23,7 @@ from flightmath.mission import track_to_mission
 from flightmath.tracks import Track
 
 from . import telemetry as tm
-from .aircraft import AircraftConfig
+from .aircraft import AircraftConfig, describe_variant
 from .clock import ClockSpec, Pacer
 from .commands import CommandHandler
 from .config import BridgeConfig
@@ -132,6 +132,9 @@ class Bridge:
     ) -> None:
         self.seed = seed
         observed = self.core.start_episode(seed, ic)  # frame 0
+        if self.core.aircraft.randomise is not None:
+            log.info("episode seed %d flies a variant of %s: %s", seed, self.core.aircraft.name,
+                     describe_variant(self.vehicle.aircraft))  # fmt: skip
         self.streams.reset_clock()
         self.holding = self.lockstep  # lockstep holds at frame 0 until the first command
         self.cmd_pending = False

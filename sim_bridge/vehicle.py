@@ -345,7 +345,8 @@ class Vehicle:
         pm = self.fdm.get_property_manager()
         if pm.hasNode("inertia/pointmass-weight-lbs[0]"):
             return float(self.fdm["inertia/pointmass-weight-lbs[0]"])
-        if self.aircraft.added_mass_kg != 0.0:
+        r = self.aircraft.randomise
+        if self.aircraft.added_mass_kg != 0.0 or (r is not None and r.added_mass_kg is not None):
             raise VehicleError(
                 f"aircraft {self.aircraft.name!r}: added_mass_kg needs a point mass in "
                 f"JSBSim model {self.aircraft.jsbsim_model!r}, which has none"

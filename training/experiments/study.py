@@ -74,8 +74,9 @@ QUICK_CONFIG = "configs/study/quick.yaml"
 # ---------------------------------------------------------------------------
 
 
-def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
-    """Every demonstration set of every distinct demonstration setting, in one pool."""
+def demo_specs(cfg: StudyConfig, sd: StudyDir) -> dict[Path, list]:
+    """The expert flights of every demonstration set of every distinct demonstration
+    setting, by set folder (on each recipe's training aircraft)."""
     jobs: dict[Path, list] = {}
     for recipe in cfg.recipes:
         for j in range(cfg.sets):
@@ -83,11 +84,18 @@ def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
             if out in jobs:
                 continue
             jobs[out] = evaluate.expert_specs(
-                aircraft=cfg.aircraft_of(recipe), task=cfg.demo_task, flights=cfg.flights_of(recipe),
+                aircraft=cfg.train_aircraft_of(recipe), task=cfg.demo_task,
+                flights=cfg.flights_of(recipe),
                 laps=cfg.laps_of(recipe), seed0=cfg.demo_seed0(j), out_dir=out,
                 bridge_config=recipe.demo_bridge_config,
                 companion_config=recipe.demo_companion_config,
             )  # fmt: skip
+    return jobs
+
+
+def stage_demos(cfg: StudyConfig, sd: StudyDir) -> None:
+    """Every demonstration set of every distinct demonstration setting, in one pool."""
+    jobs = demo_specs(cfg, sd)
     keys = {out: key([asdict(s) for s in v]) for out, v in jobs.items()}
     for out in list(jobs):
         if is_kept(out / "demos.json", keys[out], [], fresh=sd.fresh):

@@ -87,6 +87,10 @@ class Recipe:
     """Override the study's aircraft for this row's demonstrations, DAgger flights and
     evaluation (e.g. f16_shaped: the F-16 with stick shaping; the expert flies it with its
     practice file configs/companion/expert_<aircraft>.yaml)."""
+    train_aircraft: str | None = None
+    """Fly this row's demonstrations and DAgger flights on this aircraft instead, and
+    evaluate on the study's (or ``aircraft``): e.g. f16_randomised, dynamics randomisation
+    (configs/aircraft/f16_randomised.yaml: every flight its own variant of the F-16)."""
     dagger: DaggerSettings | None = None
     """Train with DAgger (``python -m training dagger``) instead of plain BC."""
     sampling: SamplingSettings | None = None
@@ -103,7 +107,8 @@ class Recipe:
         key = "__".join(re.sub(r"[^A-Za-z0-9]+", "-", p.removesuffix(".yaml")) for p in parts)
         key += f"__{self.demo_flights}flights" if self.demo_flights else ""
         key += f"__{self.demo_laps_per_flight}laps" if self.demo_laps_per_flight else ""
-        return key + (f"__{self.aircraft}" if self.aircraft else "")
+        flown = self.train_aircraft or self.aircraft
+        return key + (f"__{flown}" if flown else "")
 
 
 @dataclass(frozen=True)
@@ -184,7 +189,12 @@ class StudyConfig:
         return recipe.demo_laps_per_flight or self.demo_laps_per_flight
 
     def aircraft_of(self, recipe: Recipe) -> str:
+        """The aircraft a recipe is evaluated on."""
         return recipe.aircraft or self.aircraft
+
+    def train_aircraft_of(self, recipe: Recipe) -> str:
+        """The aircraft a recipe's demonstrations and DAgger flights fly."""
+        return recipe.train_aircraft or self.aircraft_of(recipe)
 
     def dagger_seed0(self, set_index: int) -> int:
         return self.range.dagger + 1000 * set_index

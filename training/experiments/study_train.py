@@ -41,7 +41,7 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
             "training", "dagger", *tlogs, "--out-dir", str(sd.set_dir(recipe, j) / "dagger"),
             "--rounds", str(d.rounds), "--flights", str(d.flights_per_round),
             "--laps", str(d.laps_per_flight), "--task", cfg.demo_task,
-            "--aircraft", cfg.aircraft_of(recipe),
+            "--aircraft", cfg.train_aircraft_of(recipe),
             "--config", recipe.train_config, "--preprocess-config", recipe.preprocess_config,
             "--seed", str(cfg.train_seed(j)), "--flight-seed", str(cfg.dagger_seed0(j)),
             "--workers", "1",

@@ -103,6 +103,34 @@ def test_a_recipe_s_shadow_reaches_the_dagger_command(tmp_path):
                           {"recipes": [{**row, "dagger": {"shadow": "expret"}}]})  # fmt: skip
 
 
+def test_a_randomised_recipe_trains_on_the_family_and_is_evaluated_on_the_aircraft(tmp_path):
+    """Issue 20's dynamics randomisation as a study row: train_aircraft: f16_randomised flies
+    the demonstrations and DAgger flights on the family, its own expert flights (not the
+    plain row's), and the evaluation on the study's F-16."""
+    from training.experiments.study import StudyDir, demo_specs, eval_specs, train_commands
+
+    dag = {"rounds": 1, "flights_per_round": 1, "laps_per_flight": 1}
+    rows = [{"name": "plain", "train_config": "configs/train/bcpilot.yaml", "dagger": dag},
+            {"name": "rand", "train_config": "configs/train/bcpilot.yaml", "dagger": dag,
+             "train_aircraft": "f16_randomised"}]  # fmt: skip
+    cfg = load_study_config("configs/study/quick.yaml", {"recipes": rows})
+    plain, rand = cfg.recipes
+    sd = StudyDir(tmp_path)
+    assert sd.demos(plain, 0) != sd.demos(rand, 0)
+    jobs = demo_specs(cfg, sd)
+    assert {s.aircraft for s in jobs[sd.demos(rand, 0)]} == {"f16_randomised"}
+    assert {s.aircraft for s in jobs[sd.demos(plain, 0)]} == {"f16"}
+    for r in (plain, rand):
+        d = sd.demos(r, 0)
+        d.mkdir(parents=True)
+        (d / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
+    (cmd,) = train_commands(cfg, sd, rand, 0)
+    assert cmd[cmd.index("--aircraft") + 1] == "f16_randomised"
+    (cmd,) = train_commands(cfg, sd, plain, 0)
+    assert cmd[cmd.index("--aircraft") + 1] == "f16"
+    assert {s.aircraft for w, s, _ in eval_specs(cfg, sd) if w["recipe"] == "rand"} == {"f16"}
+
+
 def test_unknown_keys_and_bad_names_are_refused():
     with pytest.raises(ConfigError, match="unknown key"):
         load_study_config("configs/study/default.yaml", {"setz": 3})
