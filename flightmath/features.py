@@ -93,8 +93,13 @@ def waypoint_vector_body(
     return t_global_to_body @ (np.asarray(waypoint_enu, float) - np.asarray(position_enu, float))
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    n = float(np.linalg.norm(v))
+def _norm(v: np.ndarray) -> float:
+    """||v|| of a 1-D float array: ``np.linalg.norm``'s own operations for this case
+    (``sqrt(v.dot(v))``), so the same value bit for bit, without its argument handling."""
+    return math.sqrt(v.dot(v))
+
+
+def _unit(v: np.ndarray, n: float) -> np.ndarray:
     return v / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])
 
 
@@ -116,9 +121,12 @@ def state_vector(
     x[2] = roll_rate_rad_s
     x[3] = pitch_rate_rad_s
     x[4] = yaw_rate_rad_s
-    x[5:8] = _unit(np.asarray(delta_i_body_m, float))
-    x[8:11] = _unit(np.asarray(delta_next_body_m, float))
-    x[11] = float(np.linalg.norm(delta_i_body_m)) / leg_m
+    d_i = np.asarray(delta_i_body_m, float)
+    d_next = np.asarray(delta_next_body_m, float)
+    n_i = _norm(d_i)
+    x[5:8] = _unit(d_i, n_i)
+    x[8:11] = _unit(d_next, _norm(d_next))
+    x[11] = n_i / leg_m
     return x
 
 

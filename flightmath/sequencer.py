@@ -136,7 +136,8 @@ class WaypointSequencer:
             return None
         wp = self.current()
         pos = np.asarray(position_enu, float)
-        dist_m = float(np.linalg.norm(wp - pos))
+        d = wp - pos
+        dist_m = math.sqrt(d.dot(d))  # np.linalg.norm's own operations (features._norm)
         if self._start_m is None:
             self._start_m = dist_m
         self._min_m = min(self._min_m, dist_m)
