@@ -22,14 +22,14 @@ seeds:
 seed_range: dev
 expert_row: false
 recipes:
-  - name: bcpilot            # the project default, exactly as configs/study/default.yaml's bcpilot row
+  - name: bcpilot            # the project default until 2026-12-18 (batch 16), as measured
     preprocess_config: configs/train/preprocess.yaml
-    train_config: configs/train/bcpilot.yaml
+    train_config: configs/train/ablation/bcpilot_batch16.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
     demo_laps_per_flight: 1
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
-  - name: bcpilot_batch64    # the same at batch 64 (4x fewer optimiser steps)
+  - name: bcpilot_batch64    # the same at batch 64 (4x fewer optimiser steps): adopted, the default since 2026-12-18
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/ablation/bcpilot_batch64.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml

@@ -1,7 +1,9 @@
 # The bcpilot recipe's training (docs/training.md, "The bcpilot recipe"): the paper's recipe
 # (configs/train/paper.yaml) with inputs clipped to the training range and an ensemble of 5
 # networks averaged at inference (adopted 2026-12-16 on the fresh dev sets; the single network
-# is configs/train/ablation/bcpilot_single.yaml).
+# is configs/train/ablation/bcpilot_single.yaml), trained at batch 64 (adopted 2026-12-18 on
+# dev seeds, configs/study/batch_ablation.yaml: 4x fewer optimiser steps, every task still
+# completed; batch 16, the paper's, is configs/train/ablation/bcpilot_batch16.yaml).
 # python -m training train DATA.npz --config configs/train/bcpilot.yaml --out MODEL.pt
 model:
   hidden: [20, 20, 20, 20]   # 12 -> 20 -> 20 -> 20 -> 20 -> 3
@@ -22,7 +24,7 @@ optim:
   eps: 1.0e-8
   weight_decay: 0.0          # no regularisation
 epochs: 100
-batch_size: 16
+batch_size: 64               # the paper: 16 (docs/training.md, "Batch size")
 split:
   mode: random               # 80/20, random as in the paper ("lap" holds out whole laps)
   train_fraction: 0.8
