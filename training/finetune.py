@@ -47,6 +47,7 @@ import torch
 
 from common.config import to_dict
 from common.errors import BcpilotError, ConfigError
+from common.tlogcols import file_sha256
 
 from .checkpoint import load_checkpoint
 from .datafile import Dataset, DatasetError, load_dataset
@@ -117,14 +118,42 @@ REPLAY_BASE = "base"
 
 def replay_source(data: str, base: dict, base_path: str | Path) -> str:
     """The replay dataset's path: ``data`` itself, or for ``base`` the base checkpoint's own
-    training dataset (ConfigError when it names none or the file is gone)."""
+    training dataset (ConfigError when it names none or the file is gone).
+
+    A checkpoint names its dataset as the training command was given it, often relative to
+    the folder it ran in. When that is not the same file from here (missing, or another
+    content than the recorded sha256), the dataset is looked for beside the checkpoint: at
+    every folder above the checkpoint, every tail of the recorded path (longest first), and
+    a candidate counts only with the recorded content."""
     if data != REPLAY_BASE:
         return data
-    named = (base.get("data") or {}).get("dataset")
-    if not named or not Path(named).is_file():
-        raise ConfigError(f"--replay base: {base_path} names its training dataset as {named!r}, "
-                          "which is not a file here; give the source dataset's path")  # fmt: skip
-    return str(named)
+    rec = base.get("data") or {}
+    named, sha = rec.get("dataset"), rec.get("dataset_sha256")
+    if not named:
+        raise ConfigError(f"--replay base: {base_path} names no training dataset; give the "
+                          "source dataset's path")  # fmt: skip
+
+    def same(p: Path) -> bool:
+        return p.is_file() and (sha is None or file_sha256(p) == sha)
+
+    given = Path(named)
+    if same(given):
+        return str(named)
+    parts = given.parts[1:] if given.is_absolute() else given.parts
+    tails = [Path(*parts[k:]) for k in range(len(parts))]
+    for folder in Path(base_path).resolve().parents:
+        for tail in tails:
+            if same(folder / tail):
+                log.info("--replay base: %s names %s; found it (same sha256) at %s",
+                         base_path, named, folder / tail)  # fmt: skip
+                return str(folder / tail)
+    if given.is_file():
+        log.warning("--replay base: %s is not the dataset %s trained on (its sha256 differs); "
+                    "replaying it as named", named, base_path)  # fmt: skip
+        return str(named)
+    raise ConfigError(f"--replay base: {base_path} names its training dataset as {named!r}, "
+                      "which is not a file here nor beside the checkpoint; give the source "
+                      "dataset's path")  # fmt: skip
 
 
 def load_replay(path: str | Path, base: dict, model: PolicyNet) -> tuple[ReplayRows, Dataset]:

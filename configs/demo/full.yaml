@@ -34,3 +34,9 @@ transfer:
   finetune: {replay_fraction: 0.3}
   dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
   select_against_zero_shot: true
+  final_tasks:               # the kept policy on the target's tasks 1-3, as the F-16 is evaluated (issue 20)
+    - {task: task1, laps: 9}
+    - {task: task2, laps: 9}
+    - {task: task3, waypoints: 10}
+  final_runs: 5
+  final_seed: 2600

@@ -29,4 +29,9 @@ transfer:
   dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
   select_against_zero_shot: true
   select_flights: 1
+  final_tasks:                       # the kept policy on the target's tasks 1-3 (issue 20)
+    - {task: task1, laps: 1}
+    - {task: task2, laps: 1}
+    - {task: task3, waypoints: 3}
+  final_runs: 1
 study_config: configs/study/quick.yaml   # the study's smoke version

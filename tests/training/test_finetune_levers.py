@@ -309,3 +309,33 @@ def test_replay_base_is_the_dataset_the_base_learned_from(
         assert str(new_data) in caplog.text
     finally:
         moved.rename(new_data)
+
+
+def test_replay_base_finds_a_relative_dataset_beside_the_checkpoint(tmp_path, monkeypatch, caplog):
+    """A checkpoint trained in another folder names its dataset relative to that folder:
+    the dataset is found above the checkpoint by the recorded tail and content."""
+    from common.errors import ConfigError
+    from common.tlogcols import file_sha256
+
+    run = tmp_path / "project" / "runs" / "study" / "set0" / "dagger"
+    (run / "round2").mkdir(parents=True)
+    data = run / "round2" / "dataset.npz"
+    data.write_bytes(b"the rows")
+    ckpt = run / "policy.pt"
+    rec = {"data": {"dataset": "runs/study/set0/dagger/round2/dataset.npz",
+                    "dataset_sha256": file_sha256(data)}}  # fmt: skip
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    assert finetune.replay_source("base", rec, ckpt) == str(data)
+    assert finetune.replay_source("mine.npz", rec, ckpt) == "mine.npz"  # a path is a path
+    # another content under that name is not the base's dataset
+    wrong = {"data": {**rec["data"], "dataset_sha256": "0" * 64}}
+    with pytest.raises(ConfigError, match="nor beside the checkpoint"):
+        finetune.replay_source("base", wrong, ckpt)
+    # as named from here, but changed since: replayed as named, with a warning
+    monkeypatch.chdir(tmp_path / "project")
+    with caplog.at_level("WARNING"):
+        assert finetune.replay_source("base", wrong, ckpt) == wrong["data"]["dataset"]
+    assert "sha256 differs" in caplog.text
+    with pytest.raises(ConfigError, match="names no training dataset"):
+        finetune.replay_source("base", {"data": {}}, ckpt)

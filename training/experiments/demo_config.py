@@ -103,6 +103,17 @@ class TransferConfig:
     """Flights per policy in that selection (max_waypoints each)."""
     select_seed: int = 2500
     """Seed of the first selection flight (disjoint from the evaluation runs' seeds)."""
+    final_tasks: tuple[EvalTaskConfig, ...] = (
+        EvalTaskConfig("task1", laps=9),
+        EvalTaskConfig("task2", laps=9),
+        EvalTaskConfig("task3", waypoints=10),
+    )
+    """The tasks the kept final policy flies on the target (issue 20's completion goal:
+    tasks 1-3 like the F-16's evaluation); empty: none."""
+    final_runs: int = 5
+    """Seeded runs per final task."""
+    final_seed: int = 2600
+    """Seed of the first final-task run (runs use final_seed, final_seed+1, ...)."""
 
     def __post_init__(self) -> None:
         targets = (self.aircraft,) if isinstance(self.aircraft, str) else tuple(self.aircraft)
@@ -116,8 +127,11 @@ class TransferConfig:
                              "(select_against_zero_shot is its selection)")  # fmt: skip
         if self.select_flights < 1:
             raise ValueError(f"select_flights must be >= 1, got {self.select_flights}")
+        if self.final_runs < 1:
+            raise ValueError(f"final_runs must be >= 1, got {self.final_runs}")
         ranges = {"seed": (self.seed, self.runs), "select_seed": (self.select_seed,
-                  self.select_flights if self.select_against_zero_shot else 0)}  # fmt: skip
+                  self.select_flights if self.select_against_zero_shot else 0),
+                  "final_seed": (self.final_seed, self.final_runs if self.final_tasks else 0)}  # fmt: skip
         if self.dagger is not None:
             ranges["dagger_seed"] = (self.dagger_seed, 100 * (self.dagger.rounds + 1))
         spans = sorted((a, a + n, k) for k, (a, n) in ranges.items() if n > 0)

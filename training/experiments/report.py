@@ -368,6 +368,27 @@ def _transfer_section(tr: dict) -> list[str]:
     L += ["", f"Zero-shot (A at epoch 0, the F-16 policy untouched): d̄ = {_pm(zero['aggregate'])}; "
           f"A at epoch {last['epoch']}: d̄ = {_pm(last['aggregate'])}. Retraining helps where A "
           "stays below the zero-shot line (issue 20)."]  # fmt: skip
+    zs = tr.get("against_zero_shot")
+    if zs and zs.get("points"):
+        z0 = zs["zero_shot"]
+        L += ["", f"Against zero-shot, on {zs['z']:g}-sigma bootstrap intervals of d̄ (zero-shot "
+              f"{z0['low_m']:.1f}-{z0['high_m']:.1f} m): A is better at "
+              f"{len(zs['better_at'])} of {len(zs['points'])} epochs "
+              f"({', '.join(map(str, zs['better_at'])) or 'none'}), worse at "
+              f"{', '.join(map(str, zs['worse_at'])) or 'none'}, and at its last epoch "
+              f"**{zs['last_epoch_verdict']}** (issue 20's goals: never worse; better at the end)."]  # fmt: skip
+    ft = tr.get("final_tasks")
+    if ft:
+        L += ["", "The kept final policy on the target's evaluation tasks (issue 20: completion like the F-16's):", "",
+              "| task | runs completed | waypoints reached / passed | d̄ m | failures |", "|---|---|---|---|---|"]  # fmt: skip
+        for task, v in ft.items():
+            a = v["aggregate"]
+            fails = ", ".join(f"{f['name']}: {f['reason']}" for f in a.get("failures", [])) or "-"
+            L.append(f"| {task} | {a['completed_runs']}/{a['runs']} | {a['waypoints_reached']} / {a['waypoints_passed']} | "
+                     f"{_pm(a)} | {fails} |")  # fmt: skip
+        done = sum(v["aggregate"]["completed_runs"] for v in ft.values())
+        n = sum(v["aggregate"]["runs"] for v in ft.values())
+        L += ["", f"In all: {done}/{n} runs completed ({100.0 * done / n:.0f} %)."]
     sel = tr.get("selection")
     if sel:
         L += ["", f"Closed-loop selection against zero-shot ({len(sel['seeds'])} flights each, seeds "

@@ -32,6 +32,7 @@ from pathlib import Path
 from common.config import to_dict
 from common.errors import BcpilotError
 from common.jsonio import read_json, write_json_atomic
+from common.trackfile import load_track
 
 from . import evaluate
 from .dagger import fly_candidates, policy_path_for, run_dagger
@@ -87,6 +88,8 @@ def run_transfer(
             "final_a": r["curves"]["A"][-1]["aggregate"],
             "selection": r["selection"],
             "final_policy": r["final_policy"],
+            "against_zero_shot": r["against_zero_shot"],
+            "final_tasks": {t: v["aggregate"] for t, v in r["final_tasks"].items()},
         }
         for ac, r in results.items()
     }
@@ -249,6 +252,11 @@ def run_target(
         shutil.copyfile(src, tmp)
         tmp.replace(dst)
 
+    # 6. The kept policy on the target's evaluation tasks (issue 20: completion, tasks 1-3).
+    final_tasks = fly_final_tasks(cfg, aircraft, final, expert_data=dataset,
+                                  out_dir=out_dir / "final_tasks", workers=workers,
+                                  executor=executor, fresh=fresh)  # fmt: skip
+
     config = {k: to_dict(getattr(cfg, k)) for k in cfg.__dataclass_fields__}
     result = {
         "aircraft": aircraft,
@@ -266,6 +274,8 @@ def run_target(
             "finetune_args": levers,
         },  # fmt: skip
         "comparison": compare_a_b(curves),
+        "against_zero_shot": compare_zero_shot(curves),
+        "final_tasks": final_tasks,
         "fdm_comparison": fdm,
         "expert": {"aggregate": demo_agg, "runs": demos},
         "curves": curves,
@@ -292,6 +302,88 @@ def compare_a_b(curves: dict[str, list[dict]]) -> dict:
     reached = {k: sum(v[e]["waypoints_reached"] for e in common) for k, v in (("A", a), ("B", b))}
     return {"epochs": common, "a_better_d_bar_at": wins, "a_better_points": len(wins),
             "points": len(common), "waypoints_reached": reached}  # fmt: skip
+
+
+def fly_final_tasks(
+    cfg: TransferConfig,
+    aircraft: str,
+    policy: Path,
+    *,
+    expert_data: Path,
+    out_dir: Path,
+    workers: int | None,
+    executor: ExecutorConfig | None = None,
+    fresh: bool = False,
+) -> dict[str, dict]:
+    """``policy`` on every task of ``cfg.final_tasks`` on ``aircraft``, ``cfg.final_runs``
+    seeded runs each (seeds ``cfg.final_seed``...), the evaluation bridge config; returns
+    {task: {"config", "aggregate", "runs", "n_waypoints"}} like the demo's evaluation."""
+    if not cfg.final_tasks:
+        return {}
+    pilot = evaluate.pilot_arg(str(policy))
+    specs, owners = [], []
+    for t in cfg.final_tasks:
+        ts = evaluate.evaluation_specs(
+            pilot=pilot, task=t.task, out_dir=out_dir / t.task, runs=cfg.final_runs,
+            seed0=cfg.final_seed, aircraft=aircraft, laps=t.laps,
+            waypoints=t.waypoints if t.laps is None else None, prefix=f"{t.task}_",
+        )  # fmt: skip
+        xyz = evaluate.expert_positions(expert_data, t.task)
+        specs += [({}, spec, xyz) for spec in ts]
+        owners += [t.task] * len(ts)
+    # A flight's key holds the policy file's content (``final.pt`` keeps its name when the
+    # selection changes its mind).
+    runs = fly_kept(specs, out_dir / "flights.json", fresh=fresh, workers=workers,
+                    desc=f"final policy on {aircraft}", executor=executor)  # fmt: skip
+    out: dict[str, dict] = {}
+    for t in cfg.final_tasks:
+        rs = [r for r, o in zip(runs, owners, strict=True) if o == t.task]
+        agg = evaluate.aggregate(rs, seed=cfg.final_seed)
+        evaluate.print_table(f"final policy on {t.task} ({aircraft})", agg, rs)
+        out[t.task] = {"config": to_dict(t), "aggregate": agg, "runs": rs,
+                       "n_waypoints": load_track(evaluate.task_path(t.task))[0].n_waypoints}  # fmt: skip
+    return out
+
+
+INTERVAL_Z = 1.96
+"""Half-width of the intervals that compare A with zero-shot, in bootstrap sigmas (95 %)."""
+
+
+def compare_zero_shot(curves: dict[str, list[dict]], z: float = INTERVAL_Z) -> dict:
+    """A at every flown epoch >= 1 against A at epoch 0 (the untouched policy), on d-bar with
+    ``z``-sigma bootstrap intervals: ``better`` where A's interval lies wholly below
+    zero-shot's, ``worse`` wholly above (or A passed no waypoint where zero-shot did),
+    ``within`` where they overlap. Issue 20's goals: no ``worse`` point, and the last epoch
+    ``better``."""
+    pts = curves["A"]
+    zero = next((p for p in pts if p["epoch"] == 0), None)
+    if zero is None:
+        return {}
+
+    def interval(agg: dict) -> tuple[float, float, float]:
+        d, sd = agg.get("d_bar_m"), agg.get("d_bar_bootstrap_std_m")
+        d = float("inf") if d is None or d != d else float(d)
+        sd = 0.0 if sd is None or sd != sd else float(sd)
+        return d, d - z * sd, d + z * sd
+
+    d0, lo0, hi0 = interval(zero["aggregate"])
+    points = []
+    for p in pts:
+        if p["epoch"] == 0:
+            continue
+        d, lo, hi = interval(p["aggregate"])
+        verdict = "better" if hi < lo0 else "worse" if lo > hi0 else "within"
+        points.append({"epoch": p["epoch"], "d_bar_m": d, "low_m": lo, "high_m": hi,
+                       "verdict": verdict})  # fmt: skip
+    last = points[-1]["verdict"] if points else None
+    return {
+        "z": z,
+        "zero_shot": {"d_bar_m": d0, "low_m": lo0, "high_m": hi0},
+        "points": points,
+        "worse_at": [q["epoch"] for q in points if q["verdict"] == "worse"],
+        "better_at": [q["epoch"] for q in points if q["verdict"] == "better"],
+        "last_epoch_verdict": last,
+    }
 
 
 def _history_at(history: dict, key: str, epoch: int) -> float | None:

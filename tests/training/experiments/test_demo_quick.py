@@ -67,6 +67,12 @@ def test_report_structure_and_figures(quick_run):
         "## Departures from the paper",
     ):
         assert heading in text, heading
+    # each target's kept policy flew the final tasks there, and the report says so
+    tr = read_json(quick_run / "05_transfer" / "transfer.json")
+    for ac, summary in tr["targets"].items():
+        assert set(summary["final_tasks"]) == {"task1", "task2", "task3"}, ac
+        assert summary["against_zero_shot"]["last_epoch_verdict"] in ("better", "within", "worse")
+    assert text.count("The kept final policy on the target's evaluation tasks") == 2
     for name in ("fig_trajectory_task1", "fig_attitude_task1", "fig_transfer", "fig_fdm"):
         png = quick_run / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

@@ -48,3 +48,25 @@ def test_the_section_states_zero_shot_against_the_last_epoch_and_the_selection()
     text = "\n".join(report._transfer_section(rec))
     assert "f15" in text and "Zero-shot" in text and "A at epoch 5" in text
     assert "kept **A**" in text and "05_transfer/f15/final.pt" in text
+
+
+def test_the_section_states_the_zero_shot_verdicts_and_the_final_tasks():
+    from training.experiments import transfer
+
+    rec = _record("f15", 60.0)
+    rec["curves"]["A"].append(_point(10, 90.0))
+    rec.update(fdm_comparison={}, expert={"aggregate": _point(0, 30.0)["aggregate"]},
+               config={"runs": 2}, against_zero_shot=transfer.compare_zero_shot(rec["curves"]))  # fmt: skip
+    fail = {"name": "task2_01", "reason": "left the altitude band"}
+    rec["final_tasks"] = {
+        "task1": {"aggregate": {**_point(0, 20.0)["aggregate"], "failures": []}},
+        "task2": {"aggregate": {**_point(0, 25.0)["aggregate"], "completed_runs": 1,
+                                "failures": [fail]}},
+    }  # fmt: skip
+    for p in rec["curves"]["A"] + rec["curves"]["B"]:
+        p["runs"] = [{"passing_distances_m": [10.0, 20.0, 30.0]}] * 2
+    text = "\n".join(report._transfer_section(rec))
+    assert "worse at 10" in text and "better at 1 of 2 epochs (5)" not in text
+    assert "**worse**" in text  # the last epoch (10) is the verdict the goal reads
+    assert "| task2 | 1/2 |" in text and "left the altitude band" in text
+    assert "3/4 runs completed (75 %)" in text

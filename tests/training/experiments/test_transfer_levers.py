@@ -13,6 +13,7 @@ from common.jsonio import read_json
 from training.experiments.dagger import DaggerSettings
 from training.experiments.demo_config import (
     DemoConfig,
+    EvalTaskConfig,
     TransferConfig,
     TransferFinetuneConfig,
     load_demo_config,
@@ -48,6 +49,11 @@ def test_bad_transfer_settings_are_refused():
         TransferConfig(dagger=DaggerSettings(rounds=0))
     with pytest.raises(ValueError, match="overlap"):
         TransferConfig(dagger=DaggerSettings(rounds=2), dagger_seed=1900, seed=2000)
+    with pytest.raises(ValueError, match="overlap"):
+        TransferConfig(seed=2000, runs=5, final_seed=2003)
+    TransferConfig(seed=2000, runs=5, final_seed=2003, final_tasks=())  # no final flights
+    with pytest.raises(ValueError, match="final_runs"):
+        TransferConfig(final_runs=0)
     with pytest.raises(ValueError, match="replay_fraction"):
         TransferFinetuneConfig(replay_fraction=1.0)
 
@@ -96,6 +102,7 @@ def test_two_targets_with_replay_anchoring_dagger_and_selection(tmp_path, synth_
         finetune=TransferFinetuneConfig(replay_fraction=0.3, anchor_l2sp=0.01),
         dagger=DaggerSettings(rounds=1, flights_per_round=1, laps_per_flight=1),
         dagger_seed=100, select_against_zero_shot=True, select_flights=1, select_seed=70,
+        final_tasks=(EvalTaskConfig("task3", waypoints=1),), final_runs=1, final_seed=80,
     )  # fmt: skip
     out = tmp_path / "transfer"
     res = transfer.run_transfer(
@@ -135,3 +142,9 @@ def test_two_targets_with_replay_anchoring_dagger_and_selection(tmp_path, synth_
         kept_npz = Path(kept).with_name(Path(kept).stem + ".policy.npz")
         assert (out / ac / "final.policy.npz").read_bytes() == kept_npz.read_bytes()
         assert res["targets"][ac]["selection"]["kept"] == sel["kept"]
+        # the kept policy flew the final tasks on the target, and the goals are compared
+        ft = rec["final_tasks"]["task3"]
+        assert ft["aggregate"]["runs"] == 1 and ft["runs"][0]["seed"] == 80
+        assert ft["runs"][0]["aircraft"] == ac
+        assert res["targets"][ac]["final_tasks"]["task3"]["runs"] == 1
+        assert [q["epoch"] for q in rec["against_zero_shot"]["points"]] == [2]
