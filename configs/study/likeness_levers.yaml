@@ -1,8 +1,8 @@
 # Issue 19, section 2: the sampling lever against the default recipe on DEV seeds, at the
-# quick study's counts (configs/study/quick.yaml). Every row trains exactly as bcpilot does
-# (same configs, seeds and data: the same weights); the sampling rows then get a noise
-# model attached to their policy file by the train stage's last command (the recipe's
-# `sampling:` setting: `training export --stick-noise`, docs/likeness.md):
+# quick study's counts (configs/study/quick.yaml). The sampling rows fly bcpilot's own
+# trained checkpoints (`policy_of: bcpilot`: one training per set, not four), each with a
+# noise model attached to its policy file by its export (the recipe's `sampling:` setting:
+# `training export --stick-noise`, docs/likeness.md):
 #   bcpilot          the default: the ensemble's mean
 #   bcpilot_ar1_half AR(1) stick noise fitted to the policy's residuals on its
 #                    demonstrations, sigma x 0.5
@@ -29,6 +29,7 @@ recipes:
     epochs: 30
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
   - name: bcpilot_ar1_half
+    policy_of: bcpilot
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
@@ -38,6 +39,7 @@ recipes:
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
     sampling: {noise_scale: 0.5}
   - name: bcpilot_ar1
+    policy_of: bcpilot
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
@@ -47,6 +49,7 @@ recipes:
     dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
     sampling: {noise_scale: 1.0}
   - name: bcpilot_ar1_offset   # bcpilot_ar1 + the policy's mean residual added (--noise-offset)
+    policy_of: bcpilot
     preprocess_config: configs/train/preprocess.yaml
     train_config: configs/train/bcpilot.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml

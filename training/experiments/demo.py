@@ -219,7 +219,7 @@ def stage_transfer(cfg: DemoConfig, rd: RunDir) -> None:
             log.info("transfer: %s's set-0 policy is the base; A and B train by BC on the "
                      "second FDM's demonstrations (no DAgger there)", rec.name)  # fmt: skip
         t = replace(t, demo_flights=scfg.flights_of(rec), demo_laps_per_flight=scfg.laps_of(rec))
-        kw = dict(base_policy=StudyDir(rd.study).policy(rec, 0), base_aircraft=scfg.aircraft_of(rec),
+        kw = dict(base_policy=StudyDir(rd.study).checkpoint(rec, 0), base_aircraft=scfg.aircraft_of(rec),
                   train_config=rec.train_config, preprocess_config=rec.preprocess_config,
                   demo_bridge_config=rec.demo_bridge_config, recipe=rec.name)  # fmt: skip
     transfer.run_transfer(t, out_dir=rd.transfer, workers=cfg.workers, executor=cfg.executor,

@@ -11,7 +11,7 @@ are compared on the same starts.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from common.config import load_config
 
@@ -62,6 +62,10 @@ class SamplingSettings:
             raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
 
 
+SHARED_EXEMPT = ("name", "sampling", "policy_of")
+"""The fields in which a ``policy_of`` row may differ from the recipe it shares."""
+
+
 @dataclass(frozen=True)
 class Recipe:
     """How one demonstration set becomes a policy: the documented record -> dataset ->
@@ -95,10 +99,17 @@ class Recipe:
     """Train with DAgger (``python -m training dagger``) instead of plain BC."""
     sampling: SamplingSettings | None = None
     """Fly a sampling policy: stick noise attached by ``training export`` after training."""
+    policy_of: str | None = None
+    """Share recipe NAME's training: fly NAME's trained checkpoint of each set, exported with
+    this row's ``sampling``, instead of training the same policy again (a row that differs
+    from NAME only in how its policy file samples). Every other field must equal NAME's."""
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_-]+", self.name):
             raise ValueError(f"recipe name {self.name!r}: use letters, digits, '-' and '_'")
+        if self.policy_of is not None and self.sampling is None:
+            raise ValueError(f"recipe {self.name!r}: policy_of without sampling would fly "
+                             f"{self.policy_of!r}'s very policy; give its sampling")  # fmt: skip
 
     @property
     def demo_key(self) -> str:
@@ -160,6 +171,19 @@ class StudyConfig:
         names = [r.name for r in self.recipes]
         if len(set(names)) != len(names):
             raise ValueError(f"recipes: names must be unique, got {names}")
+        by_name = {r.name: r for r in self.recipes}
+        for rc in self.recipes:
+            if rc.policy_of is None:
+                continue
+            src = by_name.get(rc.policy_of)
+            if src is None or src.policy_of is not None:
+                raise ValueError(f"recipe {rc.name!r}: policy_of {rc.policy_of!r} must name a "
+                                 "recipe of this study that trains its own policy")  # fmt: skip
+            differ = [f.name for f in fields(Recipe) if f.name not in SHARED_EXEMPT
+                      and getattr(rc, f.name) != getattr(src, f.name)]  # fmt: skip
+            if differ:
+                raise ValueError(f"recipe {rc.name!r} shares {src.name!r}'s training but differs "
+                                 f"from it in {differ}; set them as {src.name!r} has them")  # fmt: skip
         for rc in self.recipes:
             for which in ("dev", "report"):
                 if rc.dagger is not None and getattr(self.seeds, which).dagger is None:
@@ -191,6 +215,12 @@ class StudyConfig:
     def aircraft_of(self, recipe: Recipe) -> str:
         """The aircraft a recipe is evaluated on."""
         return recipe.aircraft or self.aircraft
+
+    def trainer_of(self, recipe: Recipe) -> Recipe:
+        """The recipe whose training a row flies: itself, or its ``policy_of``."""
+        if recipe.policy_of is None:
+            return recipe
+        return next(r for r in self.recipes if r.name == recipe.policy_of)
 
     def train_aircraft_of(self, recipe: Recipe) -> str:
         """The aircraft a recipe's demonstrations and DAgger flights fly."""

@@ -9,7 +9,7 @@ from common.errors import BcpilotError
 from common.jsonio import read_json
 
 from .executors import CommandJob, make_executor
-from .kept import is_kept, keep, key
+from .kept import file_sha, is_kept, keep, key
 from .study_config import Recipe, StudyConfig
 from .study_layout import StudyDir, python_m
 
@@ -19,11 +19,13 @@ log = logging.getLogger("training.experiments.study")
 def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> list[list[str]]:
     """The documented dataset and train commands for one set (what a user would type),
     then the sampling export where the recipe has one."""
-    cmds = _learn_commands(cfg, sd, recipe, j)
+    shared = recipe.policy_of is not None  # only the export: the training is another row's
+    cmds = [] if shared else _learn_commands(cfg, sd, recipe, j)
     s = recipe.sampling
     if s is not None:
-        export = python_m("training", "export", str(sd.policy(recipe, j)), "--stick-noise",
+        export = python_m("training", "export", str(sd.checkpoint(recipe, j)), "--stick-noise",
                            str(sd.dataset(recipe, j)), "--noise-scale", repr(s.noise_scale))  # fmt: skip
+        export += ["--out", str(sd.policy_file(recipe, j))] if shared else []
         export += ["--noise-offset"] if s.offset else []
         export += ["--member-per-segment"] if s.member_per_segment else []
         cmds.append(export)
@@ -80,6 +82,10 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
 def train_job(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> CommandJob:
     """One set's commands, the files they read and the folder they write."""
     cmds = train_commands(cfg, sd, recipe, j)
+    if recipe.policy_of is not None:  # the shared checkpoint and its demonstrations' dataset
+        inputs = [str(sd.checkpoint(recipe, j)), str(sd.dataset(recipe, j))]
+        return CommandJob(cmds, str(sd.set_dir(recipe, j) / "train.log"), inputs,
+                          [str(sd.set_dir(recipe, j))])  # fmt: skip
     demos = read_json(sd.demos(recipe, j) / "demos.json")
     configs = [recipe.train_config, recipe.preprocess_config, recipe.demo_bridge_config]
     inputs = [r["tlog"] for r in demos["runs"] if r["completed"]] + [c for c in configs if c]
@@ -91,19 +97,48 @@ def stage_train(cfg: StudyConfig, sd: StudyDir, on_trained=None) -> None:
     """Every set's dataset and training; ``on_trained(recipe, set)`` as each policy lands
     (or is kept), for the flights that may start then (``overlap.EvalAhead``)."""
     on_trained = on_trained or (lambda _recipe, _j: None)
-    jobs = {(r.name, j): train_job(cfg, sd, r, j) for r in cfg.recipes for j in range(cfg.sets)}
+    own = [r for r in cfg.recipes if r.policy_of is None]
+    shared = [r for r in cfg.recipes if r.policy_of is not None]
+    failed: list[str] = []
+    n_jobs = _train_batch(cfg, sd, own, on_trained, failed)
+    # rows sharing another's training export its checkpoints once they exist
+    n_jobs += _train_batch(cfg, sd, shared, on_trained, failed)
+    for line in failed:  # a failed set is a result: its runs count as not completed
+        log.error("training failed: %s", line)
+    if failed and len(failed) == n_jobs:
+        raise BcpilotError("every training failed: " + "; ".join(failed))
+
+
+def _train_batch(cfg: StudyConfig, sd: StudyDir, recipes: list[Recipe], on_trained,
+                 failed: list[str]) -> int:  # fmt: skip
+    """Train (or keep) every set of ``recipes`` at once; returns the jobs run, with their
+    failures added to ``failed``."""
+    by_name = {r.name: r for r in recipes}
+    jobs = {(r.name, j): train_job(cfg, sd, r, j) for r in recipes for j in range(cfg.sets)}
     marks = {k: sd.root / k[0] / f"set{k[1]}" / "train.key.json" for k in jobs}
-    keys = {k: key([job.commands, _demo_keys(sd, cfg, k)]) for k, job in jobs.items()}
+    keys = {}
+    for k, job in jobs.items():
+        r = by_name[k[0]]
+        parts = [job.commands, _demo_keys(sd, cfg, (cfg.trainer_of(r).name, k[1]))]
+        if r.policy_of is not None:  # the shared checkpoint's content, once trained
+            ck = sd.checkpoint(r, k[1])
+            parts.append(file_sha(ck) if ck.is_file() else None)
+        keys[k] = key(parts)
+    missing = [k for k in jobs if by_name[k[0]].policy_of is not None
+               and not sd.checkpoint(by_name[k[0]], k[1]).is_file()]  # fmt: skip
+    for k in missing:  # the shared training failed: nothing to export
+        failed.append(f"{k[0]} set {k[1]}: {by_name[k[0]].policy_of}'s training left no "
+                      f"checkpoint ({sd.checkpoint(by_name[k[0]], k[1])})")  # fmt: skip
+        del jobs[k]
     for k in list(jobs):
-        r = next(r for r in cfg.recipes if r.name == k[0])
-        if is_kept(marks[k], keys[k], [sd.policy(r, k[1])], fresh=sd.fresh):
+        r = by_name[k[0]]
+        if is_kept(marks[k], keys[k], [sd.policy_file(r, k[1])], fresh=sd.fresh):
             log.info("%s set %d: already trained with the same commands and data: kept", *k)
             del jobs[k]
             on_trained(*k)
     if not jobs:
-        return
+        return len(missing)
     order = list(jobs)
-    failed = []
 
     def landed(i: int, res) -> None:
         k = order[i]
@@ -117,10 +152,7 @@ def stage_train(cfg: StudyConfig, sd: StudyDir, on_trained=None) -> None:
     ex = make_executor(cfg.executor, workers=cfg.workers)
     ex.commands([jobs[k] for k in order], desc="datasets + training", progress=True,
                 on_result=landed)  # fmt: skip
-    for line in failed:  # a failed set is a result: its runs count as not completed
-        log.error("training failed: %s", line)
-    if failed and len(failed) == len(jobs):
-        raise BcpilotError("every training failed: " + "; ".join(failed))
+    return len(order) + len(missing)
 
 
 def _demo_keys(sd: StudyDir, cfg: StudyConfig, k: tuple[str, int]) -> str:

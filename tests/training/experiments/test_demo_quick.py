@@ -166,7 +166,8 @@ def test_the_report_leads_with_the_default_recipe_and_its_likeness(quick_run):
     assert all(f["recipe"] == "expert" and "/expert/" in f["tlog"] for f in experts)
     lk = res["likeness"]["recipes"]["bcpilot"]["tasks"]
     for t, s in lk.items():
-        done = [f["d_bar_m"] for f in clones if f["task"] == t and f["completed"]]
+        done = [f["d_bar_m"] for f in clones
+                if f["recipe"] == "bcpilot" and f["task"] == t and f["completed"]]  # fmt: skip
         assert s["clone_d_bar_m"] == pytest.approx(done)
         assert s["flights"]["clone"] == len(done)
         assert s["expert_d_bar_m"] == pytest.approx(
@@ -174,6 +175,34 @@ def test_the_report_leads_with_the_default_recipe_and_its_likeness(quick_run):
         )
         auc = s["discriminator"]["auc"]
         assert auc is None or 0.0 <= auc <= 1.0  # None: too few completed flights (NaN)
+
+
+def test_a_sampling_row_flies_the_default_s_own_training(quick_run):
+    """The quick study's bcpilot_ar1_offset row (policy_of: bcpilot) trains nothing: each set's
+    folder holds only its export, whose networks are bcpilot's and whose sampling record
+    carries the fitted noise; its flights and likeness figures stand beside bcpilot's."""
+    from companion.policies import BCPolicy
+
+    study = quick_run / "06_study"
+    res = read_json(study / "study.json")
+    assert {"bcpilot", "bcpilot_ar1_offset"} <= set(res["recipes"])
+    for j in range(res["sets"]):
+        mine = study / "bcpilot_ar1_offset" / f"set{j}"
+        assert sorted(p.name for p in mine.iterdir() if p.is_file()) == [
+            "policy.policy.npz", "train.key.json", "train.log"]  # fmt: skip
+        with np.load(mine / "policy.policy.npz") as a, \
+                np.load(study / "bcpilot" / f"set{j}" / "dagger" / "policy.policy.npz") as b:  # fmt: skip
+            assert set(a.files) == set(b.files)
+            assert all(np.array_equal(a[k], b[k]) for k in a.files if k != "meta")
+            meta = json.loads(str(a["meta"]))
+        noise = meta["sampling"]["noise"]
+        assert len(noise["sigma"]) == 3 and min(noise["sigma"]) > 0 and len(noise["offset"]) == 3
+        assert BCPolicy(mine / "policy.policy.npz") is not None  # the companion takes it
+    flights = read_json(study / "flights.json")["flights"]
+    noisy = [f for f in flights if f["recipe"] == "bcpilot_ar1_offset"]
+    assert len(noisy) == res["sets"] * res["runs_per_task"] * 3
+    assert all("/bcpilot_ar1_offset/" in f["tlog"] for f in noisy)
+    assert "bcpilot_ar1_offset" in res["likeness"]["recipes"]
 
 
 def test_stage_rerun_alone(quick_run):

@@ -73,15 +73,57 @@ def test_a_sampling_recipe_exports_its_noise_after_training_and_flies_in_process
     assert len(plain) == 1 and "export" not in plain[0]
     i = plain[0].index("--flight-path")
     assert plain[0][i : i + 4] == ["--flight-path", "inprocess", "--mavlink-check", "0"]
-    *_, export = train_commands(cfg, sd, rows["bcpilot_ar1_offset"], 0)
-    assert export[2:] == ["training", "export", str(sd.policy(rows["bcpilot_ar1_offset"], 0)),
-                          "--stick-noise", str(sd.dataset(rows["bcpilot_ar1_offset"], 0)),
+    own = Recipe(**{**rows["bcpilot_ar1_offset"].__dict__, "policy_of": None})
+    learn, export = train_commands(cfg, sd, own, 0)  # a sampling row with its own training
+    assert learn[:4] == plain[0][:4]
+    assert export[2:] == ["training", "export", str(sd.policy(own, 0)),
+                          "--stick-noise", str(sd.dataset(own, 0)),
                           "--noise-scale", "1.0", "--noise-offset"]  # fmt: skip
-    *_, half = train_commands(cfg, sd, rows["bcpilot_ar1_half"], 0)
-    assert half[-2:] == ["--noise-scale", "0.5"]
+    (half,) = train_commands(cfg, sd, rows["bcpilot_ar1_half"], 0)  # shares bcpilot's
+    assert half[-4:-2] == ["--noise-scale", "0.5"]
     with pytest.raises(ConfigError, match="noise_scale must be >= 0"):
         load_study_config("configs/study/likeness_levers.yaml",
                           {"recipes": [{"name": "x", "sampling": {"noise_scale": -1}}]})  # fmt: skip
+
+
+def test_a_row_that_shares_a_training_only_exports_its_sampling(tmp_path):
+    """policy_of: the row flies the named recipe's checkpoint of each set, exported with its
+    own sampling into its own folder; it must train exactly as that recipe does."""
+    from training.experiments.study import StudyDir, train_commands
+    from training.experiments.study_train import train_job
+
+    cfg = load_study_config("configs/study/likeness_levers.yaml")
+    sd = StudyDir(tmp_path)
+    rows = {r.name: r for r in cfg.recipes}
+    demos = sd.demos(rows["bcpilot"], 0)
+    demos.mkdir(parents=True)
+    (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
+    row = rows["bcpilot_ar1_offset"]
+    assert row.policy_of == "bcpilot" and cfg.trainer_of(row) is rows["bcpilot"]
+    assert sd.checkpoint(row, 0) == sd.checkpoint(rows["bcpilot"], 0)
+    assert sd.dataset(row, 0) == sd.dataset(rows["bcpilot"], 0)
+    assert sd.policy_file(row, 0) == tmp_path / "bcpilot_ar1_offset" / "set0" / "policy.policy.npz"
+    (export,) = train_commands(cfg, sd, row, 0)  # no training of its own
+    assert export[2:] == ["training", "export", str(sd.checkpoint(rows["bcpilot"], 0)),
+                          "--stick-noise", str(sd.dataset(rows["bcpilot"], 0)),
+                          "--noise-scale", "1.0", "--out", str(sd.policy_file(row, 0)),
+                          "--noise-offset"]  # fmt: skip
+    job = train_job(cfg, sd, row, 0)
+    assert job.inputs == [str(sd.checkpoint(row, 0)), str(sd.dataset(row, 0))]
+    assert job.outputs == [str(tmp_path / "bcpilot_ar1_offset" / "set0")]
+    base = {"name": "a", "train_config": "configs/train/bcpilot.yaml"}
+    shared = {**base, "name": "b", "policy_of": "a", "sampling": {"noise_scale": 1.0}}
+    ok = load_study_config("configs/study/quick.yaml", {"recipes": [base, shared]})
+    assert ok.recipes[1].policy_of == "a"
+    with pytest.raises(ConfigError, match=r"differs from it in \['epochs'\]"):
+        load_study_config("configs/study/quick.yaml", {"recipes": [base, {**shared, "epochs": 3}]})
+    with pytest.raises(ConfigError, match="must name a recipe"):
+        load_study_config(
+            "configs/study/quick.yaml", {"recipes": [base, {**shared, "policy_of": "c"}]}
+        )
+    with pytest.raises(ConfigError, match="without sampling"):
+        load_study_config("configs/study/quick.yaml",
+                          {"recipes": [base, {k: v for k, v in shared.items() if k != "sampling"}]})  # fmt: skip
 
 
 def test_a_recipe_s_shadow_reaches_the_dagger_command(tmp_path):

@@ -145,6 +145,7 @@ def test_two_targets_with_replay_anchoring_dagger_and_selection(tmp_path, synth_
         # the kept policy flew the final tasks on the target, and the goals are compared
         ft = rec["final_tasks"]["task3"]
         assert ft["aggregate"]["runs"] == 1 and ft["runs"][0]["seed"] == 80
-        assert ft["runs"][0]["aircraft"] == ac
+        assert Path(ft["runs"][0]["tlog"]).parent == out / ac / "final_tasks" / "task3"
+        assert ft["runs"][0]["tlog"].endswith(".tlog")
         assert res["targets"][ac]["final_tasks"]["task3"]["runs"] == 1
         assert [q["epoch"] for q in rec["against_zero_shot"]["points"]] == [2]
