@@ -19,6 +19,11 @@ docs/likeness.md): instead of the deterministic ensemble mean, the clone then fl
 Every draw comes from a generator spawned at ``reset`` from the companion's (``--seed``):
 the same seed gives the same flight. A file without the record (every file written before
 it existed, and the default recipe's) flies the mean, as before.
+
+A policy file may also carry ``meta["perception_delay_s"]`` (a network trained on labels
+paired with older states, ``DatasetConfig.perception_delay_s``): the network is then fed the
+state of that long ago (``flightmath.delay.DelayLine``), the pilot's reaction time. Without
+the key, the current state.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ import numpy as np
 
 from common.errors import CheckpointError, ConfigError
 from common.policy_file import load_policy_file
+from flightmath.delay import DelayLine, check_delay
 from flightmath.features import N_ACTIONS, N_FEATURES
 from flightmath.mlp import NumpyMLP
 from flightmath.pipeline import Frame
@@ -113,6 +119,12 @@ class BCPolicy:
                 f"the companion needs {N_FEATURES} -> {N_ACTIONS}"
             )
         self.member_mode, self.noise, self._members = "mean", None, None
+        try:  # the state the network was trained to answer: that long ago (flightmath.delay)
+            delay = check_delay(self.meta.get("perception_delay_s", 0.0))
+        except (TypeError, ValueError) as exc:
+            raise CheckpointError(f"{self.path}: perception_delay_s: {exc}") from exc
+        self.perception_delay_s = delay
+        self._delay = DelayLine(delay) if delay else None
         sampling = self.meta.get("sampling")
         if sampling is not None:
             self._read_sampling(sampling)
@@ -152,19 +164,22 @@ class BCPolicy:
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._member_k = None
+        if self._delay is not None:
+            self._delay.reset()
         if self.samples:  # the mean policy draws nothing: the companion's stream is untouched
             self._rng = np.random.default_rng(rng.integers(2**63))
             if self.noise is not None:
                 self.noise.reset(np.random.default_rng(self._rng.integers(2**63)))
 
     def act(self, frame: Frame) -> np.ndarray:
+        x = frame.x if self._delay is None else self._delay.push(frame.t_s, frame.x)
         if self._members is not None:
             if frame.waypoint_k != self._member_k:  # a new segment: follow another member
                 self._member_k = frame.waypoint_k
                 self._member = int(self._rng.integers(len(self._members)))
-            u = self._members[self._member](frame.x)
+            u = self._members[self._member](x)
         else:
-            u = self.net(frame.x)
+            u = self.net(x)
         if self.noise is not None:
             u = np.clip(u + self.noise.step(), -1.0, 1.0)
         return u

@@ -109,6 +109,9 @@ def export_policy(
         "loss": ckpt.get("loss"),
         "kind": ckpt.get("kind"),
     }
+    delay = float(ckpt.get("perception_delay_s", 0.0))
+    if delay:  # only then: every other file stays as it was before the delay existed
+        meta["perception_delay_s"] = delay
     if checkpoint_path is not None:
         meta["checkpoint"] = {"path": str(checkpoint_path), "sha256": _sha256(checkpoint_path)}
     return save_policy_file(

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from common.config import from_dict, load_config
+from flightmath.delay import check_delay
 from flightmath.estimation import EstimatorConfig
 
 # ---------------------------------------------------------------------------
@@ -65,6 +66,12 @@ class DatasetConfig:
     last one at or before t_k. 1 is right for the bridge (docs/ARCHITECTURE.md)."""
     max_label_gap_s: float = 0.25
     """Drop a sample whose label is further than this from its frame, s."""
+    perception_delay_s: float = 0.0
+    """Pair each label with the state of ``perception_delay_s`` earlier (``flightmath.delay``:
+    the latest frame at or before t - delay) instead of its own frame's, for a policy that
+    flies with the same delay (it is written into the checkpoint and the policy file, and the
+    companion feeds the network that old a state): the pilot's reaction time (issue 19,
+    docs/likeness.md). Applies to RC and shadow labels alike; 0 = off (the paper)."""
     reset_backjump_s: float = 0.0
     """ATTITUDE time_boot_ms going back by more than this starts a new segment (an episode
     reset, as the companion sees it); a smaller step back is dropped as out of order, s."""
@@ -82,6 +89,7 @@ class DatasetConfig:
             raise ValueError(f"label_lag_frames must be >= 0, got {self.label_lag_frames}")
         if self.max_label_gap_s <= 0:
             raise ValueError(f"max_label_gap_s must be > 0, got {self.max_label_gap_s}")
+        check_delay(self.perception_delay_s)
 
 
 # ---------------------------------------------------------------------------

@@ -38,7 +38,7 @@ from .config import DatasetConfig, load_dataset_config
 from .datafile import save_dataset
 from .logread import VehicleLog, read_vehicle_log, require_telemetry
 from .preprocess import mirror_rows, resample_mask
-from .samples import SegmentSamples, concat_columns, segment_samples
+from .samples import SegmentSamples, concat_columns, delay_states, segment_samples
 
 log = logging.getLogger("training.dataset")
 DEFAULT_CONFIG = "configs/train/preprocess.yaml"
@@ -134,9 +134,13 @@ def build_dataset(
         counts = dict(vlog.counts)
         for ss in log_samples(vlog, track, cfg, ned_offset, rc_cal, cache=decoder == "columns"):
             ss.columns["log_id"][:] = log_id
-            parts.append(ss.columns)
             for k, v in ss.counts.items():
                 counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v
+            cols, dropped = delay_states(ss.columns, cfg.perception_delay_s)
+            parts.append(cols)
+            if cfg.perception_delay_s:
+                counts["samples"] -= dropped
+                counts["no_delayed_state"] = counts.get("no_delayed_state", 0) + dropped
         counts["segments"] = len(vlog.segments)
         if counts.get("gaps_over_1s"):
             log.warning("%s: %d gaps of more than 1 s between frames (longest %.1f s): "
@@ -238,7 +242,9 @@ def _samples_key(vlog: VehicleLog, track: Track, cfg, ned_offset, rc_cal) -> str
     def arr(a) -> str | None:
         return None if a is None else np.asarray(a, dtype=float).tobytes().hex()
 
-    parts = [vlog.sha256, to_dict(cfg), track.name, arr(track.waypoints_enu), track.closed,
+    # the delay re-pairs the cached samples afterwards (build_dataset): not part of them
+    config = {k: v for k, v in to_dict(cfg).items() if k != "perception_delay_s"}
+    parts = [vlog.sha256, config, track.name, arr(track.waypoints_enu), track.closed,
              repr(track.leg_m), arr(track.start_enu), arr(ned_offset), repr(rc_cal),
              _code_digest()]  # fmt: skip
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()

@@ -59,6 +59,7 @@ from .train import (
     data_provenance,
     normalisation_info,
     parse_epochs,
+    perception_delay_of,
     run_fit,
 )
 
@@ -223,6 +224,12 @@ def run(args: argparse.Namespace) -> int:
         replay, replay_ds = (
             (None, None) if replay_path is None else load_replay(replay_path, base, model)
         )
+        delay = perception_delay_of(ds)
+        if delay != float(base.get("perception_delay_s", 0.0)):
+            raise DatasetError(f"{args.data} pairs its labels for a perception delay of "
+                               f"{delay} s and {args.base} flies with "
+                               f"{float(base.get('perception_delay_s', 0.0))} s: build the "
+                               "dataset with the base's perception_delay_s")  # fmt: skip
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
     except (BcpilotError, DatasetError, ValueError) as exc:
@@ -259,6 +266,7 @@ def run(args: argparse.Namespace) -> int:
     info = {
         "kind": "finetune",
         "feature_spec": base["feature_spec"],
+        "perception_delay_s": delay,
         "normalisation": normalisation_info(model, bool(base["normalisation"]["standardize"])),
         "train_config": to_dict(cfg),
         "config_file": args.config,

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightmath.delay import delayed_rows
 from flightmath.features import N_FEATURES
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import RcCalibration
@@ -175,6 +176,28 @@ def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig, cal: 
     valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
     u = cal.pwm_to_sticks(pwm)
     return u, rc_ms[idx_c], ok & gap_ok, valid
+
+
+#: Columns that describe the state a sample's policy saw; the others describe its label.
+STATE_COLUMNS = ("x", "t_s", "lap_id", "waypoint_k", "position_enu_m", "velocity_enu_m_s",
+                 "attitude_rad", "euler_rates_rad_s")  # fmt: skip
+#: With a perception delay, the state must be within this of t - delay (half a 10 Hz frame:
+#: the very frame the companion would have seen, or none).
+DELAY_MAX_AGE_S = 0.05
+
+
+def delay_states(cols: dict[str, np.ndarray], delay_s: float) -> tuple[dict[str, np.ndarray], int]:
+    """One segment's samples re-paired for a perception delay (``flightmath.delay``): each
+    label keeps its own columns and takes the state columns of the sample that a policy
+    delayed by ``delay_s`` sees at the label's frame; labels with no state of that age (the
+    segment's first frames, lost frames) are dropped. Returns the columns and the number
+    dropped. ``delay_s`` 0 returns the columns as they are."""
+    if delay_s == 0.0 or not len(cols["t_s"]):
+        return cols, 0
+    j = delayed_rows(cols["t_s"], delay_s, DELAY_MAX_AGE_S)
+    keep = np.flatnonzero(j >= 0)
+    out = {k: (v[j[keep]] if k in STATE_COLUMNS else v[keep]) for k, v in cols.items()}
+    return out, int(len(j) - len(keep))
 
 
 def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:

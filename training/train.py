@@ -105,6 +105,12 @@ def data_provenance(path: str | Path, ds: Dataset, split: SplitData) -> dict:
     }
 
 
+def perception_delay_of(ds: Dataset) -> float:
+    """The perception delay a dataset's labels were paired for (``DatasetConfig``), s:
+    what the trained policy must fly with (0 for older datasets and Minari ones)."""
+    return float((ds.meta.get("config") or {}).get("perception_delay_s", 0.0))
+
+
 def load_training_data(data: str) -> Dataset:
     """A dataset file, or a Minari dataset: ``minari:ID`` or its folder (training.minari_io)."""
     from .minari_io import is_minari_source, minari_to_dataset
@@ -228,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
     info = {
         "kind": "train",
         "feature_spec": ds.meta["feature_spec"],
+        "perception_delay_s": perception_delay_of(ds),
         "normalisation": normalisation_info(model, cfg.model.standardize),
         "train_config": to_dict(cfg),
         "config_file": args.config,

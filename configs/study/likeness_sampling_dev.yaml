@@ -3,7 +3,9 @@
 # study reuses the trainings of configs/study/batch_ablation.yaml in the same run folder)
 # against the same policies flown with AR(1) stick noise fitted to their residuals plus
 # their mean residual (bcpilot_batch64_ar1_offset: `policy_of`, so it trains nothing),
-# beside the expert flying the same evaluation flights. The dev sets of
+# beside the expert flying the same evaluation flights; then the same two with a perception
+# delay of 0.2 s (bcpilot_delay02: configs/train/ablation/preprocess_delay02.yaml, trained
+# on its own; docs/likeness.md "Perception delay"). The dev sets of
 # configs/study/batch_ablation.yaml (expert seeds 10500+, training 10500+, evaluation
 # 11100+, DAgger 30000+); the report seeds are untouched.
 # python -m training study --config configs/study/likeness_sampling_dev.yaml --run-dir runs/batch-ablation-dev
@@ -33,6 +35,22 @@ recipes:
   - name: bcpilot_batch64_ar1_offset
     policy_of: bcpilot_batch64
     preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_batch64.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+    sampling: {noise_scale: 1.0, offset: true}
+  - name: bcpilot_delay02    # the default with a perception delay of 0.2 s (issue 19's reaction time; docs/likeness.md)
+    preprocess_config: configs/train/ablation/preprocess_delay02.yaml
+    train_config: configs/train/ablation/bcpilot_batch64.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+  - name: bcpilot_delay02_ar1_offset   # its own policies with the sampling lever
+    policy_of: bcpilot_delay02
+    preprocess_config: configs/train/ablation/preprocess_delay02.yaml
     train_config: configs/train/ablation/bcpilot_batch64.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
