@@ -376,7 +376,10 @@ def _transfer_section(tr: dict) -> list[str]:
               f"{len(zs['better_at'])} of {len(zs['points'])} epochs "
               f"({', '.join(map(str, zs['better_at'])) or 'none'}), worse at "
               f"{', '.join(map(str, zs['worse_at'])) or 'none'}, and at its last epoch "
-              f"**{zs['last_epoch_verdict']}** (issue 20's goals: never worse; better at the end)."]  # fmt: skip
+              f"**{zs['last_epoch_verdict']}** (issue 20's goals: never worse; better at the end). "
+              f"Runs completed: zero-shot {z0.get('completed_runs')}/{z0.get('runs')}, A at the "
+              f"flown epochs {sum(q.get('completed_runs') or 0 for q in zs['points'])}/"
+              f"{sum(q.get('runs') or 0 for q in zs['points'])}."]  # fmt: skip
     ft = tr.get("final_tasks")
     if ft:
         L += ["", "The kept final policy on the target's evaluation tasks (issue 20: completion like the F-16's):", "",

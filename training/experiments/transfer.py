@@ -374,16 +374,22 @@ def compare_zero_shot(curves: dict[str, list[dict]], z: float = INTERVAL_Z) -> d
         d, lo, hi = interval(p["aggregate"])
         verdict = "better" if hi < lo0 else "worse" if lo > hi0 else "within"
         points.append({"epoch": p["epoch"], "d_bar_m": d, "low_m": lo, "high_m": hi,
-                       "verdict": verdict})  # fmt: skip
+                       "verdict": verdict, **_completion(p["aggregate"])})  # fmt: skip
     last = points[-1]["verdict"] if points else None
     return {
         "z": z,
-        "zero_shot": {"d_bar_m": d0, "low_m": lo0, "high_m": hi0},
+        "zero_shot": {"d_bar_m": d0, "low_m": lo0, "high_m": hi0, **_completion(zero["aggregate"])},
         "points": points,
         "worse_at": [q["epoch"] for q in points if q["verdict"] == "worse"],
         "better_at": [q["epoch"] for q in points if q["verdict"] == "better"],
         "last_epoch_verdict": last,
     }
+
+
+def _completion(agg: dict) -> dict:
+    """Runs completed of runs flown: d-bar counts passes, so a policy that passes waypoints
+    tightly and then leaves the altitude band needs this beside its verdict."""
+    return {"completed_runs": agg.get("completed_runs"), "runs": agg.get("runs")}
 
 
 def _history_at(history: dict, key: str, epoch: int) -> float | None:

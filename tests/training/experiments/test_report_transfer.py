@@ -68,5 +68,6 @@ def test_the_section_states_the_zero_shot_verdicts_and_the_final_tasks():
     text = "\n".join(report._transfer_section(rec))
     assert "worse at 10" in text and "better at 1 of 2 epochs (5)" not in text
     assert "**worse**" in text  # the last epoch (10) is the verdict the goal reads
+    assert "Runs completed: zero-shot 2/2, A at the flown epochs 4/4." in text
     assert "| task2 | 1/2 |" in text and "left the altitude band" in text
     assert "3/4 runs completed (75 %)" in text

@@ -6,8 +6,9 @@ import pytest
 from training.experiments.transfer import compare_zero_shot
 
 
-def _p(epoch: int, d: float | None, sd: float) -> dict:
-    return {"epoch": epoch, "aggregate": {"d_bar_m": d, "d_bar_bootstrap_std_m": sd}}
+def _p(epoch: int, d: float | None, sd: float, done: int = 3) -> dict:
+    return {"epoch": epoch, "aggregate": {"d_bar_m": d, "d_bar_bootstrap_std_m": sd,
+                                          "completed_runs": done, "runs": 3}}  # fmt: skip
 
 
 def test_verdicts_follow_the_intervals():
@@ -22,6 +23,13 @@ def test_verdicts_follow_the_intervals():
     assert res["worse_at"] == [20, 40] and res["better_at"] == [5, 50]
     assert res["last_epoch_verdict"] == "better"
     assert res["zero_shot"]["low_m"] == pytest.approx(50 - 1.96 * 2)
+    # completion stands beside each verdict (d-bar counts passes only)
+    zero_failed = compare_zero_shot({"A": [_p(0, 20.0, 1.0, done=0), _p(5, 30.0, 1.0)]})
+    assert zero_failed["zero_shot"]["completed_runs"] == 0
+    assert (
+        zero_failed["points"][0] | {"verdict": "worse", "completed_runs": 3, "runs": 3}
+        == zero_failed["points"][0]
+    )
 
 
 def test_a_wider_interval_turns_a_verdict_into_an_overlap():
