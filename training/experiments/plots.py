@@ -100,8 +100,9 @@ def transfer_plot(
     path: Path, curves: dict[str, list[dict]], max_waypoints: int, zero_shot: dict | None = None
 ) -> Path:
     """Three panels against epochs for policies A and B; hollow markers = not all waypoints;
-    ``zero_shot`` (A at epoch 0: the untouched policy) as a horizontal line with its 1-sigma
-    band, the bar that retraining has to beat (issue 20)."""
+    d-bar with 95 % bootstrap intervals; ``zero_shot`` (A at epoch 0: the untouched policy) as
+    a horizontal line with its band (d-bar: 95 %, d-bar tau*: 1 sigma over runs), the bar
+    that retraining has to beat (issue 20)."""
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
     if zero_shot is not None:
         z = zero_shot["aggregate"]
@@ -110,8 +111,9 @@ def transfer_plot(
             if np.isfinite(y):
                 ax.axhline(y, color="tab:green", ls=":", label="zero-shot A (epoch 0)")
                 sd = _f(z.get("d_bar_bootstrap_std_m" if key == "d_bar_m" else "d_tau_std_m"))
-                if np.isfinite(sd):
-                    ax.axhspan(y - sd, y + sd, color="tab:green", alpha=0.12)
+                if np.isfinite(sd):  # d-bar: its 95 % interval, as transfer.compare_zero_shot
+                    half = 1.96 * sd if key == "d_bar_m" else sd
+                    ax.axhspan(y - half, y + half, color="tab:green", alpha=0.12)
     colors = {"A": "tab:blue", "B": "tab:red"}
     labels = {"A": "A (fine-tuned from F-16 policy)", "B": "B (random init)"}
     for name, pts in curves.items():
@@ -122,6 +124,10 @@ def transfer_plot(
         wp = np.array([p["aggregate"].get("waypoints_reached", 0) for p in pts])
         full = np.array([p["aggregate"]["completed_runs"] == p["aggregate"]["runs"] for p in pts])
         c = colors.get(name, "k")
+        sd = np.array([_f(p["aggregate"].get("d_bar_bootstrap_std_m")) for p in pts])
+        axes[0].errorbar(
+            ep, d, yerr=1.96 * np.nan_to_num(sd), fmt="none", ecolor=c, alpha=0.6, capsize=2
+        )  # 95 % bootstrap intervals over each point's passes
         for ax, y in ((axes[0], d), (axes[1], tau)):
             ax.plot(ep, y, "-", color=c, label=labels.get(name, name))
             ax.plot(ep[full], y[full], "o", color=c)
