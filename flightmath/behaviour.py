@@ -272,11 +272,19 @@ def fit_ar1(r: np.ndarray, follows: np.ndarray) -> dict[str, list[float]]:
 # ---------------------------------------------------------------------------
 
 
+def altitude_spread_m(alt_m: np.ndarray) -> float:
+    """How tightly a flight holds its height: the standard deviation of its altitude over the
+    flight, m (NaN for fewer than 2 samples). Two pilots on the same track share the track's
+    own altitude profile, so the difference between them is how each holds it."""
+    a = np.asarray(alt_m, dtype=float)
+    return float(a.std()) if a.size >= 2 else float("nan")
+
+
 def flight_behaviour(cols: dict[str, np.ndarray]) -> dict[str, list[float]]:
     """Every per-event metric of one flight from its columns (``t_s``, ``u`` (N, 3),
     ``waypoint_k``, ``attitude_rad`` (N, 3), ``position_enu_m`` (N, 3)): lists of reaction
     times (s, finite only), roll overshoots (deg), turn banks (deg), turn radii (m), and the
-    flight's large-stick share and per-axis roughness."""
+    flight's large-stick share, per-axis roughness and altitude spread (m)."""
     t, u, att = cols["t_s"], cols["u"], cols["attitude_rad"]
     rt = reaction_times_s(t, u, switch_indices(cols["waypoint_k"]))
     return {
@@ -286,4 +294,5 @@ def flight_behaviour(cols: dict[str, np.ndarray]) -> dict[str, list[float]]:
         "turn_radius_m": turn_radii_m(t, cols["position_enu_m"], att[:, 0]).tolist(),
         "large_stick_share": large_stick_share(u),
         "roughness": stick_roughness(u).tolist(),
+        "altitude_spread_m": altitude_spread_m(cols["position_enu_m"][:, 2]),
     }

@@ -140,6 +140,16 @@ def test_flight_behaviour_collects_every_metric():
     assert out["roll_overshoot_deg"] == [pytest.approx(10.0, abs=0.05)]
     assert len(out["turn_bank_deg"]) == len(out["turn_radius_m"]) == 1
     assert len(out["roughness"]) == 3
+    assert out["altitude_spread_m"] == 0.0  # level at 0 m throughout
+
+
+def test_altitude_spread_of_a_known_oscillation():
+    """A height oscillating +-A about any level has standard deviation A / sqrt(2)."""
+    t = np.arange(0, 200, DT)
+    alt = 1500.0 + 40.0 * np.sin(2 * np.pi * t / 20.0)
+    assert bh.altitude_spread_m(alt) == pytest.approx(40.0 / math.sqrt(2), rel=1e-3)
+    assert bh.altitude_spread_m(alt + 300.0) == pytest.approx(bh.altitude_spread_m(alt))
+    assert math.isnan(bh.altitude_spread_m(np.array([1500.0])))
 
 
 # ---------------------------------------------------------------------------

@@ -12,13 +12,19 @@ The figures (``summarise``, per recipe and task, over completed flights only):
 - **d-bar against d-bar**: each completed clone run's d-bar (eq. 12) beside the expert's
   runs on the same seeds.
 - **d-bar tau\\***: eq. 13 of each clone flight against the expert's flight of the same task
-  and seed; beside it the expert's own run-to-run baseline, each expert flight against the
-  union of its other seeds' flights (the paper's lap-vs-laps, ``leave_one_out_deviation``),
-  and the ratio of the two means. The clone is compared with the flight that began where it
-  began, the baseline with flights that did not, so the ratio leans in the clone's favour.
+  and seed (the issue's figure), and against the union of the expert's flights of the
+  *other* seeds; beside them the expert's own run-to-run baseline, each expert flight
+  against the union of its other seeds' flights (the paper's lap-vs-laps,
+  ``leave_one_out_deviation``). The ratio (``d_tau_ratio``) is the like-for-like one: the
+  clone's flight of seed s and the expert's flight of seed s each measured against the same
+  reference, the expert's flights of every seed but s. The same-seed figure over that
+  baseline (``d_tau_ratio_same_seed``, this section's ratio until FIGURES_VERSION 3) is not
+  like for like: its reference is one flight, the baseline's N - 1, and the nearest of more
+  flights is nearer (on the expert itself, one other flight gives about twice the union's
+  figure: docs/training.md, "Flies like its pilot").
 - **behaviour** (``flightmath.behaviour``): reaction time, roll overshoot, bank and radius
   in the turns, pooled over the flights' events; share of frames with ||u|| > 0.6; aileron
-  roughness; per-axis stick W1 against the expert's sticks on the same task.
+  roughness; altitude spread; per-axis stick W1 against the expert's sticks on the same task.
 - **discriminator** (``likeness.discriminate``): AUC of expert against clone windows, folds
   dealt by (task, seed), with its bootstrap interval over flights.
 
@@ -53,7 +59,7 @@ EVENT_METRICS = {"reaction_s": "s", "roll_overshoot_deg": "deg", "turn_bank_deg"
 EXPERT = "expert"
 #: Part of ``likeness.json``'s key: raise it when a figure's definition changes, so a kept
 #: file made by the old definitions is made again.
-FIGURES_VERSION = 2
+FIGURES_VERSION = 3
 
 
 # ---------------------------------------------------------------------------
@@ -125,6 +131,7 @@ def _behaviour(reads: list[dict]) -> dict:
     out = {m: _stats([x for r in reads for x in r["behaviour"][m]]) for m in EVENT_METRICS}
     out["large_stick_share"] = _stats([r["behaviour"]["large_stick_share"] for r in reads])
     out["aileron_roughness"] = _stats([r["behaviour"]["roughness"][0] for r in reads])
+    out["altitude_spread_m"] = _stats([r["behaviour"]["altitude_spread_m"] for r in reads])
     return out
 
 
@@ -139,7 +146,13 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
     paired = [trajectory_deviation(r["pos"], by_seed[r["flight"]["seed"]]["pos"])
               for r in clone if r["flight"]["seed"] in by_seed]  # fmt: skip
     loo = leave_one_out_deviation([r["pos"] for r in expert]) if len(expert) > 1 else []
-    d_ce, d_ee = _mean(paired), _mean(list(loo))
+    others = [trajectory_deviation(r["pos"], np.vstack(ref))
+              for r in clone if (ref := [e["pos"] for e in expert if e["flight"]["seed"] != r["flight"]["seed"]])]  # fmt: skip
+    # The expert's flights against one other seed's flight each (the same-seed figure's one
+    # reference flight): shows how far a single reference inflates eq. 13 (docs/training.md).
+    one = [trajectory_deviation(a["pos"], b["pos"]) for a in expert for b in expert
+           if a["flight"]["seed"] != b["flight"]["seed"]]  # fmt: skip
+    d_ce, d_ee, d_co = _mean(paired), _mean(list(loo)), _mean(others)
     d_c = _mean([r["flight"]["d_bar_m"] for r in clone])
     d_e = _mean([r["flight"]["d_bar_m"] for r in expert])
     both = clone + expert
@@ -155,7 +168,10 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
         "d_bar_ratio": d_c / d_e if d_e > 0 else math.nan,
         "d_tau_clone_expert_m": d_ce,
         "d_tau_expert_expert_m": d_ee,
-        "d_tau_ratio": d_ce / d_ee if d_ee > 0 else math.nan,
+        "d_tau_expert_one_other_m": _mean(one),
+        "d_tau_clone_expert_others_m": d_co,
+        "d_tau_ratio": d_co / d_ee if d_ee > 0 else math.nan,
+        "d_tau_ratio_same_seed": d_ce / d_ee if d_ee > 0 else math.nan,
         "clone": _behaviour(clone),
         "expert": _behaviour(expert),
         "stick_w1": bh.stick_wasserstein(u_c, u_e).tolist() if len(u_c) and len(u_e) else [math.nan] * 3,
@@ -243,28 +259,30 @@ def markdown(lk: dict, task_labels: dict[str, str]) -> list[str]:
          "The expert flew the study's evaluation flights itself (same tasks, seeds and starts: "
          f"{lk['expert_flights']} flights). Completed flights only; clone d̄ and expert d̄ per run "
          "(range over runs) and the ratio of their means; d̄τ* (eq. 13) of each clone flight against the expert's flight of the "
-         "same task and seed, beside the expert's run-to-run d̄τ* (each expert flight against its "
-         "other seeds' flights); AUC of a flight-split discriminator on 10-s windows (0.5: cannot be "
+         "same task and seed, and against the expert's flights of the other seeds, beside the expert's run-to-run d̄τ* (each expert flight against its "
+         "other seeds' flights); the d̄τ* ratio is other seeds over run-to-run, both measured against the same flights "
+         "(the same-seed figure over run-to-run in brackets: one reference flight against N - 1, not like for like); AUC of a flight-split discriminator on 10-s windows (0.5: cannot be "
          "told apart), 95 % bootstrap interval over flights. Definitions: docs/training.md, "
          "\"Flies like its pilot\".", "",
-         "| recipe | task | flights clone / expert | clone d̄ | expert d̄ | d̄ ratio | d̄τ* clone → expert | "
-         "d̄τ* expert → expert | d̄τ* ratio | AUC (95 % CI) |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+         "| recipe | task | flights clone / expert | clone d̄ | expert d̄ | d̄ ratio | d̄τ* clone → expert, same seed | "
+         "d̄τ* clone → expert, other seeds | d̄τ* expert → expert | d̄τ* ratio (same seed) | AUC (95 % CI) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name, row in lk["recipes"].items():
         for t, s in row["tasks"].items():
             L.append(f"| {name} | {task_labels.get(t, t)} | {s['flights']['clone']}/{s['runs']} / "
                      f"{s['flights']['expert']} | {_range(s['clone_d_bar_m'])} m | "
                      f"{_range(s['expert_d_bar_m'])} m | {_n(s.get('d_bar_ratio'), 2)} | "
-                     f"{_n(s['d_tau_clone_expert_m'])} m | "
-                     f"{_n(s['d_tau_expert_expert_m'])} m | {_n(s['d_tau_ratio'], 2)} | "
-                     f"{_auc(s['discriminator'])} |")  # fmt: skip
-        L.append(f"| {name} | all tasks | | | | | | | | {_auc(row['all_tasks'])} |")
+                     f"{_n(s['d_tau_clone_expert_m'])} m | {_n(s.get('d_tau_clone_expert_others_m'))} m | "
+                     f"{_n(s['d_tau_expert_expert_m'])} m | {_n(s['d_tau_ratio'], 2)} "
+                     f"({_n(s.get('d_tau_ratio_same_seed'), 2)}) | {_auc(s['discriminator'])} |")  # fmt: skip
+        L.append(f"| {name} | all tasks | | | | | | | | | {_auc(row['all_tasks'])} |")
     L += ["", "Behaviour (median [interquartile range] over the flights' events; `flightmath.behaviour`): "
           "reaction time from a waypoint switch to the first deliberate stick response, roll overshoot "
           "(peak bank minus settled bank in a turn), settled bank and radius of the turns, share of "
-          "frames with ‖u‖ > 0.6 and mean |Δu| of the aileron per frame (per flight), and per-axis "
+          "frames with ‖u‖ > 0.6, mean |Δu| of the aileron per frame and the altitude's standard deviation (per flight), and per-axis "
           "stick Wasserstein-1 against the expert's sticks on the same task.", "",
           "| pilot | task | reaction s | roll overshoot deg | bank in turns deg | turn radius m | "
-          "‖u‖ > 0.6 | aileron \\|Δu\\| | stick W1 ail / ele / rud |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+          "‖u‖ > 0.6 | aileron \\|Δu\\| | altitude spread m | stick W1 ail / ele / rud |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     first = next(iter(lk["recipes"].values()))["tasks"]
     rows = [(EXPERT, t, s["expert"], None) for t, s in first.items()]
     rows += [(name, t, s["clone"], s["stick_w1"]) for name, row in lk["recipes"].items()
@@ -274,7 +292,7 @@ def markdown(lk: dict, task_labels: dict[str, str]) -> list[str]:
         L.append(f"| {who} | {task_labels.get(t, t)} | {_med(b['reaction_s'], 1)} | "
                  f"{_med(b['roll_overshoot_deg'], 1)} | {_med(b['turn_bank_deg'], 0)} | "
                  f"{_med(b['turn_radius_m'], 0)} | {_med(b['large_stick_share'], 2)} | "
-                 f"{_med(b['aileron_roughness'], 3)} | {w} |")  # fmt: skip
+                 f"{_med(b['aileron_roughness'], 3)} | {_med(b.get('altitude_spread_m', _stats([])), 0)} | {w} |")  # fmt: skip
     L += [""] + [f"![flies like its pilot: {name}](likeness_{name}.png)" for name in lk["recipes"]]
     return L + [""]
 
@@ -298,8 +316,9 @@ def headline(result: dict) -> list[str]:
         aucs = ", ".join(
             f"{t} {_n(s['discriminator'].get('auc'), 2)}" for t, s in lk["tasks"].items()
         )
-        like = (f" Does it fly like its pilot? d̄τ* to the expert over the expert's own run-to-run "
-                f"d̄τ* (1 = as close as the expert to itself): {ratios}; a discriminator tells "
+        like = (f" Does it fly like its pilot? d̄τ* to the expert's flights over the expert's own "
+                f"run-to-run d̄τ*, against the same flights (1 = as close as the expert to "
+                f"itself): {ratios}; a discriminator tells "
                 f"clone from expert windows at AUC {aucs} (all tasks {_auc(lk['all_tasks'])}; "
                 "0.5 = indistinguishable). The goals of issue 19 (ratio ≤ 1.5, AUC ≤ 0.65) are "
                 "judged on the report seeds only.")  # fmt: skip

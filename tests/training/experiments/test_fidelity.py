@@ -86,12 +86,34 @@ def test_a_clone_identical_to_its_pilot():
     s = fidelity.task_figures(_reads(0.06), _reads(0.06), seed=0)
     assert s["d_tau_clone_expert_m"] == 0.0
     assert s["d_tau_expert_expert_m"] > 0  # different seeds' flights are not the same
-    assert s["d_tau_ratio"] == 0.0
+    assert s["d_tau_ratio_same_seed"] == 0.0
+    # Against the other seeds' flights the clone is exactly as far as the expert itself.
+    assert s["d_tau_ratio"] == pytest.approx(1.0)
     assert s["discriminator"]["auc"] == pytest.approx(0.5)
     np.testing.assert_allclose(s["stick_w1"], 0.0)
     assert s["clone"] == s["expert"]
     assert s["clone_d_bar_m"] == s["expert_d_bar_m"] == [40.0, 41.0, 42.0, 43.0]
     assert s["d_bar_ratio"] == 1.0
+
+
+def test_the_ratio_measures_clone_and_expert_against_the_same_flights():
+    """Expert flights of seeds 0-3 lie at y = 0, 10, 20, 30 m, the clone's at y = 10 s + 5 m.
+    The baseline for seed s is the expert's flights of the other seeds: 10 m for every s.
+    The clone's flight of seed s against the same flights: 5 m for s = 0, 1, 2 (the next
+    seed's flight) and 15 m for s = 3 (its own seed's flight is left out), so 7.5 m. Against
+    its own seed's flight alone it is 5 m away: the same-seed ratio, 0.5, divides a figure
+    against one flight by a baseline against three."""
+    clone = _reads(0.06, seeds=(0, 1, 2, 3))
+    for r in clone:
+        r["pos"] = r["pos"] + np.array([0.0, 5.0, 0.0])
+    s = fidelity.task_figures(clone, _reads(0.06), seed=0)
+    assert s["d_tau_expert_expert_m"] == pytest.approx(10.0)
+    assert s["d_tau_clone_expert_others_m"] == pytest.approx(7.5)
+    assert s["d_tau_clone_expert_m"] == pytest.approx(5.0)
+    assert s["d_tau_ratio"] == pytest.approx(0.75)
+    assert s["d_tau_ratio_same_seed"] == pytest.approx(0.5)
+    # One other seed's flight each: 10 m x |i - j| over the 12 ordered pairs, 200 / 12 m.
+    assert s["d_tau_expert_one_other_m"] == pytest.approx(200.0 / 12)
 
 
 def test_a_smooth_clone_30_m_high():
