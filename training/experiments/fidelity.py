@@ -26,7 +26,8 @@ The figures (``summarise``, per recipe and task, over completed flights only):
   in the turns, pooled over the flights' events; share of frames with ||u|| > 0.6; aileron
   roughness; altitude spread; per-axis stick W1 against the expert's sticks on the same task.
 - **discriminator** (``likeness.discriminate``): AUC of expert against clone windows, folds
-  dealt by (task, seed), with its bootstrap interval over flights.
+  dealt by (task, seed), with its bootstrap interval over flights; and the cues, the window
+  features that tell them apart best one at a time (``likeness.feature_cues``).
 
 The figures are kept in ``likeness.json`` (keyed by every flight's key) with one PNG per
 recipe, ``likeness_<recipe>.png`` (tracks overlaid per task, stick histograms).
@@ -59,7 +60,7 @@ EVENT_METRICS = {"reaction_s": "s", "roll_overshoot_deg": "deg", "turn_bank_deg"
 EXPERT = "expert"
 #: Part of ``likeness.json``'s key: raise it when a figure's definition changes, so a kept
 #: file made by the old definitions is made again.
-FIGURES_VERSION = 3
+FIGURES_VERSION = 4
 
 
 # ---------------------------------------------------------------------------
@@ -176,6 +177,10 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
         "expert": _behaviour(expert),
         "stick_w1": bh.stick_wasserstein(u_c, u_e).tolist() if len(u_c) and len(u_e) else [math.nan] * 3,
         "discriminator": disc,
+        "cues": likeness.feature_cues(
+            np.vstack([r["windows"] for r in clone]) if clone else np.zeros((0, 60)),
+            np.vstack([r["windows"] for r in expert]) if expert else np.zeros((0, 60)),
+        ),
     }  # fmt: skip
 
 
@@ -293,6 +298,16 @@ def markdown(lk: dict, task_labels: dict[str, str]) -> list[str]:
                  f"{_med(b['roll_overshoot_deg'], 1)} | {_med(b['turn_bank_deg'], 0)} | "
                  f"{_med(b['turn_radius_m'], 0)} | {_med(b['large_stick_share'], 2)} | "
                  f"{_med(b['aileron_roughness'], 3)} | {_med(b.get('altitude_spread_m', _stats([])), 0)} | {w} |")  # fmt: skip
+    L += ["", "What still tells them apart, one window feature at a time (`likeness.feature_cues`): the "
+          "three features whose AUC, expert against clone windows, is furthest from 0.5 (below 0.5: "
+          "larger in the clone's windows; mad: mean |frame-to-frame change|).", "",
+          "| recipe | task | cues (AUC) |", "|---|---|---|"]  # fmt: skip
+    for name, row in lk["recipes"].items():
+        for t, s in row["tasks"].items():
+            cues = (
+                ", ".join(f"{c['feature']} {_n(c['auc'], 2)}" for c in s.get("cues", [])) or "n/a"
+            )
+            L.append(f"| {name} | {task_labels.get(t, t)} | {cues} |")
     L += [""] + [f"![flies like its pilot: {name}](likeness_{name}.png)" for name in lk["recipes"]]
     return L + [""]
 

@@ -28,6 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from flightmath.features import FEATURE_NAMES
+
 #: Window length, s (the issue's 10 s).
 WINDOW_S = 10.0
 #: Control frame period, s (10 Hz).
@@ -38,6 +40,15 @@ L2 = 1.0
 FOLDS = 5
 #: Bootstrap resamples of the AUC interval.
 BOOTSTRAP = 1000
+
+
+#: The 20 channels of a window, in ``window_features``' order.
+CHANNELS: tuple[str, ...] = ("aileron", "elevator", "rudder", "bank", "pitch", "roll_rate",
+                             "pitch_rate", "yaw_rate") + tuple(f"x.{n}" for n in FEATURE_NAMES)  # fmt: skip
+#: The 60 window features' names: mean, std and mean |frame-to-frame change| of each channel.
+FEATURES: tuple[str, ...] = tuple(
+    f"{stat}({c})" for stat in ("mean", "std", "mad") for c in CHANNELS
+)
 
 
 def window_features(cols: dict[str, np.ndarray], window_s: float = WINDOW_S) -> np.ndarray:
@@ -194,3 +205,18 @@ def discriminate(
         boots.append(auc(s, y))
     lo, hi = np.nanpercentile(boots, [2.5, 97.5])
     return {**base, "auc": value, "auc_ci95": [float(lo), float(hi)], "folds": len(splits)}
+
+
+def feature_cues(clone_windows: np.ndarray, expert_windows: np.ndarray, top: int = 3) -> list[dict]:
+    """What still tells the two apart, one window feature at a time: each feature's AUC of
+    expert against clone windows (above 0.5: larger in the expert's windows, below: in the
+    clone's), the ``top`` furthest from 0.5 first. Descriptive, not cross-validated: one
+    feature and its direction are all a single-feature AUC fits. [] without both classes."""
+    c, e = np.asarray(clone_windows), np.asarray(expert_windows)
+    if not len(c) or not len(e):
+        return []
+    x = np.vstack([c, e])
+    y = np.r_[np.zeros(len(c)), np.ones(len(e))]
+    a = np.array([auc(x[:, j], y) for j in range(x.shape[1])])
+    order = np.argsort(-np.abs(a - 0.5), kind="stable")[:top]
+    return [{"feature": FEATURES[j], "auc": float(a[j])} for j in order]

@@ -132,6 +132,8 @@ def test_the_section_and_the_headline_show_the_figures():
     text = "\n".join(fidelity.markdown(lk, {"task1": "task1, 1 lap"}))
     assert "## Flies like its pilot" in text and "| bcpilot | task1, 1 lap | 4/4 / 4 |" in text
     assert "| expert | task1, 1 lap |" in text and "likeness_bcpilot.png" in text
+    # The cues: the smooth clone's aileron texture gives it away (larger in the expert).
+    assert "What still tells them apart" in text and fig["cues"][0]["auc"] > 0.9
     task = {"completed": 3, "runs": 4}
     result = {"recipes": {"paper": {"tasks": {"task1": task}}, "bcpilot": {"tasks": {"task1": task}}},
               "tasks": [{"task": "task1", "laps": 1}], "seed_range": "dev", "sets": 2,

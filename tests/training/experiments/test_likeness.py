@@ -117,3 +117,18 @@ def test_too_few_flights_is_no_figure():
     windows = _windows([0.06, 0.003, 0.003], seed=11)
     res = lk.discriminate(windows, [1, 0, 0])
     assert np.isnan(res["auc"]) and res["flights"] == {"clone": 2, "expert": 1}
+
+
+def test_feature_cues_name_the_feature_that_differs():
+    """Windows alike in every feature but one: that feature leads the cues, with its AUC
+    and direction (larger in the clone's windows: below 0.5)."""
+    rng = np.random.default_rng(0)
+    c, e = rng.normal(size=(300, 60)), rng.normal(size=(300, 60))
+    j = lk.FEATURES.index("std(elevator)")
+    c[:, j] += 3.0
+    cues = lk.feature_cues(c, e)
+    assert cues[0]["feature"] == "std(elevator)" and cues[0]["auc"] < 0.05
+    assert len(cues) == 3 and all(abs(x["auc"] - 0.5) < 0.15 for x in cues[1:])
+    assert len(lk.FEATURES) == 60 and lk.FEATURES[0] == "mean(aileron)"
+    assert lk.FEATURES[-1] == "mad(x.dist_i_n)"
+    assert lk.feature_cues(c[:0], e) == []
