@@ -184,13 +184,12 @@ def task_figures(clone: list[dict], expert: list[dict], *, seed: int) -> dict:
     }  # fmt: skip
 
 
-def summarise(cfg, sd, flights: list[dict], plot: bool = True) -> dict:
-    """Every recipe's "flies like its pilot" figures (module docstring), kept in
+def summarise(cfg, sd, flights: list[dict], experts: list[dict] | None, plot: bool = True) -> dict:
+    """Every recipe's "flies like its pilot" figures (module docstring) from the clone's
+    ``flights`` and the expert row's ``experts`` on the same flights (None: no row), kept in
     ``likeness.json`` while its flights are the same; PNGs ``likeness_<recipe>.png``."""
-    store = expert_store(sd.root)
-    if not cfg.expert_row or not store.is_file():
+    if not cfg.expert_row or experts is None:
         return {}
-    experts = read_json(store)["flights"]
     mark = sd.root / "likeness.json"
     work = key([[f.get("key") for f in flights], [f.get("key") for f in experts],
                 [r.name for r in cfg.recipes], FIGURES_VERSION])  # fmt: skip

@@ -25,6 +25,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 
+from common.errors import BcpilotError
 from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate
@@ -163,6 +164,38 @@ def fly_kept(
     write_json_atomic(store, {"flights": flights, "other_flights": others})
     check_paths(flights, desc)  # kept ones too: a stored mismatch fails every rerun
     return flights
+
+
+def stored_flights(
+    items: Sequence[tuple[dict, evaluate.EpisodeSpec, object]],
+    store: Path,
+    *,
+    unflyable: dict[int, dict] | None = None,
+    what: str = "flights",
+) -> list[dict]:
+    """The records ``fly_kept`` returns for ``items``, read from ``store`` without flying:
+    each item's stored flight, found by its key among ``flights`` and ``other_flights``
+    (a run folder shared by several configs holds other configs' flights too, and the last
+    stage that flew there decides which are ``flights``). ``unflyable`` gives the records of
+    items that cannot be flown; any other item the store lacks is a clear error."""
+    unflyable = unflyable or {}
+    stored = read_json(store) if store.is_file() else {}
+    old = {f.get("key"): f for f in stored.get("flights", []) + stored.get("other_flights", [])}
+    out, missing = [], []
+    for i, (where, spec, _) in enumerate(items):
+        k = flight_key(spec)
+        if i in unflyable:
+            out.append({**where, **unflyable[i], "key": k})
+        elif k in old:
+            out.append({**where, **old[k], "key": k})
+        else:
+            missing.append(spec.name)
+    if missing:
+        raise BcpilotError(
+            f"{store}: {len(missing)} of {len(items)} {what} of this config not flown yet "
+            f"(first: {', '.join(missing[:3])}); run the stage that flies them first"
+        )
+    return out
 
 
 def json_kept(path: Path, work_key: str, make: Callable[[], dict], *, fresh: bool = False) -> dict:

@@ -213,7 +213,7 @@ def study_plot(path: Path, result: dict, flights: list[dict]) -> Path:
                     if f["recipe"] == name and f["task"] == task and f["set"] == j
                 ]
                 d = np.array([_f(f["d_bar_m"]) for f in mine])
-                done = np.array([bool(f["completed"]) for f in mine])
+                done = np.array([bool(f["completed"]) for f in mine], dtype=bool)
                 jit = x[j] + np.linspace(-0.3, 0.3, max(1, len(mine))) * width
                 ok = np.isfinite(d) & (d > 0)
                 bottom.plot(jit[ok & done], d[ok & done], "o", color=cmap(r), ms=5)

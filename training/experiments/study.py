@@ -45,7 +45,7 @@ from common.jsonio import read_json, write_json_atomic
 
 from . import evaluate, fidelity
 from .executors import add_executor_arguments, executor_from_args
-from .kept import fly_kept, is_kept, key
+from .kept import fly_kept, is_kept, key, stored_flights
 from .study_config import StudyConfig, load_study_config
 from .study_layout import StudyDir
 from .study_summary import summarise, write_markdown
@@ -156,6 +156,18 @@ def _no_policy_record(where: dict, spec) -> dict:
             "passing_distances_m": [], "d_bar_m": float("nan"), "wall_s": 0.0, "tlog": ""}  # fmt: skip
 
 
+def _eval_items(cfg: StudyConfig, sd: StudyDir) -> tuple[list, dict[int, dict]]:
+    """The eval stage's ``(where, spec, expert)`` items, and the records of those that
+    cannot fly because their set has no policy (by item index)."""
+    items = eval_specs(cfg, sd)
+    missing = {
+        i: _no_policy_record(where, s)
+        for i, (where, s, _) in enumerate(items)
+        if not Path(s.pilot.removeprefix("bc:")).is_file()
+    }
+    return items, missing
+
+
 def stage_eval(
     cfg: StudyConfig, sd: StudyDir, *, fresh: bool | None = None, expert_fresh: bool | None = None
 ) -> None:
@@ -163,35 +175,42 @@ def stage_eval(
     None follows the run's ``--fresh``; False keeps what this run flew ahead, during
     training)."""
     fresh = sd.fresh if fresh is None else fresh
-    items = eval_specs(cfg, sd)
-    missing = {
-        i: _no_policy_record(where, s)
-        for i, (where, s, _) in enumerate(items)
-        if not Path(s.pilot.removeprefix("bc:")).is_file()
-    }
+    items, missing = _eval_items(cfg, sd)
     fly_kept(items, sd.flights, fresh=fresh, unflyable=missing, workers=cfg.workers,
              desc="study flights", executor=cfg.executor)  # fmt: skip
     if cfg.expert_row:  # the expert as a row: the same flights, flown by the expert
         fidelity.fly_expert(cfg, sd, items, fresh=expert_fresh)
 
 
-def _eval_flights(sd: StudyDir) -> list[dict]:
-    """The eval stage's flights; a clear error where that stage has not run here."""
+def _eval_flights(cfg: StudyConfig, sd: StudyDir) -> list[dict]:
+    """This config's evaluation flights, read from the run folder by their keys (so a
+    ``--stages summary`` or ``diagnose`` run in a folder other configs flew in too reads
+    this config's flights); a clear error where they have not been flown."""
     if not sd.flights.is_file():
         raise BcpilotError(f"{sd.flights}: no evaluation flights in {sd.root}; run the "
                            "demos, train and eval stages first")  # fmt: skip
-    return read_json(sd.flights)["flights"]
+    items, missing = _eval_items(cfg, sd)
+    return stored_flights(items, sd.flights, unflyable=missing, what="evaluation flights")
+
+
+def _expert_flights(cfg: StudyConfig, sd: StudyDir) -> list[dict] | None:
+    """The expert row's flights of this config (None where the row is off or not flown)."""
+    store = fidelity.expert_store(sd.root)
+    if not cfg.expert_row or not store.is_file():
+        return None
+    items = fidelity.expert_items(eval_specs(cfg, sd), sd.root)
+    return stored_flights(items, store, what="expert-row flights")
 
 
 def stage_summary(cfg: StudyConfig, sd: StudyDir, command: str = "") -> dict:
     from . import plots  # matplotlib only when plotting
 
-    flights = _eval_flights(sd)
+    flights = _eval_flights(cfg, sd)
     demos = {r.name: [read_json(sd.demos(r, j) / "demos.json") for j in range(cfg.sets)]
              for r in cfg.recipes}  # fmt: skip
     result = summarise(cfg, flights, demos)
     result["command"] = command
-    result["likeness"] = fidelity.summarise(cfg, sd, flights)
+    result["likeness"] = fidelity.summarise(cfg, sd, flights, _expert_flights(cfg, sd))
     write_json_atomic(sd.result, result)
     plots.study_plot(sd.plot, result, flights)
     write_markdown(sd, result, command)
@@ -287,7 +306,7 @@ def run_study(
             elif stage == "diagnose":
                 from .diagnose import diagnose
 
-                diagnose(cfg, sd, _eval_flights(sd), fresh=fresh)
+                diagnose(cfg, sd, _eval_flights(cfg, sd), fresh=fresh)
             elif stage == "train" and ahead:
                 flown_ahead = _train_with_eval_ahead(cfg, sd)
                 extra["eval_flights_flown_ahead"] = flown_ahead["flights"]

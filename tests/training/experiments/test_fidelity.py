@@ -48,7 +48,7 @@ def test_no_expert_row_no_section(tmp_path):
 
     sd = StudyDir(tmp_path)
     fidelity.expert_store(tmp_path).write_text('{"flights": []}')
-    assert fidelity.summarise(replace(_cfg(), expert_row=False), sd, []) == {}
+    assert fidelity.summarise(replace(_cfg(), expert_row=False), sd, [], []) == {}
 
 
 def test_a_recipe_on_another_aircraft_gets_its_own_expert_flights(tmp_path, monkeypatch):

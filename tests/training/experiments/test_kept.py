@@ -166,3 +166,26 @@ def test_help_of_the_resuming_commands_names_fresh():
         res = subprocess.run([sys.executable, "-m", "training", cmd, "--help"],
                              capture_output=True, text=True, timeout=60)  # fmt: skip
         assert res.returncode == 0 and "--fresh" in res.stdout
+
+
+def test_stored_flights_are_found_by_key_wherever_the_last_stage_left_them(tmp_path, monkeypatch):
+    """A run folder shared by two configs: the second one's eval stage leaves the first's
+    flights under ``other_flights``; reading the first config's flights back (a
+    ``--stages summary`` run) must give exactly its records, in its order."""
+    from common.errors import BcpilotError
+
+    pool, store = Pool(monkeypatch), tmp_path / "flights.json"
+    mine = [({"set": i}, _spec(f"a{i}", i), None) for i in range(3)]
+    theirs = [({"set": 9}, _spec(f"b{i}", 10 + i), None) for i in range(2)]
+    first = kept.fly_kept(mine, store)
+    kept.fly_kept(theirs, store)
+    assert [f["name"] for f in read_json(store)["flights"]] == ["b0", "b1"]
+    assert kept.stored_flights(mine, store) == first
+    assert len(pool.flown) == 5  # reading flies nothing
+    # an item that cannot fly gets the record given for it
+    gone = {1: {"name": "a1", "completed": False, "exit_reason": "no policy"}}
+    got = kept.stored_flights(mine, store, unflyable=gone)
+    assert got[1]["exit_reason"] == "no policy" and got[0] == first[0]
+    # an item never flown is a clear error naming it
+    with pytest.raises(BcpilotError, match="1 of 4 .*a3"):
+        kept.stored_flights([*mine, ({"set": 3}, _spec("a3", 3), None)], store)

@@ -293,3 +293,37 @@ def test_the_repeat_command_is_the_whole_study():
     argv = ["--config", "c.yaml", "--stages", "eval,summary", "--run-dir", "r", "--stages=x"]
     assert repeat_command(argv) == "python -m training study --config c.yaml --run-dir r"
     assert repeat_command([]) == "python -m training study"
+
+
+def test_a_summary_alone_reads_this_configs_flights_from_a_shared_folder(tmp_path, monkeypatch):
+    """``--stages summary`` (or diagnose) in a folder another config flew in last: the
+    store's ``flights`` are the other config's; this config's are found by their keys."""
+    from pathlib import Path
+
+    from common.errors import BcpilotError
+    from common.jsonio import write_json_atomic
+    from training.experiments import kept
+    from training.experiments.dagger import DaggerSettings
+    from training.experiments.demo_config import EvalTaskConfig
+    from training.experiments.study import StudyDir, _eval_flights, eval_specs
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[3])
+    dagger = DaggerSettings(rounds=1, flights_per_round=1, laps_per_flight=1)
+    cfg = StudyConfig(sets=2, runs_per_task=1, seed_range="dev",
+                      eval_tasks=(EvalTaskConfig("task3", waypoints=2),),
+                      recipes=(Recipe("dg", dagger=dagger),))  # fmt: skip
+    sd = StudyDir(tmp_path)
+    items = eval_specs(cfg, sd)
+    pol = Path(items[0][1].pilot[3:])  # set 0 has a policy; set 1's training failed
+    pol.parent.mkdir(parents=True)
+    pol.write_bytes(b"weights")
+    mine = {"where": items[0][0], "name": items[0][1].name, "completed": True,
+            "key": kept.flight_key(items[0][1])}  # fmt: skip
+    other = {"recipe": "other", "name": "x", "completed": False, "key": "0" * 16}
+    write_json_atomic(sd.flights, {"flights": [other], "other_flights": [mine]})
+    got = _eval_flights(cfg, sd)
+    assert [f.get("name") for f in got] == [items[0][1].name, items[1][1].name]
+    assert got[0]["completed"] and got[1]["exit_reason"] == "no policy"
+    write_json_atomic(sd.flights, {"flights": [other], "other_flights": []})
+    with pytest.raises(BcpilotError, match="not flown yet"):
+        _eval_flights(cfg, sd)
