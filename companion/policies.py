@@ -20,6 +20,13 @@ Every draw comes from a generator spawned at ``reset`` from the companion's (``-
 the same seed gives the same flight. A file without the record (every file written before
 it existed, and the default recipe's) flies the mean, as before.
 
+A policy file whose feature spec is the state with the previous stick
+(``flightmath.features.FEATURE_VERSION_PREVIOUS_STICK``, a dataset built with
+``previous_stick``) is fed [x_t, its own last command] (15 inputs): the command after the
+companion's rule for a bad output (neutral) and the [-1, 1] bound, i.e. the stick the vehicle
+flies and reports in RC_CHANNELS, which is what the training rows carry (to the PWM's whole
+microsecond); neutral at the start of an episode, as the vehicle's sticks are.
+
 A policy file may also carry ``meta["perception_delay_s"]`` (a network trained on labels
 paired with older states, ``DatasetConfig.perception_delay_s``): the network is then fed the
 state of that long ago (``flightmath.delay.DelayLine``), the pilot's reaction time. Without
@@ -35,8 +42,9 @@ import numpy as np
 
 from common.errors import CheckpointError, ConfigError
 from common.policy_file import load_policy_file
+from companion.safety import ActionCounters, sanitize_action
 from flightmath.delay import DelayLine, check_delay
-from flightmath.features import N_ACTIONS, N_FEATURES
+from flightmath.features import N_ACTIONS, n_inputs, uses_previous_stick, with_previous_stick
 from flightmath.mlp import NumpyMLP
 from flightmath.pipeline import Frame
 from flightmath.tracks import Track
@@ -104,8 +112,9 @@ class BCPolicy:
     """A behaviour-cloned network exported by training, run in plain numpy.
 
     Refuses a file whose feature spec differs from this runtime's (the error
-    names the difference) or whose network does not map 12 -> 3. A file with a sampling
-    record flies as it says (module docstring); an unknown record is refused.
+    names the difference) or whose network does not map its spec's inputs (12, or 15 with
+    the previous stick) -> 3. A file with a sampling record flies as it says (module
+    docstring); an unknown record is refused.
     """
 
     name = "bc"
@@ -113,11 +122,15 @@ class BCPolicy:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.net, self.meta = load_policy_file(self.path)
-        if self.net.n_inputs != N_FEATURES or self.net.n_outputs != N_ACTIONS:
+        spec = self.meta["feature_spec"]
+        self.previous_stick = uses_previous_stick(spec)
+        want = n_inputs(spec)
+        if self.net.n_inputs != want or self.net.n_outputs != N_ACTIONS:
             raise CheckpointError(
                 f"{self.path}: network maps {self.net.n_inputs} -> {self.net.n_outputs}, "
-                f"the companion needs {N_FEATURES} -> {N_ACTIONS}"
+                f"its feature spec ({spec.get('version')}) needs {want} -> {N_ACTIONS}"
             )
+        self._prev = NEUTRAL.copy()
         self.member_mode, self.noise, self._members = "mean", None, None
         try:  # the state the network was trained to answer: that long ago (flightmath.delay)
             delay = check_delay(self.meta.get("perception_delay_s", 0.0))
@@ -164,6 +177,7 @@ class BCPolicy:
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._member_k = None
+        self._prev = NEUTRAL.copy()
         if self._delay is not None:
             self._delay.reset()
         if self.samples:  # the mean policy draws nothing: the companion's stream is untouched
@@ -172,7 +186,8 @@ class BCPolicy:
                 self.noise.reset(np.random.default_rng(self._rng.integers(2**63)))
 
     def act(self, frame: Frame) -> np.ndarray:
-        x = frame.x if self._delay is None else self._delay.push(frame.t_s, frame.x)
+        x = with_previous_stick(frame.x, self._prev) if self.previous_stick else frame.x
+        x = x if self._delay is None else self._delay.push(frame.t_s, x)
         if self._members is not None:
             if frame.waypoint_k != self._member_k:  # a new segment: follow another member
                 self._member_k = frame.waypoint_k
@@ -182,7 +197,15 @@ class BCPolicy:
             u = self.net(x)
         if self.noise is not None:
             u = np.clip(u + self.noise.step(), -1.0, 1.0)
+        if self.previous_stick:
+            self._prev = flown_stick(u)
         return u
+
+
+def flown_stick(u) -> np.ndarray:
+    """The stick the companion sends for a policy output ``u`` (``companion.safety``'s rule:
+    neutral for anything but three finite numbers, else ``u`` in [-1, 1])."""
+    return np.array(sanitize_action(u, ActionCounters())[0], dtype=float)
 
 
 def member_net(net: NumpyMLP, m: int) -> NumpyMLP:

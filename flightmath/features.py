@@ -15,6 +15,13 @@ idx  name         unit   meaning
 
 Body frame: x forward, y right wing, z down. The same functions build the
 state in flight (companion) and from logs (training); nothing else may.
+
+**The previous stick** (issue 19's lever "state that carries the pilot's dynamics"; a
+departure from the paper, docs/likeness.md): a network may also take the stick that was
+being flown when the frame was observed, u_(k-1) = [aileron, elevator, rudder], as inputs
+12-14 (``with_previous_stick``; feature spec ``FEATURE_VERSION_PREVIOUS_STICK``). A
+dataset built with ``DatasetConfig.previous_stick`` reads it from the vehicle's
+RC_CHANNELS; the companion feeds the policy's own last command.
 """
 
 from __future__ import annotations
@@ -57,6 +64,9 @@ FEATURE_UNITS: tuple[str, ...] = (
 ACTION_NAMES: tuple[str, ...] = ("aileron", "elevator", "rudder")
 N_FEATURES = len(FEATURE_NAMES)
 N_ACTIONS = len(ACTION_NAMES)
+#: The state with the previous stick appended (module docstring).
+FEATURE_VERSION_PREVIOUS_STICK = FEATURE_VERSION + "+previous-stick-v1"
+PREVIOUS_STICK_NAMES: tuple[str, ...] = tuple(f"prev_{a}" for a in ACTION_NAMES)
 
 #: Mirror about the aircraft's vertical plane: negate roll, roll rate, yaw rate
 #: and the body-y component of both waypoint vectors (SPEC.md section 4).
@@ -65,8 +75,16 @@ MIRROR_STATE_SIGNS = np.array([1, -1, -1, 1, -1, 1, -1, 1, 1, -1, 1, 1], dtype=f
 MIRROR_ACTION_SIGNS = np.array([-1, 1, -1], dtype=float)
 
 
-def feature_spec() -> dict:
-    """What a checkpoint records so a mismatched runtime can be refused."""
+def feature_spec(previous_stick: bool = False) -> dict:
+    """What a checkpoint records so a mismatched runtime can be refused: the paper's 12-D
+    state, or (``previous_stick``) that state and the previous stick (15 inputs)."""
+    if previous_stick:
+        return {
+            "version": FEATURE_VERSION_PREVIOUS_STICK,
+            "names": [*FEATURE_NAMES, *PREVIOUS_STICK_NAMES],
+            "units": [*FEATURE_UNITS, *("1",) * N_ACTIONS],
+            "actions": list(ACTION_NAMES),
+        }
     return {
         "version": FEATURE_VERSION,
         "names": list(FEATURE_NAMES),
@@ -75,9 +93,26 @@ def feature_spec() -> dict:
     }
 
 
+def uses_previous_stick(spec: dict) -> bool:
+    """Whether a recorded feature spec is the state with the previous stick."""
+    return (spec or {}).get("version") == FEATURE_VERSION_PREVIOUS_STICK
+
+
+def n_inputs(spec: dict) -> int:
+    """How many inputs a network of feature spec ``spec`` takes (12 or 15)."""
+    return N_FEATURES + (N_ACTIONS if uses_previous_stick(spec) else 0)
+
+
+def with_previous_stick(x: np.ndarray, u_prev: np.ndarray) -> np.ndarray:
+    """The 15 inputs [x_t, u_(k-1)] from a state (12,) or batch (N, 12) and the stick
+    being flown when it was observed, (3,) or (N, 3)."""
+    return np.concatenate([np.asarray(x, float), np.asarray(u_prev, float)], axis=-1)
+
+
 def feature_spec_mismatch(spec: dict) -> str | None:
-    """None if ``spec`` equals this build's feature spec, else what differs."""
-    ours = feature_spec()
+    """None if ``spec`` equals one of this build's feature specs (the state, or the state
+    with the previous stick: ``spec``'s version says which), else what differs."""
+    ours = feature_spec(uses_previous_stick(spec))
     diffs = []
     for key, want in ours.items():
         got = spec.get(key)
@@ -131,8 +166,12 @@ def state_vector(
 
 
 def mirror_state(x: np.ndarray) -> np.ndarray:
-    """Mirrored twin of a state or a batch (..., 12). An involution."""
-    return np.asarray(x) * MIRROR_STATE_SIGNS
+    """Mirrored twin of a state or a batch (..., 12), or of the state with the previous
+    stick (..., 15: the stick mirrored as an action). An involution."""
+    x = np.asarray(x)
+    if x.shape[-1] == N_FEATURES + N_ACTIONS:
+        return x * np.concatenate([MIRROR_STATE_SIGNS, MIRROR_ACTION_SIGNS])
+    return x * MIRROR_STATE_SIGNS
 
 
 def mirror_action(u: np.ndarray) -> np.ndarray:

@@ -72,6 +72,13 @@ class DatasetConfig:
     flies with the same delay (it is written into the checkpoint and the policy file, and the
     companion feeds the network that old a state): the pilot's reaction time (issue 19,
     docs/likeness.md). Applies to RC and shadow labels alike; 0 = off (the paper)."""
+    previous_stick: bool = False
+    """Append the stick being flown when each frame was observed (the last RC_CHANNELS at or
+    before the frame, within ``max_label_gap_s``) to its state: 15 inputs, feature spec
+    ``flightmath.features.FEATURE_VERSION_PREVIOUS_STICK``. A frame with no such report is
+    dropped (counted as ``no_previous_stick``). The companion then feeds the policy its own
+    last command (issue 19, "state that carries the pilot's dynamics"; a departure from the
+    paper, docs/likeness.md). False = the paper's 12-D state."""
     reset_backjump_s: float = 0.0
     """ATTITUDE time_boot_ms going back by more than this starts a new segment (an episode
     reset, as the companion sees it); a smaller step back is dropped as out of order, s."""

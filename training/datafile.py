@@ -40,6 +40,7 @@ from common.atomic import atomic_write
 from common.errors import BcpilotError
 from common.jsonio import to_jsonable
 from common.npzmeta import load_npz_with_meta
+from flightmath.features import n_inputs
 
 from .samples import COLUMNS
 
@@ -89,6 +90,10 @@ def load_dataset(path: str | Path) -> Dataset:
     if missing:
         raise DatasetError(f"{path}: missing columns {missing}")
     n = len(arrays["x"])
+    width = n_inputs(meta.get("feature_spec") or {})
+    if arrays["x"].ndim != 2 or arrays["x"].shape[1] != width:
+        raise DatasetError(f"{path}: x has shape {arrays['x'].shape}; its feature spec "
+                           f"({meta['feature_spec'].get('version')}) has {width} inputs")  # fmt: skip
     bad = [k for k, v in arrays.items() if len(v) != n]
     if bad:
         raise DatasetError(f"{path}: columns {bad} do not have {n} rows like 'x'")

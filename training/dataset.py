@@ -197,7 +197,7 @@ def build_dataset(
 
     meta = {
         "created_unix_s": time.time(),
-        "feature_spec": feature_spec(),
+        "feature_spec": feature_spec(cfg.previous_stick),
         "config": to_dict(cfg),
         "sources": sources,
         "steps": steps,

@@ -230,6 +230,12 @@ def run(args: argparse.Namespace) -> int:
                                f"{delay} s and {args.base} flies with "
                                f"{float(base.get('perception_delay_s', 0.0))} s: build the "
                                "dataset with the base's perception_delay_s")  # fmt: skip
+        if ds.meta.get("feature_spec") != base.get("feature_spec"):
+            raise DatasetError(f"{args.data} has feature spec "
+                               f"{(ds.meta.get('feature_spec') or {}).get('version')!r} and "
+                               f"{args.base} was trained on "
+                               f"{(base.get('feature_spec') or {}).get('version')!r}: build the "
+                               "dataset as the base's was (previous_stick)")  # fmt: skip
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
     except (BcpilotError, DatasetError, ValueError) as exc:

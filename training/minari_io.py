@@ -64,7 +64,12 @@ import numpy as np
 from common.config import to_dict
 from common.errors import BcpilotError
 from common.trackfile import load_track
-from flightmath.features import FEATURE_VERSION, feature_spec, feature_spec_mismatch
+from flightmath.features import (
+    FEATURE_VERSION,
+    feature_spec,
+    feature_spec_mismatch,
+    uses_previous_stick,
+)
 from flightmath.tracks import Track
 
 from .config import load_dataset_config
@@ -307,6 +312,10 @@ def export(
             overrides["labels"] = labels
         cfg = load_dataset_config(config, overrides)
         columns, meta = build_dataset(inputs, cfg, track_file=track_file, progress=progress)
+    if uses_previous_stick(meta.get("feature_spec") or {}):
+        raise MinariIOError("a dataset built with previous_stick (15 inputs) has no place in "
+                            "the Gymnasium observation space (the 12-D state): export one "
+                            "built without it")  # fmt: skip
     episodes = episodes_from_rows(columns, meta, RewardConfig())
     tracks = {e["track"].name: e["track"] for e in episodes}
     if task is None:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightmath.delay import delayed_rows
-from flightmath.features import N_FEATURES
+from flightmath.features import N_ACTIONS, N_FEATURES, with_previous_stick
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track
@@ -54,8 +54,12 @@ class SegmentSamples:
     samples_shadow_labelled (samples whose label is a shadow pilot's)."""
 
 
-def empty_columns(n: int = 0) -> dict[str, np.ndarray]:
-    return {k: np.zeros((n, *shape), dtype=dt) for k, (shape, dt) in COLUMNS.items()}
+def empty_columns(n: int = 0, *, previous_stick: bool = False) -> dict[str, np.ndarray]:
+    """Zeroed COLUMNS for ``n`` samples (``previous_stick``: x has the 15 inputs)."""
+    cols = {k: np.zeros((n, *shape), dtype=dt) for k, (shape, dt) in COLUMNS.items()}
+    if previous_stick:
+        cols["x"] = np.zeros((n, N_FEATURES + N_ACTIONS))
+    return cols
 
 
 def segment_samples(
@@ -95,12 +99,17 @@ def segment_samples(
     labeller = _shadow_labels if shadow else _rc_labels
     u_all, label_ms, labelled, valid = labeller(segment, frame_ms, cfg, rc_cal or RcCalibration())
     use = labelled & valid
+    no_prev = 0
+    if cfg.previous_stick:
+        u_prev, have_prev = _previous_sticks(segment, frame_ms, cfg, rc_cal or RcCalibration())
+        no_prev = int(np.count_nonzero(use & ~have_prev))
+        use &= have_prev
 
     sel = np.flatnonzero(use)
-    cols = empty_columns(len(sel))
+    cols = empty_columns(len(sel), previous_stick=cfg.previous_stick)
     for row, i in enumerate(sel):
         fr = frames[i][1]
-        cols["x"][row] = fr.x
+        cols["x"][row] = with_previous_stick(fr.x, u_prev[i]) if cfg.previous_stick else fr.x
         cols["position_enu_m"][row] = fr.position_enu
         cols["velocity_enu_m_s"][row] = fr.velocity_enu
         cols["attitude_rad"][row] = fr.attitude_rad
@@ -124,6 +133,8 @@ def segment_samples(
         "samples": len(sel),
         "samples_shadow_labelled": len(sel) if shadow else 0,
     }
+    if cfg.previous_stick:
+        counts["no_previous_stick"] = no_prev
     return SegmentSamples(columns=cols, counts=counts)
 
 
@@ -176,6 +187,25 @@ def _rc_labels(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig, cal: 
     valid = np.all((pwm >= lo) & (pwm <= hi), axis=1)
     u = cal.pwm_to_sticks(pwm)
     return u, rc_ms[idx_c], ok & gap_ok, valid
+
+
+def _previous_sticks(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig,
+                     cal: RcCalibration) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(u_(k-1) per frame (N, 3), whether it is known (N,)): the stick the vehicle reported
+    in the last RC_CHANNELS at or before each frame (the bridge reports u_(k-1) at frame k;
+    a real vehicle the channels it was flying), through the vehicle's RC calibration. Unknown
+    where no report is that recent (``max_label_gap_s``) or its PWM is out of range."""
+    rc_ms, rc_pwm = _dedupe_last(np.asarray(segment.rc_time_boot_ms, dtype=np.int64),
+                                 np.asarray(segment.rc_pwm_us, dtype=np.int64).reshape(-1, 3))  # fmt: skip
+    if not len(rc_ms):
+        return np.zeros((len(frame_ms), N_ACTIONS)), np.zeros(len(frame_ms), dtype=bool)
+    idx = np.searchsorted(rc_ms, frame_ms, side="right") - 1
+    idx_c = np.clip(idx, 0, len(rc_ms) - 1)
+    lo, hi = cfg.pwm_valid_us
+    pwm = rc_pwm[idx_c]
+    known = ((idx >= 0) & (frame_ms - rc_ms[idx_c] <= cfg.max_label_gap_s * 1000.0)
+             & np.all((pwm >= lo) & (pwm <= hi), axis=1))  # fmt: skip
+    return np.where(known[:, None], cal.pwm_to_sticks(pwm), 0.0), known
 
 
 #: Columns that describe the state a sample's policy saw; the others describe its label.

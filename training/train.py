@@ -195,6 +195,7 @@ def new_model(cfg: TrainConfig, split: SplitData, generator: torch.Generator) ->
     m = cfg.model
     model = PolicyNet(
         ModelArgs(
+            n_inputs=split.x_train.shape[1],  # 12, or 15 with the previous stick
             hidden=tuple(m.hidden),
             activation=m.activation,
             output=m.output,

@@ -168,3 +168,32 @@ def test_nearest_ahead_index_eq10():
 def test_track_rejects_bad_leg(leg):
     with pytest.raises(ValueError, match="leg_m"):
         Track("x", np.zeros((1, 3)), closed=False, leg_m=leg)
+
+
+def test_the_state_with_the_previous_stick():
+    from flightmath.features import (
+        FEATURE_VERSION_PREVIOUS_STICK,
+        feature_spec,
+        n_inputs,
+        uses_previous_stick,
+        with_previous_stick,
+    )
+
+    wide = feature_spec(True)
+    assert wide["version"] == FEATURE_VERSION_PREVIOUS_STICK and len(wide["names"]) == 15
+    assert wide["names"][12:] == ["prev_aileron", "prev_elevator", "prev_rudder"]
+    assert n_inputs(wide) == 15 and n_inputs(feature_spec()) == 12
+    assert uses_previous_stick(wide) and not uses_previous_stick(feature_spec())
+    # both specs are this runtime's; an edited one of either kind is not
+    assert feature_spec_mismatch(wide) is None and feature_spec_mismatch(feature_spec()) is None
+    assert "names" in feature_spec_mismatch({**wide, "names": wide["names"][:12]})
+    x = np.arange(12.0) + 1
+    xu = with_previous_stick(x, [0.1, -0.2, 0.3])
+    assert xu.shape == (15,) and np.array_equal(xu[:12], x)
+    batch = with_previous_stick(np.ones((4, 12)), np.zeros((4, 3)))
+    assert batch.shape == (4, 15)
+    # the mirrored twin mirrors the stick as an action, and is an involution
+    m = mirror_state(xu)
+    np.testing.assert_array_equal(m[:12], mirror_state(x))
+    np.testing.assert_array_equal(m[12:], mirror_action([0.1, -0.2, 0.3]))
+    np.testing.assert_array_equal(mirror_state(m), xu)

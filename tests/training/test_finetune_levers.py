@@ -243,7 +243,7 @@ def test_a_replay_dataset_the_base_was_not_normalised_for_is_refused(
     caplog.clear()
     narrow = _copy_dataset(src, tmp_path / "narrow.npz", x=src.columns["x"][:, :11])
     assert _finetune(base_pt, new_data, *common, "--replay", narrow) == 1
-    assert "the base network takes 12 inputs" in caplog.text
+    assert ", 11); its feature spec (bcpilot-state-v1) has 12 inputs" in caplog.text
     caplog.clear()
     meta = json.loads(json.dumps(src.meta))
     meta["feature_spec"]["version"] = -1
