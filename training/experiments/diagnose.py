@@ -31,7 +31,7 @@ import numpy as np
 from common.jsonio import read_json, write_json_atomic
 from common.policy_file import load_policy_file
 from common.trackfile import load_track
-from flightmath.features import ACTION_NAMES, FEATURE_NAMES
+from flightmath.features import ACTION_NAMES, FEATURE_NAMES, N_FEATURES
 
 from . import evaluate
 from .kept import file_sha, key
@@ -61,12 +61,15 @@ def _trajectory(tlog: str, task: str):
 
 
 def flight_ood(tlog: str, task: str, lo: np.ndarray, hi: np.ndarray, flight=None) -> dict:
-    """How much of a flight lies outside the training range [lo, hi] (per feature);
-    ``flight``: its ``_trajectory`` if already read."""
+    """How much of a flight lies outside the training range [lo, hi] of its 12 state
+    features (a range of 15 inputs, the previous stick's included, is read for the state's
+    12: a stick in [-1, 1] is no new territory); ``flight``: its ``_trajectory`` if already
+    read."""
     _track, cols = flight or _trajectory(tlog, task)
     x = cols.get("x")
     if x is None or not len(x):
         return {"frames": 0}
+    lo, hi = np.asarray(lo)[:N_FEATURES], np.asarray(hi)[:N_FEATURES]
     out = (x < lo) | (x > hi)
     any_out = out.any(axis=1)
     first = int(np.argmax(any_out)) if any_out.any() else None

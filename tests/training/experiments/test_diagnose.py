@@ -82,3 +82,18 @@ def test_a_set_whose_inputs_did_not_change_keeps_its_diagnosis(tmp_path, monkeyp
     assert again["recipes"]["paper"]["sets"][0] == first["recipes"]["paper"]["sets"][0]
     diagnose.diagnose(cfg, sd, flights, fresh=True)
     assert len(read) == 5
+
+
+def test_a_previous_stick_policys_range_is_read_for_the_state_features():
+    """The training range of a 15-input policy (state + previous stick) against a flight's
+    12-D states: the state's 12 features are compared, nothing breaks on the width."""
+    x = np.zeros((10, 12))
+    x[5:, 11] = 2.0  # the second half beyond the range in dist_i_n
+    lo, hi = -np.ones(15), np.ones(15)
+    got = diagnose.flight_ood("", "task1", lo, hi, (None, {"x": x}))
+    assert got["frames"] == 10 and got["ood_share"] == 0.5
+    assert got["first_ood_feature"] == "dist_i_n" and got["first_ood_t_s"] == 0.5
+    assert (
+        got["ood_share"]
+        == diagnose.flight_ood("", "task1", lo[:12], hi[:12], (None, {"x": x}))["ood_share"]
+    )
