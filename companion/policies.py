@@ -80,13 +80,16 @@ class NeutralPolicy:
 
 class StickNoise:
     """AR(1) stick noise per axis: n_k = rho n_(k-1) + sqrt(1 - rho^2) s e_k with
-    s = scale * sigma (the stationary std), e_k ~ N(0, 1); n_0 is drawn from the stationary
+    s = scale * sigma (the stationary std; scale one value or one per axis), e_k ~ N(0, 1); n_0 is drawn from the stationary
     law, so the noise has the same texture from the first frame. ``offset`` (not scaled) is
     added to every frame: the policy's mean residual, where the record carries one."""
 
-    def __init__(self, rho, sigma, scale: float = 1.0, offset=None) -> None:
+    def __init__(self, rho, sigma, scale=1.0, offset=None) -> None:
         self.rho = np.asarray(rho, dtype=float)
-        self.sigma = float(scale) * np.asarray(sigma, dtype=float)
+        scale = np.asarray(scale, dtype=float)  # one value, or one per axis
+        if scale.shape not in ((), (N_ACTIONS,)):
+            raise ValueError(f"scale must be one value or {N_ACTIONS}, got {scale.tolist()}")
+        self.sigma = scale * np.asarray(sigma, dtype=float)
         self.offset = np.zeros(N_ACTIONS) if offset is None else np.asarray(offset, dtype=float)
         shapes = {self.rho.shape, self.sigma.shape, self.offset.shape}
         if shapes != {(N_ACTIONS,)} or not np.all(np.isfinite(self.offset)):

@@ -9,7 +9,7 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
 - ``--stick-noise DATA.npz``: fit an AR(1) process per axis (``flightmath.behaviour.fit_ar1``)
   to the residuals of the exported policy on that dataset's demonstrations (the labels
   minus the policy's answer on the same states, original rows in frame order, mirrored
-  twins left out) and store it in the file; ``--noise-scale S`` multiplies its sigma;
+  twins left out) and store it in the file; ``--noise-scale S`` (or one S per axis) multiplies its sigma;
   ``--noise-offset`` also stores the policy's mean residual over the dataset's training rows
   (kept originals with their mirrored twins, so a turn's bias and its mirror's cancel and what is left is
   the bias no mirroring explains, e.g. a constant rudder), added to every frame;
@@ -46,14 +46,16 @@ SAMPLING_VERSION = 1
 
 
 def residual_noise(
-    net: NumpyMLP, data_path: str | Path, *, scale: float = 1.0, offset: bool = False
+    net: NumpyMLP, data_path: str | Path, *, scale=1.0, offset: bool = False
 ) -> dict:
     """The AR(1) noise record of ``net``'s residuals on a dataset's demonstrations: rows not
     mirrored, grouped by (log, segment) and ordered by time; only consecutive frames
     (``behaviour.consecutive``) pair up for rho. ``offset``: also the mean residual over
     the training rows, twins included (module docstring)."""
-    if not scale >= 0:
-        raise BcpilotError(f"--noise-scale must be >= 0, got {scale}")
+    per_axis = np.ndim(scale) == 1
+    values = np.atleast_1d(np.asarray(scale, dtype=float))
+    if values.shape not in ((1,), (3,)) or not np.all(values >= 0):
+        raise BcpilotError(f"--noise-scale must be one value or three, each >= 0, got {scale}")
     ds = load_dataset(data_path)
     c = ds.columns
     rows = np.flatnonzero(~c["mirrored"].astype(bool))
@@ -74,7 +76,7 @@ def residual_noise(
         "kind": "ar1",
         "rho": fit["rho"],
         "sigma": fit["sigma"],
-        "scale": float(scale),
+        "scale": values.tolist() if per_axis else float(values[0]),
         "fitted_on": {
             "dataset": str(data_path),
             "dataset_sha256": sha,
@@ -112,8 +114,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stick-noise", metavar="DATA.npz",
                    help="carry AR(1) stick noise fitted to the policy's residuals on this "
                    "dataset's demonstrations (a sampling policy; default: none)")  # fmt: skip
-    p.add_argument("--noise-scale", type=float, default=1.0,
-                   help="multiply the fitted noise's sigma (default 1)")  # fmt: skip
+    p.add_argument("--noise-scale", type=float, nargs="+", default=[1.0], metavar="S",
+                   help="multiply the fitted noise's sigma: one value, or three (aileron, "
+                   "elevator, rudder; default 1)")  # fmt: skip
     p.add_argument("--noise-offset", action="store_true",
                    help="with --stick-noise: add the policy's mean residual (training rows, twins "
                    "included) to every frame")  # fmt: skip
@@ -124,16 +127,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     out = args.out or policy_path_for(args.checkpoint)
     try:
+        if len(args.noise_scale) not in (1, 3):  # before anything is written
+            raise BcpilotError(f"--noise-scale takes one value or three (aileron, elevator, "
+                               f"rudder), got {len(args.noise_scale)}")  # fmt: skip
         model, ckpt = load_checkpoint(args.checkpoint)
         export_policy(model, ckpt, out, checkpoint_path=args.checkpoint)
         net, _ = load_policy_file(out)  # the companion's loader must accept it
         noise = None
         if args.stick_noise:
-            noise = residual_noise(net, args.stick_noise, scale=args.noise_scale,
-                                   offset=args.noise_offset)  # fmt: skip
-            log.info("stick noise from %s: rho %s, sigma %s (x %g)", args.stick_noise,
+            scale = args.noise_scale[0] if len(args.noise_scale) == 1 else args.noise_scale
+            noise = residual_noise(net, args.stick_noise, scale=scale, offset=args.noise_offset)
+            log.info("stick noise from %s: rho %s, sigma %s (x %s)", args.stick_noise,
                      np.round(noise["rho"], 3).tolist(), np.round(noise["sigma"], 3).tolist(),
-                     args.noise_scale)  # fmt: skip
+                     noise["scale"])  # fmt: skip
         elif args.noise_offset:
             raise BcpilotError("--noise-offset needs --stick-noise DATA.npz")
         member = "per_segment" if args.member_per_segment else "mean"

@@ -5,7 +5,9 @@
 # window feature that told it from the expert best there (AUC 0.21). The fitted noise takes in
 # the policy's own fitting error as well as the expert's tremor, so it is too large; a row
 # flies the same policies with the noise at 0.85 (1 / 1.15, the measured excess), beside the
-# candidate and the noise-free policies, with the expert flying the same flights. The dev sets
+# candidate and the noise-free policies, with the expert flying the same flights; a last row
+# scales the aileron's noise alone (at 0.85 on every axis the rudder's and the elevator's
+# texture became the cues). The dev sets
 # of configs/study/likeness_fit_dev.yaml; the report seeds are untouched.
 # python -m training study --config configs/study/likeness_texture_dev.yaml --run-dir runs/batch-ablation-dev
 aircraft: f16
@@ -49,3 +51,12 @@ recipes:
     demo_laps_per_flight: 1
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
     sampling: {noise_scale: 0.85, offset: true}
+  - name: bcpilot_no_noise_ar1_offset_ail085   # the aileron's noise alone at 0.85
+    policy_of: bcpilot_no_noise
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+    sampling: {noise_scale: [0.85, 1.0, 1.0], offset: true}

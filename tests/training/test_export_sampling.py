@@ -103,3 +103,23 @@ def test_noise_offset_is_the_bias_mirroring_leaves(model, synth_dataset, tmp_pat
     assert _run(export, model, "--out", out, "--stick-noise", path, "--noise-offset") == 0
     np.testing.assert_allclose(BCPolicy(out).noise.offset, -bias, atol=1e-12)
     assert _run(export, model, "--out", out, "--noise-offset") == 1  # needs --stick-noise
+
+
+def test_the_noise_scale_may_be_one_per_axis(model, synth_dataset, tmp_path, caplog):
+    data, _ = synth_dataset
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--stick-noise", data,
+                "--noise-scale", 0.85, 1.0, 1.2) == 0  # fmt: skip
+    rec = _meta(out)["sampling"]["noise"]
+    assert rec["scale"] == [0.85, 1.0, 1.2]
+    np.testing.assert_allclose(BCPolicy(out).noise.sigma, [0.85, 1.0, 1.2] * np.array(rec["sigma"]))
+    assert _run(export, model, "--out", tmp_path / "q.npz", "--stick-noise", data,
+                "--noise-scale", 0.5, 1.0) == 1  # fmt: skip
+    assert "one value or three" in caplog.text and not (tmp_path / "q.npz").exists()
+    # a study row asks for it in its config, and the export command carries the three values
+    from training.experiments.study_config import SamplingSettings
+
+    s = SamplingSettings(noise_scale=(0.85, 1.0, 1.0))
+    assert s.noise_scales == (0.85, 1.0, 1.0) and SamplingSettings().noise_scales == (1.0,)
+    with pytest.raises(ValueError, match="noise_scale"):
+        SamplingSettings(noise_scale=(0.85, -1.0, 1.0))

@@ -50,16 +50,24 @@ class SamplingSettings:
     export POLICY.pt --stick-noise DEMOS.npz`` attaches AR(1) stick noise fitted to the
     policy's residuals on its set's demonstrations."""
 
-    noise_scale: float = 1.0
-    """``--noise-scale``: multiply the fitted noise's sigma."""
+    noise_scale: float | tuple[float, float, float] = 1.0
+    """``--noise-scale``: multiply the fitted noise's sigma, on every axis or per axis
+    (aileron, elevator, rudder)."""
     offset: bool = False
     """``--noise-offset``: add the policy's mean residual to every frame."""
     member_per_segment: bool = False
     """``--member-per-segment``: fly one ensemble member, drawn again at each waypoint."""
 
     def __post_init__(self) -> None:
-        if not (self.noise_scale >= 0 and self.noise_scale == self.noise_scale):
+        if not all(v >= 0 and v == v for v in self.noise_scales):
             raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
+
+    @property
+    def noise_scales(self) -> tuple[float, ...]:
+        """The scale as ``--noise-scale`` takes it: one value, or one per axis."""
+        return (
+            tuple(self.noise_scale) if isinstance(self.noise_scale, tuple) else (self.noise_scale,)
+        )
 
 
 SHARED_EXEMPT = ("name", "sampling", "policy_of")

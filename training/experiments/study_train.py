@@ -24,7 +24,7 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
     s = recipe.sampling
     if s is not None:
         export = python_m("training", "export", str(sd.checkpoint(recipe, j)), "--stick-noise",
-                           str(sd.dataset(recipe, j)), "--noise-scale", repr(s.noise_scale))  # fmt: skip
+                           str(sd.dataset(recipe, j)), "--noise-scale", *map(repr, s.noise_scales))  # fmt: skip
         export += ["--out", str(sd.policy_file(recipe, j))] if shared else []
         export += ["--noise-offset"] if s.offset else []
         export += ["--member-per-segment"] if s.member_per_segment else []
