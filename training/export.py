@@ -27,6 +27,7 @@ import argparse
 import hashlib
 import json
 import logging
+import os
 from pathlib import Path
 
 import numpy as np
@@ -125,14 +126,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = args.out or policy_path_for(args.checkpoint)
+    out = Path(args.out or policy_path_for(args.checkpoint))
+    # The file is built beside --out and moved into place only when it is complete: a
+    # failed noise fit or a refused option leaves whatever was at --out as it was.
+    tmp = out.with_name(f".{out.stem}.{os.getpid()}.partial.npz")
     try:
         if len(args.noise_scale) not in (1, 3):  # before anything is written
             raise BcpilotError(f"--noise-scale takes one value or three (aileron, elevator, "
                                f"rudder), got {len(args.noise_scale)}")  # fmt: skip
+        if args.noise_offset and not args.stick_noise:
+            raise BcpilotError("--noise-offset needs --stick-noise DATA.npz")
         model, ckpt = load_checkpoint(args.checkpoint)
-        export_policy(model, ckpt, out, checkpoint_path=args.checkpoint)
-        net, _ = load_policy_file(out)  # the companion's loader must accept it
+        out.parent.mkdir(parents=True, exist_ok=True)
+        export_policy(model, ckpt, tmp, checkpoint_path=args.checkpoint)
+        net, _ = load_policy_file(tmp)  # the companion's loader must accept it
         noise = None
         if args.stick_noise:
             scale = args.noise_scale[0] if len(args.noise_scale) == 1 else args.noise_scale
@@ -140,16 +147,17 @@ def run(args: argparse.Namespace) -> int:
             log.info("stick noise from %s: rho %s, sigma %s (x %s)", args.stick_noise,
                      np.round(noise["rho"], 3).tolist(), np.round(noise["sigma"], 3).tolist(),
                      noise["scale"])  # fmt: skip
-        elif args.noise_offset:
-            raise BcpilotError("--noise-offset needs --stick-noise DATA.npz")
         member = "per_segment" if args.member_per_segment else "mean"
         if member != "mean" and net.members < 2:
             raise CheckpointError(f"{args.checkpoint}: --member-per-segment needs an ensemble")
         if noise is not None or member != "mean":
-            attach_sampling(out, noise=noise, member=member)
-            load_policy_file(out)
+            attach_sampling(tmp, noise=noise, member=member)
+            load_policy_file(tmp)
+        os.replace(tmp, out)
     except BcpilotError as exc:
         log.error("%s", exc)
         return 1
+    finally:
+        tmp.unlink(missing_ok=True)
     log.info("exported %s (epoch %s) to %s", args.checkpoint, ckpt.get("epoch"), out)
     return 0

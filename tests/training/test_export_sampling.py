@@ -123,3 +123,17 @@ def test_the_noise_scale_may_be_one_per_axis(model, synth_dataset, tmp_path, cap
     assert s.noise_scales == (0.85, 1.0, 1.0) and SamplingSettings().noise_scales == (1.0,)
     with pytest.raises(ValueError, match="noise_scale"):
         SamplingSettings(noise_scale=(0.85, -1.0, 1.0))
+
+
+def test_a_failed_noise_fit_leaves_the_file_at_out_as_it_was(model, tmp_path, caplog):
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out) == 0
+    before = out.read_bytes()
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a dataset")
+    assert _run(export, model, "--out", out, "--stick-noise", bad) == 1
+    assert out.read_bytes() == before  # the plain policy is not rewritten, nor half-written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.npz", "p.npz"]  # no temp left
+    fresh = tmp_path / "new.npz"
+    assert _run(export, model, "--out", fresh, "--stick-noise", bad) == 1
+    assert not fresh.exists()  # nothing where nothing good could be written
