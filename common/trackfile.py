@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 from flightmath.geo import GeoOrigin
-from flightmath.tracks import Track, TrackError, polygon_track, zigzag_track
+from flightmath.tracks import Track, TrackError, polygon_track, random_turns_track, zigzag_track
 
 from .config import from_dict, read_yaml
 from .errors import ConfigError
@@ -60,10 +60,31 @@ class ZigzagConfig:
 
 
 @dataclass(frozen=True)
+class RandomTurnsConfig:
+    n_waypoints: int
+    """Number of waypoints (flown once)."""
+    leg_m: float
+    """d, m: the first leg's length, and the shortest of the others."""
+    leg_m_max: float
+    """The longest leg after the first, m."""
+    turn_deg_min: float
+    """The smallest turn at a waypoint, degrees."""
+    turn_deg_max: float
+    """The largest turn at a waypoint, degrees (left or right with equal odds)."""
+    alt_m: float
+    """Waypoint altitude, m MSL."""
+    seed: int = 0
+    """The draw (``flightmath.tracks.random_turns_track``); DAgger gives each flight its
+    own (``training.experiments.dagger``)."""
+    start_heading_deg: float = 0.0
+    """Heading of the first leg, degrees from north."""
+
+
+@dataclass(frozen=True)
 class TrackFile:
     name: str
     """Track name used in logs and reports."""
-    generator: Literal["polygon", "zigzag"]
+    generator: Literal["polygon", "zigzag", "random_turns"]
     """Which generator builds the waypoints."""
     origin: OriginConfig = OriginConfig()
     """Geodetic origin of the local frame."""
@@ -71,6 +92,8 @@ class TrackFile:
     """Parameters when generator = polygon."""
     zigzag: ZigzagConfig | None = None
     """Parameters when generator = zigzag."""
+    random_turns: RandomTurnsConfig | None = None
+    """Parameters when generator = random_turns (a training track, drawn from a seed)."""
     mirror_about_y: bool = False
     """Mirror the generated track about the global y-axis (x -> -x)."""
     description: str = ""
@@ -99,6 +122,18 @@ def build_track(spec: TrackFile, source: str = "<track>") -> tuple[Track, GeoOri
                 alt_m=params.alt_m,
                 start_heading_deg=params.start_heading_deg,
                 clockwise=params.clockwise,
+            )
+        elif spec.generator == "random_turns":
+            track = random_turns_track(
+                spec.name,
+                seed=params.seed,
+                n_waypoints=params.n_waypoints,
+                leg_m=params.leg_m,
+                leg_m_max=params.leg_m_max,
+                turn_deg_min=params.turn_deg_min,
+                turn_deg_max=params.turn_deg_max,
+                alt_m=params.alt_m,
+                start_heading_deg=params.start_heading_deg,
             )
         else:
             track = zigzag_track(

@@ -149,3 +149,44 @@ def zigzag_track(
         p = p + lam * np.array([math.sin(alpha), math.cos(alpha), 0.0])
         wps.append(p.copy())
     return Track(name=name, waypoints_enu=np.array(wps), closed=False, leg_m=leg_m, start_enu=start)
+
+
+def random_turns_track(
+    name: str,
+    *,
+    seed: int,
+    n_waypoints: int,
+    leg_m: float,
+    leg_m_max: float,
+    turn_deg_min: float,
+    turn_deg_max: float,
+    alt_m: float,
+    start_heading_deg: float = 0.0,
+) -> Track:
+    """An open track of random turns, one draw per ``seed`` (a training track: DAgger
+    flights, never an evaluation task). The first leg is ``leg_m`` long (the nominal d, as
+    on every task) on ``start_heading_deg``; every later leg turns by an angle drawn
+    uniformly from [turn_deg_min, turn_deg_max], to the left or the right with equal odds
+    (so some turns reverse the last one, as task 3's do, and some carry on, as tasks 1 and
+    2's do), and is drawn uniformly from [leg_m, leg_m_max] long."""
+    if n_waypoints < 1:
+        raise TrackError(f"track {name!r}: n_waypoints must be >= 1, got {n_waypoints}")
+    if not (0 < leg_m <= leg_m_max and math.isfinite(leg_m_max)):
+        raise TrackError(f"track {name!r}: need 0 < leg_m <= leg_m_max, got {leg_m}, {leg_m_max}")
+    if not 0 <= turn_deg_min <= turn_deg_max <= 180:
+        raise TrackError(f"track {name!r}: need 0 <= turn_deg_min <= turn_deg_max <= 180, "
+                         f"got {turn_deg_min}, {turn_deg_max}")  # fmt: skip
+    rng = np.random.default_rng(seed)
+    p = np.array([0.0, 0.0, alt_m])
+    start = p.copy()
+    heading = math.radians(start_heading_deg)
+    wps = []
+    for j in range(n_waypoints):
+        lam = leg_m
+        if j:
+            turn = rng.uniform(turn_deg_min, turn_deg_max) * (1.0 if rng.random() < 0.5 else -1.0)
+            heading += math.radians(turn)
+            lam = rng.uniform(leg_m, leg_m_max)
+        p = p + lam * np.array([math.sin(heading), math.cos(heading), 0.0])
+        wps.append(p.copy())
+    return Track(name=name, waypoints_enu=np.array(wps), closed=False, leg_m=leg_m, start_enu=start)

@@ -1,4 +1,5 @@
-"""The paper's three task tracks (SPEC.md section 3): leg lengths, turn angles, mirror."""
+"""The paper's three task tracks (SPEC.md section 3): leg lengths, turn angles, mirror; and
+the random training track (DAgger flights off the tasks)."""
 
 import math
 
@@ -9,7 +10,7 @@ from hypothesis import strategies as st
 
 from common.errors import ConfigError
 from common.trackfile import load_track
-from flightmath.tracks import TrackError, polygon_track, zigzag_track
+from flightmath.tracks import TrackError, polygon_track, random_turns_track, zigzag_track
 
 
 def test_task1_clockwise_pentagon():
@@ -81,3 +82,43 @@ def test_impossible_tracks_fail_clearly(tmp_path):
     )
     with pytest.raises(ConfigError, match=str(p)):
         load_track(p)
+
+
+@given(seed=st.integers(0, 2**31 - 1))
+def test_random_turns_draw_their_turns_and_legs_inside_the_ranges(seed):
+    kw = dict(n_waypoints=12, leg_m=10000.0, leg_m_max=20000.0, turn_deg_min=10.0,
+              turn_deg_max=80.0, alt_m=1524.0)  # fmt: skip
+    t = random_turns_track("r", seed=seed, **kw)
+    assert not t.closed and t.n_waypoints == 12 and t.leg_m == 10000.0
+    legs = t.leg_lengths_m()
+    assert legs[0] == pytest.approx(10000.0) and np.all(legs[1:] >= 10000.0 - 1e-6)
+    assert np.all(legs[1:] <= 20000.0 + 1e-6)
+    turns = np.abs(t.turn_angles_deg())
+    assert len(turns) == 11 and np.all((turns >= 10.0 - 1e-9) & (turns <= 80.0 + 1e-9))
+    assert np.all(t.waypoints_enu[:, 2] == 1524.0)
+    again = random_turns_track("r", seed=seed, **kw)
+    np.testing.assert_array_equal(again.waypoints_enu, t.waypoints_enu)  # one draw per seed
+
+
+def test_random_turns_turn_both_ways_and_differ_by_seed():
+    kw = dict(n_waypoints=40, leg_m=1.0, leg_m_max=1.0, turn_deg_min=30.0, turn_deg_max=30.0,
+              alt_m=0.0)  # fmt: skip
+    turns = random_turns_track("r", seed=1, **kw).turn_angles_deg()
+    np.testing.assert_allclose(np.abs(turns), 30.0, atol=1e-9)  # a fixed size: only the side
+    assert 5 < (turns > 0).sum() < 34  # both sides, at even odds (39 draws)
+    other = random_turns_track("r", seed=2, **kw).turn_angles_deg()
+    assert not np.array_equal(np.sign(turns), np.sign(other))
+    with pytest.raises(TrackError, match="leg_m"):
+        random_turns_track("bad", seed=0, **{**kw, "leg_m_max": 0.5})
+    with pytest.raises(TrackError, match="turn_deg"):
+        random_turns_track("bad", seed=0, **{**kw, "turn_deg_max": 200.0})
+
+
+def test_the_training_track_file_draws_from_its_seed(tmp_path):
+    base, _ = load_track("configs/tracks/train_random_turns.yaml")
+    assert base.name == "train_random_turns" and base.n_waypoints == 10 and not base.closed
+    text = open("configs/tracks/train_random_turns.yaml").read().replace("seed: 0", "seed: 7")
+    p = tmp_path / "t.yaml"
+    p.write_text(text)
+    other, _ = load_track(p)
+    assert not np.array_equal(other.waypoints_enu, base.waypoints_enu)

@@ -46,6 +46,7 @@ logs, and a flight with the same spec and policy, are kept (``kept``).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import logging
 import math
 import shlex
@@ -56,9 +57,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from common.config import to_dict
+import yaml
+
+from common.config import read_yaml, to_dict
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
+from common.trackfile import load_track
 
 from . import evaluate
 from .executors import ExecutorConfig, add_executor_arguments, executor_from_args
@@ -93,6 +97,13 @@ class DaggerSettings:
     more than one: the best of them in closed-loop flights is kept."""
     select_flights: int = 2
     """Flights of the demonstration task per candidate (the same seeds for each)."""
+    track: str | None = None
+    """What the rounds' flights fly: a task or a track file; default the demonstration
+    task. A ``random_turns`` track file (configs/tracks/train_random_turns.yaml) is drawn
+    anew for every flight, seeded by its bridge seed (``flight_tracks``): a training track,
+    never an evaluation task. The selection's flights stay on the demonstration task."""
+    waypoints_per_flight: int | None = None
+    """Waypoints per flight instead of laps (an open track, as ``random_turns`` is)."""
 
     def __post_init__(self) -> None:
         if not (self.shadow in ("expert", "neutral") or self.shadow.startswith(("expert:", "bc:"))):
@@ -105,10 +116,60 @@ class DaggerSettings:
         # round r flight f is seed + 100 r + f, the selection's are round rounds + 1's
         if self.rounds + (self.select_candidates > 1) > 9:
             raise ValueError(f"dagger.rounds is too large for the seed layout: {self.rounds}")
+        if self.waypoints_per_flight is not None and self.waypoints_per_flight < 1:
+            raise ValueError(
+                f"dagger.waypoints_per_flight is too small: {self.waypoints_per_flight}"
+            )
         for name in ("flights_per_round", "select_flights"):
             if getattr(self, name) > 100:
                 raise ValueError(f"dagger.{name} is too large for the seed layout: "
                                  f"{getattr(self, name)} (at most 100)")  # fmt: skip
+
+
+def flight_tracks(track: str, out_dir: Path, seeds: Sequence[int]) -> list[str]:
+    """The track file each of a round's flights flies: ``track`` itself, or for a
+    ``random_turns`` track file one copy per flight with the flight's seed as its draw,
+    written to ``out_dir`` under a name that carries the seed and the template's digest
+    (so a changed template is a new flight, never a kept one)."""
+    path = evaluate.task_path(track)
+    raw = read_yaml(path)
+    if raw.get("generator") != "random_turns":
+        return [path] * len(seeds)
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:10]
+    out = []
+    for seed in seeds:
+        spec = dict(raw, name=f"{raw.get('name', 'track')}_{seed}",
+                    random_turns={**raw.get("random_turns", {}), "seed": int(seed)})  # fmt: skip
+        dst = out_dir / f"track_{seed}_{digest}.yaml"
+        text = yaml.safe_dump(spec, sort_keys=False)
+        if not dst.is_file() or dst.read_text() != text:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            tmp = dst.with_name(f".{dst.name}.tmp")
+            tmp.write_text(text)
+            tmp.replace(dst)
+        load_track(dst)  # refuse a template that cannot be drawn, before anything flies
+        out.append(str(dst))
+    return out
+
+
+def round_specs(
+    settings: DaggerSettings, pilot: str, task: str, out_dir: Path, *, aircraft: str,
+    seed0: int, bridge_config: str | None,
+) -> list[evaluate.EpisodeSpec]:  # fmt: skip
+    """Round r's flights: ``flights_per_round`` seeds from ``seed0``, on the settings'
+    track (default ``task``), each labelled by the shadow."""
+    seeds = [seed0 + f for f in range(settings.flights_per_round)]
+    tracks = flight_tracks(settings.track or task, out_dir, seeds)
+    wps = settings.waypoints_per_flight
+    specs = []
+    for f, (seed, track) in enumerate(zip(seeds, tracks, strict=True)):
+        (spec,) = evaluate.evaluation_specs(
+            pilot=pilot, task=track, out_dir=out_dir, aircraft=aircraft, runs=1, seed0=seed,
+            laps=None if wps else settings.laps_per_flight, waypoints=wps,
+            prefix="dagger_", bridge_config=bridge_config,
+        )  # fmt: skip
+        specs.append(replace(spec, name=f"dagger_{f:02d}", shadow=settings.shadow))
+    return specs
 
 
 def _run(cmd: list[str], log_file) -> None:
@@ -283,12 +344,9 @@ def run_dagger(
         rounds.append({"round": 0, "tlogs": list(tlogs), "policy": str(policy), "flights": []})
         for r in range(1, settings.rounds + 1):
             rd = out_dir / f"round{r}"
-            specs = evaluate.evaluation_specs(
-                pilot=evaluate.pilot_arg(str(policy)), task=task, out_dir=rd, aircraft=aircraft,
-                runs=settings.flights_per_round, seed0=flight_seed + 100 * r,
-                laps=settings.laps_per_flight, prefix="dagger_", bridge_config=bridge_config,
-            )  # fmt: skip
-            specs = [replace(s, shadow=settings.shadow) for s in specs]
+            specs = round_specs(settings, evaluate.pilot_arg(str(policy)), task, rd,
+                                aircraft=aircraft, seed0=flight_seed + 100 * r,
+                                bridge_config=bridge_config)  # fmt: skip
             runs = fly_round(specs, rd / "flights.json", workers=workers,
                              desc=f"dagger round {r}", progress=progress, executor=executor,
                              fresh=fresh)  # fmt: skip
@@ -339,6 +397,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flights", type=int, default=2, help="policy flights per round (default 2)")
     p.add_argument("--laps", type=int, default=3, help="laps per flight (default 3)")
     p.add_argument("--task", default="task1", help="task the policy flies (default task1)")
+    p.add_argument("--track", default=None,
+                   help="what the rounds' flights fly instead of --task: a task or track file; "
+                        "a random_turns track file is drawn anew for each flight (its seed: "
+                        "the flight's), e.g. configs/tracks/train_random_turns.yaml")  # fmt: skip
+    p.add_argument("--waypoints", type=int, default=None,
+                   help="waypoints per flight instead of --laps (an open --track)")  # fmt: skip
     p.add_argument("--aircraft", default="f16", help="aircraft (default f16)")
     p.add_argument("--config", default="configs/train/paper.yaml", help="training config")
     p.add_argument("--preprocess-config", default="configs/train/preprocess.yaml",
@@ -374,7 +438,8 @@ def run(args: argparse.Namespace) -> int:
         settings = DaggerSettings(rounds=args.rounds, flights_per_round=args.flights,
                                   laps_per_flight=args.laps, shadow=args.shadow,
                                   select_candidates=args.select_candidates,
-                                  select_flights=args.select_flights)  # fmt: skip
+                                  select_flights=args.select_flights, track=args.track,
+                                  waypoints_per_flight=args.waypoints)  # fmt: skip
         rec = run_dagger(
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,

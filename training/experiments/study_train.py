@@ -53,6 +53,10 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
         )  # fmt: skip
         if recipe.demo_bridge_config:
             cmd += ["--bridge-config", recipe.demo_bridge_config]
+        if d.track is not None:  # the rounds' flights on a training track (a new draw each)
+            cmd += ["--track", d.track]
+        if d.waypoints_per_flight is not None:
+            cmd += ["--waypoints", str(d.waypoints_per_flight)]
         if d.select_candidates > 1:
             cmd += ["--select-candidates", str(d.select_candidates),
                     "--select-flights", str(d.select_flights)]  # fmt: skip
