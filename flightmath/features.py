@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .frames import rotation_global_to_body
+from .frames import rotation_rows
 
 FEATURE_VERSION = "bcpilot-state-v1"
 FEATURE_NAMES: tuple[str, ...] = (
@@ -121,21 +121,68 @@ def feature_spec_mismatch(spec: dict) -> str | None:
     return "; ".join(diffs) if diffs else None
 
 
+def body_vector(
+    rows: tuple[tuple[float, ...], ...],
+    waypoint: tuple[float, float, float],
+    position: tuple[float, float, float],
+) -> tuple[float, float, float]:
+    """T (w - p) (eq. 7-8) in Python floats: ``rows`` are T's (``frames.rotation_rows``),
+    the two points three floats each. The one implementation of the waypoint vector; the
+    numpy forms below call it. Sums are formed left to right, so they may differ from
+    numpy's matrix product in the last bit (issue 18: within 1e-9 on recorded flights,
+    tests/flightmath/test_features.py)."""
+    dx = waypoint[0] - position[0]
+    dy = waypoint[1] - position[1]
+    dz = waypoint[2] - position[2]
+    r0, r1, r2 = rows
+    return (
+        r0[0] * dx + r0[1] * dy + r0[2] * dz,
+        r1[0] * dx + r1[1] * dy + r1[2] * dz,
+        r2[0] * dx + r2[1] * dy + r2[2] * dz,
+    )
+
+
 def waypoint_vector_body(
     waypoint_enu: np.ndarray, position_enu: np.ndarray, t_global_to_body: np.ndarray
 ) -> np.ndarray:
     """Delta'_{j,t} = T (w_j - p_t)  (eq. 7-8), metres in the body frame."""
-    return t_global_to_body @ (np.asarray(waypoint_enu, float) - np.asarray(position_enu, float))
+    return np.array(
+        body_vector(
+            np.asarray(t_global_to_body, float).tolist(),
+            np.asarray(waypoint_enu, float).tolist(),
+            np.asarray(position_enu, float).tolist(),
+        )
+    )
 
 
-def _norm(v: np.ndarray) -> float:
-    """||v|| of a 1-D float array: ``np.linalg.norm``'s own operations for this case
-    (``sqrt(v.dot(v))``), so the same value bit for bit, without its argument handling."""
-    return math.sqrt(v.dot(v))
-
-
-def _unit(v: np.ndarray, n: float) -> np.ndarray:
-    return v / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])
+def state_floats(
+    roll_rad: float,
+    pitch_rad: float,
+    euler_rates_rad_s: tuple[float, float, float],
+    delta_i_body_m: tuple[float, float, float],
+    delta_next_body_m: tuple[float, float, float],
+    leg_m: float,
+) -> np.ndarray:
+    """x_t (eq. 11) from floats: the one implementation of the state (``state_vector`` and
+    ``build_state`` call it)."""
+    xi, yi, zi = delta_i_body_m
+    xn, yn, zn = delta_next_body_m
+    n_i = math.sqrt(xi * xi + yi * yi + zi * zi)
+    n_n = math.sqrt(xn * xn + yn * yn + zn * zn)
+    ui = (xi / n_i, yi / n_i, zi / n_i) if n_i > 1e-9 else (1.0, 0.0, 0.0)
+    un = (xn / n_n, yn / n_n, zn / n_n) if n_n > 1e-9 else (1.0, 0.0, 0.0)
+    return np.array(
+        (
+            pitch_rad / math.pi,
+            roll_rad / (2.0 * math.pi),
+            euler_rates_rad_s[0],
+            euler_rates_rad_s[1],
+            euler_rates_rad_s[2],
+            *ui,
+            *un,
+            n_i / leg_m,
+        )
+    )
 
 
 def state_vector(
@@ -150,19 +197,14 @@ def state_vector(
     leg_m: float,
 ) -> np.ndarray:
     """x_t (eq. 11) from attitude, Euler-angle rates and body-frame waypoint vectors."""
-    x = np.empty(N_FEATURES)
-    x[0] = pitch_rad / math.pi
-    x[1] = roll_rad / (2.0 * math.pi)
-    x[2] = roll_rate_rad_s
-    x[3] = pitch_rate_rad_s
-    x[4] = yaw_rate_rad_s
-    d_i = np.asarray(delta_i_body_m, float)
-    d_next = np.asarray(delta_next_body_m, float)
-    n_i = _norm(d_i)
-    x[5:8] = _unit(d_i, n_i)
-    x[8:11] = _unit(d_next, _norm(d_next))
-    x[11] = n_i / leg_m
-    return x
+    return state_floats(
+        float(roll_rad),
+        float(pitch_rad),
+        (float(roll_rate_rad_s), float(pitch_rate_rad_s), float(yaw_rate_rad_s)),
+        tuple(np.asarray(delta_i_body_m, float).tolist()),
+        tuple(np.asarray(delta_next_body_m, float).tolist()),
+        float(leg_m),
+    )
 
 
 def mirror_state(x: np.ndarray) -> np.ndarray:
@@ -205,20 +247,20 @@ def build_state(
     """x_t (eq. 11) from attitude, Euler rates, position and the two current waypoints.
 
     ``t_global_to_body`` is T(roll, pitch, yaw) (eq. 3) when the caller already
-    has it (the pipeline does); otherwise it is computed here.
+    has it; otherwise it is computed here. (The pipeline calls ``body_vector`` and
+    ``state_floats`` with its floats directly.)
     """
-    t = (
-        rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
+    rows = (
+        rotation_rows(roll_rad, pitch_rad, yaw_rad)
         if t_global_to_body is None
-        else t_global_to_body
+        else np.asarray(t_global_to_body, float).tolist()
     )
-    return state_vector(
-        roll_rad=roll_rad,
-        pitch_rad=pitch_rad,
-        roll_rate_rad_s=euler_rates_rad_s[0],
-        pitch_rate_rad_s=euler_rates_rad_s[1],
-        yaw_rate_rad_s=euler_rates_rad_s[2],
-        delta_i_body_m=waypoint_vector_body(wp_i_enu, position_enu, t),
-        delta_next_body_m=waypoint_vector_body(wp_next_enu, position_enu, t),
-        leg_m=leg_m,
+    p = np.asarray(position_enu, float).tolist()
+    return state_floats(
+        float(roll_rad),
+        float(pitch_rad),
+        tuple(float(r) for r in euler_rates_rad_s),
+        body_vector(rows, np.asarray(wp_i_enu, float).tolist(), p),
+        body_vector(rows, np.asarray(wp_next_enu, float).tolist(), p),
+        float(leg_m),
     )

@@ -24,16 +24,22 @@ def rotation_global_to_body(roll_rad: float, pitch_rad: float, yaw_rad: float) -
     direction-cosine matrix, permuted and signed by T0); ``rotation_factors``
     gives the four factors for checking.
     """
+    return np.array(rotation_rows(roll_rad, pitch_rad, yaw_rad))
+
+
+def rotation_rows(
+    roll_rad: float, pitch_rad: float, yaw_rad: float
+) -> tuple[tuple[float, ...], ...]:
+    """``rotation_global_to_body`` as three rows of floats (the same values): what the
+    per-frame code multiplies with, without numpy's small-array overhead (issue 18)."""
     cf, sf = math.cos(roll_rad), math.sin(roll_rad)
     ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
     cp, sp = math.cos(yaw_rad), math.sin(yaw_rad)
     # Columns: body components of global east, north and up.
-    return np.array(
-        [
-            [ct * sp, ct * cp, st],
-            [sf * st * sp + cf * cp, sf * st * cp - cf * sp, -sf * ct],
-            [cf * st * sp - sf * cp, cf * st * cp + sf * sp, -cf * ct],
-        ]
+    return (
+        (ct * sp, ct * cp, st),
+        (sf * st * sp + cf * cp, sf * st * cp - cf * sp, -sf * ct),
+        (cf * st * sp - sf * cp, cf * st * cp + sf * sp, -cf * ct),
     )
 
 

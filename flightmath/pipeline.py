@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .estimation import EstimatorConfig, PositionEstimator
-from .features import build_state
-from .frames import YawUnwrapper, euler_rates_from_body_rates, rotation_global_to_body
+from .features import body_vector, state_floats
+from .frames import YawUnwrapper, euler_rates_from_body_rates, rotation_rows
 from .sequencer import WaypointPass, WaypointSequencer
 from .tracks import Track
 
@@ -138,38 +138,45 @@ class StatePipeline:
         when the sample is not finite, or when it is not newer than the last frame
         (lockstep re-publishes frame 0 until the first command; a pipeline is one
         episode, so time going back means a new pipeline is needed)."""
-        att = (roll_rad, pitch_rad, yaw_rad, p_rad_s, q_rad_s, r_rad_s)
-        if not self.estimator.initialised or not all(math.isfinite(v) for v in att):
+        isfinite = math.isfinite
+        if not (
+            self.estimator.initialised
+            and isfinite(roll_rad)
+            and isfinite(pitch_rad)
+            and isfinite(yaw_rad)
+            and isfinite(p_rad_s)
+            and isfinite(q_rad_s)
+            and isfinite(r_rad_s)
+        ):
             return None
         if self._last_t_s is not None and t_s <= self._last_t_s:
             return None
         self._last_t_s = t_s
         pos, vel = self.estimator.predict_to(t_s)
+        p = pos.tolist()
         rates = euler_rates_from_body_rates(roll_rad, pitch_rad, p_rad_s, q_rad_s, r_rad_s)
-        t_body = rotation_global_to_body(roll_rad, pitch_rad, yaw_rad)
-        passed = self.sequencer.update(pos, t_body, t_s, bank_rad=roll_rad)
+        rows = rotation_rows(roll_rad, pitch_rad, yaw_rad)
+        passed = self.sequencer.update_floats(p, rows, t_s, bank_rad=roll_rad)
         k = self.sequencer.k
-        x = build_state(
-            roll_rad=roll_rad,
-            pitch_rad=pitch_rad,
-            yaw_rad=yaw_rad,
-            euler_rates_rad_s=rates,
-            position_enu=pos,
-            wp_i_enu=self.track.waypoint(k),
-            wp_next_enu=self.track.waypoint(k + 1),
-            leg_m=self.track.leg_m,
-            t_global_to_body=t_body,
+        track = self.track
+        x = state_floats(
+            roll_rad,
+            pitch_rad,
+            rates,
+            body_vector(rows, track.waypoint_floats(k), p),
+            body_vector(rows, track.waypoint_floats(k + 1), p),
+            track.leg_m,
         )
         return Frame(
             t_s=t_s,
             x=x,
             position_enu=pos,
             velocity_enu=vel,
-            attitude_rad=np.array([roll_rad, pitch_rad, yaw_rad]),
+            attitude_rad=np.array((roll_rad, pitch_rad, yaw_rad)),
             euler_rates_rad_s=np.array(rates),
             waypoint_k=k,
             passed=passed,
             yaw_unwrapped_rad=self._yaw.update(yaw_rad),
             position_age_s=t_s - float(self.estimator.t_s),
-            t_global_to_body=t_body,
+            t_global_to_body=np.array(rows),
         )

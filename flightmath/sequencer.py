@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .features import waypoint_vector_body
+from .features import body_vector
 from .tracks import Track
 
 #: Default radius within which "i fell behind the body x-axis" counts as a pass, m.
@@ -69,11 +69,17 @@ class WaypointPass:
 def finish_line_fraction(position_enu: np.ndarray, a_enu: np.ndarray, b_enu: np.ndarray) -> float:
     """How far along the horizontal leg a -> b the position's projection lies (0 at a,
     1 on the line through b perpendicular to the leg). NaN for a zero-length leg."""
-    ab = np.asarray(b_enu, float)[:2] - np.asarray(a_enu, float)[:2]
-    n2 = float(ab @ ab)
+    p, a, b = (np.asarray(v, float).tolist() for v in (position_enu, a_enu, b_enu))
+    return _fraction(p, a, b)
+
+
+def _fraction(p, a, b) -> float:
+    """``finish_line_fraction`` on floats (the one implementation)."""
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    n2 = abx * abx + aby * aby
     if n2 < 1e-9:
         return math.nan
-    return float((np.asarray(position_enu, float)[:2] - np.asarray(a_enu, float)[:2]) @ ab) / n2
+    return ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / n2
 
 
 class WaypointSequencer:
@@ -132,19 +138,38 @@ class WaypointSequencer:
     ) -> WaypointPass | None:
         """Advance on a passage; return the pass event (at most one per call).
         ``bank_rad``: the roll angle of this frame, for the reach rule's bank limit."""
+        return self.update_floats(
+            np.asarray(position_enu, float).tolist(),
+            np.asarray(t_global_to_body, float).tolist(),
+            t_s,
+            bank_rad=bank_rad,
+        )
+
+    def update_floats(
+        self,
+        position: tuple[float, float, float],
+        rows: tuple[tuple[float, ...], ...],
+        t_s: float,
+        *,
+        bank_rad: float | None = None,
+    ) -> WaypointPass | None:
+        """``update`` with the position as three floats and T as its rows
+        (``frames.rotation_rows``): what the pipeline calls every frame."""
         if self.finished:
             return None
-        wp = self.current()
-        pos = np.asarray(position_enu, float)
-        d = wp - pos
-        dist_m = math.sqrt(d.dot(d))  # np.linalg.norm's own operations (features._norm)
+        track = self.track
+        wp = track.waypoint_floats(self.k)
+        dx, dy, dz = wp[0] - position[0], wp[1] - position[1], wp[2] - position[2]
+        dist_m = math.sqrt(dx * dx + dy * dy + dz * dz)
         if self._start_m is None:
             self._start_m = dist_m
-        self._min_m = min(self._min_m, dist_m)
-        frac = finish_line_fraction(pos, self.inbound_start(), wp)
+        if dist_m < self._min_m:
+            self._min_m = dist_m
+        start = track.waypoint_floats(self.k - 1) if self.k else track.start_floats
+        frac = _fraction(position, start, wp)
         crossed = self._fraction is not None and self._fraction < 1.0 <= frac
         self._fraction = frac
-        behind = waypoint_vector_body(wp, pos, t_global_to_body)[0] <= 0.0
+        behind = body_vector(rows, wp, position)[0] <= 0.0
         level = bank_rad is None or abs(bank_rad) <= self.reach_max_bank_rad
         approached = self._start_m - self._min_m >= self.approach_m
         if behind and level and self._min_m <= self.reach_radius_m:

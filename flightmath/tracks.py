@@ -47,6 +47,9 @@ class Track:
             raise TrackError(f"track {self.name!r}: leg_m must be > 0, got {self.leg_m}")
         object.__setattr__(self, "waypoints_enu", wps)
         object.__setattr__(self, "start_enu", np.asarray(self.start_enu, dtype=float).reshape(3))
+        # the same coordinates as Python floats, for the per-frame code (issue 18)
+        object.__setattr__(self, "_wp_floats", tuple(tuple(w) for w in wps.tolist()))
+        object.__setattr__(self, "_start_floats", tuple(self.start_enu.tolist()))
 
     @property
     def n_waypoints(self) -> int:
@@ -62,6 +65,16 @@ class Track:
         and stays on the last one after the end of an open track."""
         n = self.n_waypoints
         return self.waypoints_enu[k % n] if self.closed else self.waypoints_enu[min(k, n - 1)]
+
+    def waypoint_floats(self, k: int) -> tuple[float, float, float]:
+        """``waypoint(k)`` as three floats (the same values)."""
+        n = self.n_waypoints
+        return self._wp_floats[k % n] if self.closed else self._wp_floats[min(k, n - 1)]
+
+    @property
+    def start_floats(self) -> tuple[float, float, float]:
+        """``start_enu`` as three floats."""
+        return self._start_floats
 
     def leg_lengths_m(self) -> np.ndarray:
         """Lengths of the legs start->w1, w1->w2, ... (and wN->w1 if closed), horizontal."""

@@ -179,3 +179,49 @@ def test_axes_filter_matches_filterpy_to_rounding_on_noisy_samples(skip_repeated
 def test_unknown_filter_is_named():
     with pytest.raises(ValueError, match="kalman='kf'.*axes, lean, filterpy"):
         PositionEstimator(kalman="kf")
+
+
+def _numpy_state(f, track) -> np.ndarray:
+    """Eq. 3-11 as numpy matrix products (the formulation before issue 18's float path):
+    the reference the pipeline's float features are held to."""
+    roll, pitch, yaw = f.attitude_rad
+    cf, sf, ct, st, cp, sp = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))  # fmt: skip
+    t_phi = np.array([[1.0, 0.0, 0.0], [0.0, cf, sf], [0.0, -sf, cf]])
+    t_theta = np.array([[ct, 0.0, -st], [0.0, 1.0, 0.0], [st, 0.0, ct]])
+    t_psi = np.array([[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]])
+    t0 = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    t = t_phi @ t_theta @ t_psi @ t0
+    d_i = t @ (track.waypoint(f.waypoint_k) - f.position_enu)
+    d_n = t @ (track.waypoint(f.waypoint_k + 1) - f.position_enu)
+    return np.concatenate([[pitch / np.pi, roll / (2 * np.pi)], f.euler_rates_rad_s,
+                           d_i / np.linalg.norm(d_i), d_n / np.linalg.norm(d_n),
+                           [np.linalg.norm(d_i) / track.leg_m]])  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["configs/bridge/eval.yaml", "configs/bridge/realism.yaml"])
+def test_the_float_features_match_numpy_matrix_products_on_recorded_flights(tmp_path, config):
+    """Issue 18: the state is built in Python floats (``features.body_vector``,
+    ``state_floats``, the sequencer's ``update_floats``), which reorders the sums of the
+    matrix products; the rule for such a change is 1e-9 on every feature row of a recorded
+    flight, against T = T_phi T_theta T_psi T0 and T (w - p) in numpy."""
+    from common.trackfile import load_track
+    from flightmath.pipeline import StatePipeline
+
+    msgs = _recorded_flight(tmp_path, config)
+    track, _ = load_track("configs/tracks/task2.yaml")
+    pipe = StatePipeline(track)
+    got, ref = [], []
+    for m in msgs:
+        if m.get_type() == "LOCAL_POSITION_NED":
+            pipe.on_local_position_ned(m.time_boot_ms, m.x, m.y, m.z, m.vx, m.vy, m.vz)
+        else:
+            f = pipe.on_attitude_ms(m.time_boot_ms, m.roll, m.pitch, m.yaw,
+                                    m.rollspeed, m.pitchspeed, m.yawspeed)  # fmt: skip
+            if f is not None:
+                got.append(f.x)
+                ref.append(_numpy_state(f, track))
+    got, ref = np.array(got), np.array(ref)
+    assert len(got) > 350
+    assert np.abs(got - ref).max() <= 1e-9
