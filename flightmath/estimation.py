@@ -251,7 +251,9 @@ class PositionEstimator:
     ) -> None:
         """``update`` with the six components as numbers (position m, velocity m/s, ENU)."""
         z = [float(e), float(n), float(u), float(ve), float(vn), float(vu)]
-        if not all(math.isfinite(v) for v in z):
+        isfinite = math.isfinite
+        if not (isfinite(z[0]) and isfinite(z[1]) and isfinite(z[2]) and isfinite(z[3])
+                and isfinite(z[4]) and isfinite(z[5])):  # fmt: skip
             return
         if self.config.skip_repeated and z == self._last_z:
             return

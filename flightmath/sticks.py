@@ -173,8 +173,16 @@ class RcCalibration:
     def pwm_to_sticks(self, pwm_124: np.ndarray) -> np.ndarray:
         """(N, 3) PWM of channels 1, 2, 4 -> (N, 3) stick values (``ChannelCal.to_stick``)."""
         pwm = np.asarray(pwm_124, dtype=float).reshape(-1, 3)
-        return np.array([[c.to_stick(p) for c, p in zip(self.sticks, row, strict=True)]
-                         for row in pwm]).reshape(-1, 3)  # fmt: skip
+        out = np.empty_like(pwm)
+        for j, c in enumerate(self.sticks):  # to_stick's operations, a column at a time
+            p = np.where(np.isnan(pwm[:, j]), c.min_us, pwm[:, j])  # max(min, nan) is min
+            p = np.minimum(c.max_us, np.maximum(c.min_us, p))
+            u = np.zeros(len(p))
+            up, down = p > c.trim_us, p < c.trim_us
+            u[up] = (p[up] - c.trim_us) / (c.max_us - c.trim_us)
+            u[down] = (p[down] - c.trim_us) / (c.trim_us - c.min_us)
+            out[:, j] = -u if c.reversed else u
+        return out
 
     @classmethod
     def from_params(cls, params: dict[str, float]) -> RcCalibration:

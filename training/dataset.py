@@ -113,9 +113,8 @@ def build_dataset(
     if not log_paths:
         raise LogFormatError("no logs given")
     parts, sources = [], []
-    for log_id, path in enumerate(
-        tqdm(log_paths, desc="logs", unit="log", disable=not (progress and sys.stderr.isatty()))
-    ):
+    bar = progress and sys.stderr.isatty()  # no tqdm at all without a bar (its lock costs)
+    for log_id, path in enumerate(tqdm(log_paths, desc="logs", unit="log") if bar else log_paths):
         vlog = read_vehicle_log(
             path,
             vehicle_system=cfg.vehicle_system,

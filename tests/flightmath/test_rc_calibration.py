@@ -139,3 +139,22 @@ def test_vector_and_scalar_forms_agree():
     vec = cal.pwm_to_sticks(pwm)
     for row, out in zip(pwm, vec, strict=True):
         assert list(out) == [c.to_stick(p) for c, p in zip(cal.sticks, row, strict=True)]
+
+
+@given(
+    pwm=st.lists(st.one_of(st.floats(0, 70000), st.just(math.nan), st.just(math.inf)),
+                 min_size=3, max_size=30),
+    trim_at=st.sampled_from(["centre", "min", "max"]),
+    rev=st.booleans(),
+)  # fmt: skip
+def test_the_column_form_is_to_stick_bit_for_bit(pwm, trim_at, rev):
+    """Issue 18: ``pwm_to_sticks`` works a column at a time in numpy; every value must be
+    ``to_stick``'s, bit for bit (NaN, out-of-range and a zero-width side included)."""
+    trim = {"centre": 1490.0, "min": 1100.0, "max": 1900.0}[trim_at]
+    cal = RcCalibration(ChannelCal(1100, trim, 1900, rev), ChannelCal(1000, 1500, 2000, not rev),
+                        ChannelCal(), ChannelCal(1200, 1480, 1800))  # fmt: skip
+    rows = np.array(pwm[: len(pwm) // 3 * 3]).reshape(-1, 3)
+    vec = cal.pwm_to_sticks(rows)
+    ref = np.array([[c.to_stick(p) for c, p in zip(cal.sticks, row, strict=True)] for row in rows])
+    assert vec.shape == ref.shape
+    assert vec.tobytes() == ref.tobytes()  # -0.0 and 0.0 told apart too
