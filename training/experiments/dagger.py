@@ -46,7 +46,6 @@ logs, and a flight with the same spec and policy, are kept (``kept``).
 from __future__ import annotations
 
 import argparse
-import hashlib
 import logging
 import math
 import shlex
@@ -54,17 +53,15 @@ import shutil
 import subprocess
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
-from common.config import read_yaml, to_dict
+from common.config import to_dict
 from common.errors import BcpilotError
 from common.jsonio import write_json_atomic
-from common.trackfile import load_track
 
 from . import evaluate
+from .dagger_flights import round_specs
 from .executors import ExecutorConfig, add_executor_arguments, executor_from_args
 from .kept import file_sha, fly_kept, key, step_kept
 
@@ -124,52 +121,6 @@ class DaggerSettings:
             if getattr(self, name) > 100:
                 raise ValueError(f"dagger.{name} is too large for the seed layout: "
                                  f"{getattr(self, name)} (at most 100)")  # fmt: skip
-
-
-def flight_tracks(track: str, out_dir: Path, seeds: Sequence[int]) -> list[str]:
-    """The track file each of a round's flights flies: ``track`` itself, or for a
-    ``random_turns`` track file one copy per flight with the flight's seed as its draw,
-    written to ``out_dir`` under a name that carries the seed and the template's digest
-    (so a changed template is a new flight, never a kept one)."""
-    path = evaluate.task_path(track)
-    raw = read_yaml(path)
-    if raw.get("generator") != "random_turns":
-        return [path] * len(seeds)
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:10]
-    out = []
-    for seed in seeds:
-        spec = dict(raw, name=f"{raw.get('name', 'track')}_{seed}",
-                    random_turns={**raw.get("random_turns", {}), "seed": int(seed)})  # fmt: skip
-        dst = out_dir / f"track_{seed}_{digest}.yaml"
-        text = yaml.safe_dump(spec, sort_keys=False)
-        if not dst.is_file() or dst.read_text() != text:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            tmp = dst.with_name(f".{dst.name}.tmp")
-            tmp.write_text(text)
-            tmp.replace(dst)
-        load_track(dst)  # refuse a template that cannot be drawn, before anything flies
-        out.append(str(dst))
-    return out
-
-
-def round_specs(
-    settings: DaggerSettings, pilot: str, task: str, out_dir: Path, *, aircraft: str,
-    seed0: int, bridge_config: str | None,
-) -> list[evaluate.EpisodeSpec]:  # fmt: skip
-    """Round r's flights: ``flights_per_round`` seeds from ``seed0``, on the settings'
-    track (default ``task``), each labelled by the shadow."""
-    seeds = [seed0 + f for f in range(settings.flights_per_round)]
-    tracks = flight_tracks(settings.track or task, out_dir, seeds)
-    wps = settings.waypoints_per_flight
-    specs = []
-    for f, (seed, track) in enumerate(zip(seeds, tracks, strict=True)):
-        (spec,) = evaluate.evaluation_specs(
-            pilot=pilot, task=track, out_dir=out_dir, aircraft=aircraft, runs=1, seed0=seed,
-            laps=None if wps else settings.laps_per_flight, waypoints=wps,
-            prefix="dagger_", bridge_config=bridge_config,
-        )  # fmt: skip
-        specs.append(replace(spec, name=f"dagger_{f:02d}", shadow=settings.shadow))
-    return specs
 
 
 def _run(cmd: list[str], log_file) -> None:

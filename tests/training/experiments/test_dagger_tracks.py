@@ -11,7 +11,8 @@ from common.config import read_yaml
 from common.errors import ConfigError
 from common.trackfile import load_track
 from training.experiments import evaluate
-from training.experiments.dagger import DaggerSettings, flight_tracks, round_specs
+from training.experiments.dagger import DaggerSettings
+from training.experiments.dagger_flights import flight_tracks, round_specs
 
 TRAIN = "configs/tracks/train_random_turns.yaml"
 
