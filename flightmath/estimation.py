@@ -281,4 +281,4 @@ class PositionEstimator:
         if self._t_s is None:
             raise RuntimeError("PositionEstimator.predict_to before any measurement")
         pos, vel = self._kf.predict_to(t_s - self._t_s)
-        return np.array(pos, dtype=float), np.array(vel, dtype=float)
+        return np.array(pos), np.array(vel)  # floats in, float64 out

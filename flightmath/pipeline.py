@@ -26,9 +26,12 @@ def boot_ms_to_s(time_boot_ms: int) -> float:
     return time_boot_ms / 1000.0
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Frame:
-    """One control frame: the state x_t and what it was built from."""
+    """One control frame: the state x_t and what it was built from. Read-only by
+    convention (not ``frozen``: a frozen dataclass's ``__init__`` costs about 7x a plain
+    one's, and a frame is made 10 times a second live and for every row of a dataset;
+    ``dataclasses.replace`` makes a changed copy)."""
 
     t_s: float
     """Vehicle time (time_boot_ms / 1000) of the attitude sample, s."""
