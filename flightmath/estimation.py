@@ -9,7 +9,9 @@ Three implementations of the one filter, chosen by ``PositionEstimator(kalman=..
   floats (2 x 2 inverse in closed form): the same equations as filterpy's, in another
   order, so the same numbers up to rounding (``tests/flightmath/test_estimation.py``
   holds it to filterpy within 1e-9 on the feature rows of recorded flights, issue 18's
-  rule for a faster filter), about 10x faster than the 6 x 6 numpy filter.
+  rule for a faster filter), about 10x faster than the 6 x 6 numpy filter. Its three axes
+  share one covariance and gain, and a settled covariance step is looked up, not
+  recomputed: the same numbers bit for bit (``AxesKalmanFilter``).
 - ``"lean"``: filterpy's ``predict`` and ``update``, the same numpy operations in the same
   order, bit for bit.
 - ``"filterpy"``: filterpy's ``KalmanFilter`` itself, the reference.
@@ -103,60 +105,100 @@ class AxesKalmanFilter:
     """The 6-state constant-velocity filter as three (position, velocity) filters, one per
     axis, in Python floats: filterpy's predict (P = F P F' + Q) and update (Joseph form,
     P = (I - K H) P (I - K H)' + K R K'), with H = I and the 2 x 2 inverse in closed form.
-    ``x`` is [e, n, u, v_e, v_n, v_u] like the matrix filters'."""
+    ``x`` is [e, n, u, v_e, v_n, v_u] like the matrix filters'.
+
+    The three axes' covariances are one: they start equal (P = R), and predict and update
+    do the same arithmetic on them with the same dt, Q and R (the measurements move only
+    x), so the covariance and the gain are computed once for all three, the same numbers
+    bit for bit. And a covariance does not depend on the measurements: with a steady dt it
+    settles on a fixed point (or a short cycle) in floating point, so each step's result
+    is kept by its input (``_steps``) and looked up, not recomputed: again the same
+    numbers (``tests/flightmath/test_estimation.py`` holds this filter bit for bit to the
+    per-axis arithmetic written out)."""
+
+    _MAX_STEPS = 256
+    """Covariance steps kept per model (dt); a settled filter uses one or two."""
 
     def __init__(self, r_position: float, r_velocity: float) -> None:
         self._rp, self._rv = float(r_position), float(r_velocity)
         self._x = [0.0] * 6
-        # Per axis a: the 2 x 2 covariance [[p_pp, p_pv], [p_vp, p_vv]] kept unsymmetrised,
-        # as the 6 x 6 filter keeps it.
-        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+        # The 2 x 2 covariance of every axis, [[p_pp, p_pv], [p_vp, p_vv]], kept
+        # unsymmetrised as the 6 x 6 filter keeps it.
+        self._p = (self._rp, 0.0, 0.0, self._rv)
         self._dt = 0.0
         self._q = (0.0, 0.0, 0.0)
+        self._steps: dict[tuple[float, ...], tuple[tuple[float, ...], tuple[float, ...]]] = {}
+        self._predicted: dict[tuple[float, ...], tuple[float, ...]] = {}
 
     @property
     def x(self) -> np.ndarray:
         return np.array(self._x).reshape(6, 1)
 
+    def axis_covariance(self) -> np.ndarray:
+        """The (position, velocity) covariance of each axis (the same for all three), 2 x 2."""
+        return np.array(self._p).reshape(2, 2)
+
     def reset(self, z: list[float]) -> None:
         """Start at measurement z with the measurement's covariance (P = R)."""
         self._x = list(z)
-        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+        self._p = (self._rp, 0.0, 0.0, self._rv)
 
     def set_model(self, dt_s: float, accel_sigma: float) -> None:
         s2 = accel_sigma**2
         self._dt = dt_s
         self._q = (dt_s**4 / 4 * s2, dt_s**3 / 2 * s2, dt_s**2 * s2)
+        self._steps.clear()
+        self._predicted.clear()
 
     def predict(self) -> None:
-        dt, (q11, q12, q22), x = self._dt, self._q, self._x
-        for a in range(3):
-            x[a] = x[a] + dt * x[a + 3]
-            a11, a12, a21, a22 = self._p[a]
+        dt, x = self._dt, self._x
+        x[0] = x[0] + dt * x[3]
+        x[1] = x[1] + dt * x[4]
+        x[2] = x[2] + dt * x[5]
+        p = self._p
+        done = self._predicted.get(p)
+        if done is None:
+            q11, q12, q22 = self._q
+            a11, a12, a21, a22 = p
             b11, b12 = a11 + dt * a21, a12 + dt * a22  # F P
-            self._p[a] = [b11 + b12 * dt + q11, b12 + q12, a21 + a22 * dt + q12, a22 + q22]
+            done = (b11 + b12 * dt + q11, b12 + q12, a21 + a22 * dt + q12, a22 + q22)
+            if len(self._predicted) < self._MAX_STEPS:
+                self._predicted[p] = done
+        self._p = done
+
+    def _gain(self, p: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(K, the updated covariance) for the prior covariance ``p``."""
+        rp, rv = self._rp, self._rv
+        p11, p12, p21, p22 = p
+        s11, s12, s21, s22 = p11 + rp, p12, p21, p22 + rv
+        det = s11 * s22 - s12 * s21
+        i11, i12, i21, i22 = s22 / det, -s12 / det, -s21 / det, s11 / det
+        k11, k12 = p11 * i11 + p12 * i21, p11 * i12 + p12 * i22
+        k21, k22 = p21 * i11 + p22 * i21, p21 * i12 + p22 * i22
+        m11, m12, m21, m22 = 1.0 - k11, -k12, -k21, 1.0 - k22  # I - K
+        c11, c12 = m11 * p11 + m12 * p21, m11 * p12 + m12 * p22  # (I - K) P
+        c21, c22 = m21 * p11 + m22 * p21, m21 * p12 + m22 * p22
+        post = (
+            c11 * m11 + c12 * m12 + (k11 * k11 * rp + k12 * k12 * rv),
+            c11 * m21 + c12 * m22 + (k11 * k21 * rp + k12 * k22 * rv),
+            c21 * m11 + c22 * m12 + (k21 * k11 * rp + k22 * k12 * rv),
+            c21 * m21 + c22 * m22 + (k21 * k21 * rp + k22 * k22 * rv),
+        )
+        return (k11, k12, k21, k22), post
 
     def update(self, z: list[float]) -> None:
-        rp, rv, x = self._rp, self._rv, self._x
+        p = self._p
+        step = self._steps.get(p)
+        if step is None:
+            step = self._gain(p)
+            if len(self._steps) < self._MAX_STEPS:
+                self._steps[p] = step
+        (k11, k12, k21, k22), self._p = step
+        x = self._x
         for a in range(3):
-            p11, p12, p21, p22 = self._p[a]
-            s11, s12, s21, s22 = p11 + rp, p12, p21, p22 + rv
-            det = s11 * s22 - s12 * s21
-            i11, i12, i21, i22 = s22 / det, -s12 / det, -s21 / det, s11 / det
-            k11, k12 = p11 * i11 + p12 * i21, p11 * i12 + p12 * i22
-            k21, k22 = p21 * i11 + p22 * i21, p21 * i12 + p22 * i22
             yp, yv = z[a] - x[a], z[a + 3] - x[a + 3]
             x[a] = x[a] + (k11 * yp + k12 * yv)
             x[a + 3] = x[a + 3] + (k21 * yp + k22 * yv)
-            m11, m12, m21, m22 = 1.0 - k11, -k12, -k21, 1.0 - k22  # I - K
-            c11, c12 = m11 * p11 + m12 * p21, m11 * p12 + m12 * p22  # (I - K) P
-            c21, c22 = m21 * p11 + m22 * p21, m21 * p12 + m22 * p22
-            self._p[a] = [
-                c11 * m11 + c12 * m12 + (k11 * k11 * rp + k12 * k12 * rv),
-                c11 * m21 + c12 * m22 + (k11 * k21 * rp + k12 * k22 * rv),
-                c21 * m11 + c22 * m12 + (k21 * k11 * rp + k22 * k12 * rv),
-                c21 * m21 + c22 * m22 + (k21 * k21 * rp + k22 * k22 * rv),
-            ]
 
     def predict_to(self, dt_s: float) -> tuple[list[float], list[float]]:
         x = self._x
@@ -278,7 +320,14 @@ class PositionEstimator:
 
     def predict_to(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(position, velocity) extrapolated to ``t_s`` without changing the filter."""
+        pos, vel = self.predict_floats(t_s)
+        return np.array(pos), np.array(vel)  # floats in, float64 out
+
+    def predict_floats(self, t_s: float) -> tuple[list[float], list[float]]:
+        """``predict_to`` as two lists of three numbers (the same values)."""
         if self._t_s is None:
             raise RuntimeError("PositionEstimator.predict_to before any measurement")
         pos, vel = self._kf.predict_to(t_s - self._t_s)
-        return np.array(pos), np.array(vel)  # floats in, float64 out
+        if not isinstance(pos, list):  # the matrix filters give arrays
+            pos, vel = pos.tolist(), vel.tolist()
+        return pos, vel

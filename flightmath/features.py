@@ -163,25 +163,39 @@ def state_floats(
     delta_next_body_m: tuple[float, float, float],
     leg_m: float,
 ) -> np.ndarray:
-    """x_t (eq. 11) from floats: the one implementation of the state (``state_vector`` and
-    ``build_state`` call it)."""
+    """x_t (eq. 11) from floats, as an array (``state_tuple``'s numbers)."""
+    return np.array(
+        state_tuple(
+            roll_rad, pitch_rad, euler_rates_rad_s, delta_i_body_m, delta_next_body_m, leg_m
+        )
+    )
+
+
+def state_tuple(
+    roll_rad: float,
+    pitch_rad: float,
+    euler_rates_rad_s: tuple[float, float, float],
+    delta_i_body_m: tuple[float, float, float],
+    delta_next_body_m: tuple[float, float, float],
+    leg_m: float,
+) -> tuple[float, ...]:
+    """x_t (eq. 11) from floats, as 12 floats: the one implementation of the state
+    (``state_floats``, ``state_vector`` and ``build_state`` call it)."""
     xi, yi, zi = delta_i_body_m
     xn, yn, zn = delta_next_body_m
     n_i = math.sqrt(xi * xi + yi * yi + zi * zi)
     n_n = math.sqrt(xn * xn + yn * yn + zn * zn)
     ui = (xi / n_i, yi / n_i, zi / n_i) if n_i > 1e-9 else (1.0, 0.0, 0.0)
     un = (xn / n_n, yn / n_n, zn / n_n) if n_n > 1e-9 else (1.0, 0.0, 0.0)
-    return np.array(
-        (
-            pitch_rad / math.pi,
-            roll_rad / (2.0 * math.pi),
-            euler_rates_rad_s[0],
-            euler_rates_rad_s[1],
-            euler_rates_rad_s[2],
-            *ui,
-            *un,
-            n_i / leg_m,
-        )
+    return (
+        pitch_rad / math.pi,
+        roll_rad / (2.0 * math.pi),
+        euler_rates_rad_s[0],
+        euler_rates_rad_s[1],
+        euler_rates_rad_s[2],
+        *ui,
+        *un,
+        n_i / leg_m,
     )
 
 

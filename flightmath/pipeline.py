@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .estimation import EstimatorConfig, PositionEstimator
-from .features import body_vector, state_floats
+from .features import body_vector, state_tuple
 from .frames import YawUnwrapper, euler_rates_from_body_rates, rotation_rows
 from .sequencer import WaypointPass, WaypointSequencer
 from .tracks import Track
@@ -55,6 +55,12 @@ class Frame:
     """t_s minus the time of the last position measurement, s (> 0: extrapolated)."""
     t_global_to_body: np.ndarray | None = None
     """T(roll, pitch, yaw) of eq. 3 (3x3), as used for this frame's waypoint vectors."""
+
+
+FrameValues = tuple
+"""``StatePipeline.frame_values``: (t_s, x (12 floats), position (3), velocity (3),
+attitude (roll, pitch, yaw), Euler rates (3), T's rows (``frames.rotation_rows``), waypoint_k, passed, yaw_unwrapped_rad,
+position_age_s): a ``Frame``'s fields as plain numbers, in this order."""
 
 
 class StatePipeline:
@@ -141,6 +147,37 @@ class StatePipeline:
         when the sample is not finite, or when it is not newer than the last frame
         (lockstep re-publishes frame 0 until the first command; a pipeline is one
         episode, so time going back means a new pipeline is needed)."""
+        v = self.frame_values(t_s, roll_rad, pitch_rad, yaw_rad, p_rad_s, q_rad_s, r_rad_s)
+        if v is None:
+            return None
+        _t, x, pos, vel, att, rates, rows, k, passed, yaw_unwrapped, age = v
+        return Frame(
+            t_s=t_s,
+            x=np.array(x),
+            position_enu=np.array(pos),
+            velocity_enu=np.array(vel),
+            attitude_rad=np.array(att),
+            euler_rates_rad_s=np.array(rates),
+            waypoint_k=k,
+            passed=passed,
+            yaw_unwrapped_rad=yaw_unwrapped,
+            position_age_s=age,
+            t_global_to_body=np.array(rows),
+        )
+
+    def frame_values(
+        self,
+        t_s: float,
+        roll_rad: float,
+        pitch_rad: float,
+        yaw_rad: float,
+        p_rad_s: float,
+        q_rad_s: float,
+        r_rad_s: float,
+    ) -> FrameValues | None:
+        """``on_attitude``'s frame as plain numbers (``FrameValues``), without the arrays:
+        what the dataset builder collects into columns. The one implementation of a
+        frame; ``on_attitude`` wraps it."""
         isfinite = math.isfinite
         if not (
             self.estimator.initialised
@@ -155,14 +192,13 @@ class StatePipeline:
         if self._last_t_s is not None and t_s <= self._last_t_s:
             return None
         self._last_t_s = t_s
-        pos, vel = self.estimator.predict_to(t_s)
-        p = pos.tolist()
+        p, vel = self.estimator.predict_floats(t_s)
         rates = euler_rates_from_body_rates(roll_rad, pitch_rad, p_rad_s, q_rad_s, r_rad_s)
         rows = rotation_rows(roll_rad, pitch_rad, yaw_rad)
         passed = self.sequencer.update_floats(p, rows, t_s, bank_rad=roll_rad)
         k = self.sequencer.k
         track = self.track
-        x = state_floats(
+        x = state_tuple(
             roll_rad,
             pitch_rad,
             rates,
@@ -170,16 +206,16 @@ class StatePipeline:
             body_vector(rows, track.waypoint_floats(k + 1), p),
             track.leg_m,
         )
-        return Frame(
-            t_s=t_s,
-            x=x,
-            position_enu=pos,
-            velocity_enu=vel,
-            attitude_rad=np.array((roll_rad, pitch_rad, yaw_rad)),
-            euler_rates_rad_s=np.array(rates),
-            waypoint_k=k,
-            passed=passed,
-            yaw_unwrapped_rad=self._yaw.update(yaw_rad),
-            position_age_s=t_s - float(self.estimator.t_s),
-            t_global_to_body=np.array(rows),
+        return (
+            t_s,
+            x,
+            p,
+            vel,
+            (roll_rad, pitch_rad, yaw_rad),
+            rates,
+            rows,
+            k,
+            passed,
+            self._yaw.update(yaw_rad),
+            t_s - float(self.estimator.t_s),
         )

@@ -75,26 +75,29 @@ def segment_samples(
     """Run one segment through a fresh pipeline and label its frames (``ned_origin_enu_m``:
     see ``VehicleLog.ned_origin_offset``)."""
     pipe = StatePipeline(track, cfg.estimator, ned_origin_enu_m=ned_origin_enu_m)
-    on_pos, on_att = pipe.on_local_position_ned, pipe.on_attitude_ms
-    frames = []
+    on_pos, on_att = pipe.on_local_position_ned, pipe.frame_values
+    frames, frame_ms = [], []  # FrameValues: the frame's numbers, no arrays per frame
     duplicates = no_frame = 0
     last_att_ms = None
     for ev in segment.events:
         if ev[0] == ATTITUDE:
-            if ev[1] == last_att_ms:
+            ms = ev[1]
+            if ms == last_att_ms:
                 duplicates += 1  # the bridge re-publishes frame 0 until the first command
                 continue
-            last_att_ms = ev[1]
-            frame = on_att(*ev[1:])
+            last_att_ms = ms
+            # ATTITUDE fields as sent, as ``StatePipeline.on_attitude_ms`` takes them
+            frame = on_att(ms / 1000.0, *ev[2:])
             if frame is None:
                 no_frame += 1
             else:
-                frames.append((ev[1], frame))
+                frames.append(frame)
+                frame_ms.append(ms)
         else:
             on_pos(*ev[1:])
 
     n_wp = track.n_waypoints
-    frame_ms = np.array([f[0] for f in frames], dtype=np.int64)
+    frame_ms = np.array(frame_ms, dtype=np.int64)
     shadow = cfg.labels == "shadow" or (cfg.labels == "auto" and len(segment.shadow_time_boot_ms))
     labeller = _shadow_labels if shadow else _rc_labels
     u_all, label_ms, labelled, valid = labeller(segment, frame_ms, cfg, rc_cal or RcCalibration())
@@ -107,16 +110,20 @@ def segment_samples(
 
     sel = np.flatnonzero(use)
     cols = empty_columns(len(sel), previous_stick=cfg.previous_stick)
-    for row, i in enumerate(sel):
-        fr = frames[i][1]
-        cols["x"][row] = with_previous_stick(fr.x, u_prev[i]) if cfg.previous_stick else fr.x
-        cols["position_enu_m"][row] = fr.position_enu
-        cols["velocity_enu_m_s"][row] = fr.velocity_enu
-        cols["attitude_rad"][row] = fr.attitude_rad
-        cols["euler_rates_rad_s"][row] = fr.euler_rates_rad_s
-        cols["waypoint_k"][row] = fr.waypoint_k
-        cols["lap_id"][row] = fr.waypoint_k // n_wp
-        cols["t_s"][row] = fr.t_s
+    if len(sel):
+        # FrameValues -> columns in one conversion each (the same float64 values)
+        picked = [frames[i] for i in sel.tolist()]
+        t_s, x, pos, vel, att, rates, _rows, k, _passed, _yaw, _age = zip(*picked, strict=True)
+        x = np.array(x, dtype=np.float64)
+        cols["x"][:] = with_previous_stick(x, u_prev[sel]) if cfg.previous_stick else x
+        cols["position_enu_m"][:] = pos
+        cols["velocity_enu_m_s"][:] = vel
+        cols["attitude_rad"][:] = att
+        cols["euler_rates_rad_s"][:] = rates
+        k = np.array(k, dtype=np.int64)
+        cols["waypoint_k"][:] = k
+        cols["lap_id"][:] = k // n_wp
+        cols["t_s"][:] = t_s
     cols["u"][:] = u_all[sel]
     cols["label_t_s"][:] = label_ms[sel] / 1000.0
     cols["log_id"][:] = log_id

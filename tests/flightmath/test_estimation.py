@@ -117,9 +117,11 @@ def test_the_fast_filters_give_filterpys_feature_rows_on_recorded_flights(tmp_pa
     msgs = _recorded_flight(tmp_path, config)
     track, _ = load_track("configs/tracks/task2.yaml")
     cfg = EstimatorConfig(position_sigma_m=3.0, velocity_sigma_m_s=0.5)  # the realism sigmas
-    rows = {k: [] for k in ("filterpy", "lean", "axes")}
+    rows = {k: [] for k in ("filterpy", "lean", "axes", "per-axis arithmetic")}
     for kalman in rows:
-        pipe = StatePipeline(track, cfg, kalman=kalman)
+        pipe = StatePipeline(track, cfg, kalman="axes" if kalman.startswith("per") else kalman)
+        if kalman.startswith("per"):
+            pipe.estimator = _per_axis_estimator(cfg)
         for m in msgs:
             if m.get_type() == "LOCAL_POSITION_NED":
                 pipe.on_local_position_ned(m.time_boot_ms, m.x, m.y, m.z, m.vx, m.vy, m.vz)
@@ -132,6 +134,7 @@ def test_the_fast_filters_give_filterpys_feature_rows_on_recorded_flights(tmp_pa
     assert lean.shape == ref.shape == axes.shape and len(ref) > 350
     np.testing.assert_array_equal(lean, ref)
     assert np.abs(axes - ref).max() <= 1e-9
+    np.testing.assert_array_equal(axes, np.array(rows["per-axis arithmetic"]))
 
 
 def _noisy_run(kalman: str, seed: int = 3, skip_repeated: bool = True):
@@ -168,12 +171,97 @@ def test_axes_filter_matches_filterpy_to_rounding_on_noisy_samples(skip_repeated
     p_ref = b._kf._kf.P
     for ax in range(3):
         idx = [ax, ax + 3]
-        np.testing.assert_allclose(np.array(a._kf._p[ax]).reshape(2, 2),
-                                   p_ref[np.ix_(idx, idx)], rtol=1e-9, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(a._kf.axis_covariance(), p_ref[np.ix_(idx, idx)],
+                                   rtol=1e-9, atol=1e-12)  # fmt: skip
     off = p_ref.copy()
     for ax in range(3):
         off[np.ix_([ax, ax + 3], [ax, ax + 3])] = 0.0
     assert np.abs(off).max() <= 1e-12
+
+
+class _PerAxisArithmetic:
+    """The per-axis filter as it was written before its covariance was shared by the axes
+    and its steps looked up (issue 18): each axis's 2 x 2 covariance and gain computed
+    every step. The reference ``AxesKalmanFilter`` is held to bit for bit."""
+
+    def __init__(self, r_position, r_velocity):
+        self._rp, self._rv = float(r_position), float(r_velocity)
+        self._x = [0.0] * 6
+        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+        self._dt, self._q = 0.0, (0.0, 0.0, 0.0)
+
+    def reset(self, z):
+        self._x = list(z)
+        self._p = [[self._rp, 0.0, 0.0, self._rv] for _ in range(3)]
+
+    def set_model(self, dt_s, accel_sigma):
+        s2 = accel_sigma**2
+        self._dt, self._q = dt_s, (dt_s**4 / 4 * s2, dt_s**3 / 2 * s2, dt_s**2 * s2)
+
+    def predict(self):
+        dt, (q11, q12, q22), x = self._dt, self._q, self._x
+        for a in range(3):
+            x[a] = x[a] + dt * x[a + 3]
+            a11, a12, a21, a22 = self._p[a]
+            b11, b12 = a11 + dt * a21, a12 + dt * a22
+            self._p[a] = [b11 + b12 * dt + q11, b12 + q12, a21 + a22 * dt + q12, a22 + q22]
+
+    def update(self, z):
+        rp, rv, x = self._rp, self._rv, self._x
+        for a in range(3):
+            p11, p12, p21, p22 = self._p[a]
+            s11, s12, s21, s22 = p11 + rp, p12, p21, p22 + rv
+            det = s11 * s22 - s12 * s21
+            i11, i12, i21, i22 = s22 / det, -s12 / det, -s21 / det, s11 / det
+            k11, k12 = p11 * i11 + p12 * i21, p11 * i12 + p12 * i22
+            k21, k22 = p21 * i11 + p22 * i21, p21 * i12 + p22 * i22
+            yp, yv = z[a] - x[a], z[a + 3] - x[a + 3]
+            x[a] = x[a] + (k11 * yp + k12 * yv)
+            x[a + 3] = x[a + 3] + (k21 * yp + k22 * yv)
+            m11, m12, m21, m22 = 1.0 - k11, -k12, -k21, 1.0 - k22
+            c11, c12 = m11 * p11 + m12 * p21, m11 * p12 + m12 * p22
+            c21, c22 = m21 * p11 + m22 * p21, m21 * p12 + m22 * p22
+            self._p[a] = [
+                c11 * m11 + c12 * m12 + (k11 * k11 * rp + k12 * k12 * rv),
+                c11 * m21 + c12 * m22 + (k11 * k21 * rp + k12 * k22 * rv),
+                c21 * m11 + c22 * m12 + (k21 * k11 * rp + k22 * k12 * rv),
+                c21 * m21 + c22 * m22 + (k21 * k21 * rp + k22 * k22 * rv),
+            ]
+
+    def predict_to(self, dt_s):
+        x = self._x
+        if dt_s == 0:
+            return x[0:3], x[3:6]
+        return [x[0] + dt_s * x[3], x[1] + dt_s * x[4], x[2] + dt_s * x[5]], x[3:6]
+
+
+def _per_axis_estimator(cfg=None) -> PositionEstimator:
+    est = PositionEstimator(cfg)
+    est._kf = _PerAxisArithmetic(est.config.position_sigma_m**2, est.config.velocity_sigma_m_s**2)
+    return est
+
+
+@pytest.mark.parametrize("skip_repeated", [True, False])
+def test_shared_covariance_and_its_lookup_change_no_bit(skip_repeated):
+    """Issue 18: one covariance for the three axes, each step looked up once settled, gives
+    the per-axis arithmetic's estimates bit for bit: on noisy samples at a steady rate, then
+    at irregular intervals (the model rebuilt, the lookups dropped), and after a reset."""
+    rng = np.random.default_rng(11)
+    t = np.concatenate([np.arange(0, 30, 0.1), 30 + np.cumsum(rng.choice([0.05, 0.1, 0.2], 200))])
+    pos, vel = _turning_track(t)
+    cfg = EstimatorConfig(position_sigma_m=5.0, velocity_sigma_m_s=1.0, skip_repeated=skip_repeated)
+    new, ref = PositionEstimator(cfg), _per_axis_estimator(cfg)
+    out_new, out_ref = [], []
+    for i, ti in enumerate(t):
+        zp, zv = pos[i] + rng.normal(0, 5, 3), vel[i] + rng.normal(0, 1, 3)
+        if i == 250:
+            new._kf.reset(list(zp) + list(zv))
+            ref._kf.reset(list(zp) + list(zv))
+        for est, out in ((new, out_new), (ref, out_ref)):
+            est.update(ti, zp, zv)
+            out.append(np.concatenate(est.predict_to(ti + 0.05)))
+    np.testing.assert_array_equal(np.array(out_new), np.array(out_ref))
+    assert len(new._kf._steps) < 50  # it settled: the steps were looked up, not recomputed
 
 
 def test_unknown_filter_is_named():

@@ -83,7 +83,9 @@ def test_labels_are_next_rc_report(synth_log, task1):
 
 
 def test_features_come_from_the_state_pipeline(synth_log, task1):
-    """Feeding the same messages to a StatePipeline by hand gives the same x."""
+    """Feeding the same messages to a StatePipeline by hand gives the same frames: x and
+    every other column the builder takes from a frame, bit for bit (the builder collects
+    ``frame_values``, the numbers ``on_attitude`` wraps in a Frame)."""
     path, _ = synth_log
     cols, _ = build_dataset([path], RAW_ONLY, progress=False)
     log = read_vehicle_log(path)
@@ -91,17 +93,22 @@ def test_features_come_from_the_state_pipeline(synth_log, task1):
     track, _ = track_from_mission(items_to_mission(log.mission_items))
     assert np.abs(track.waypoints_enu - task1[0].waypoints_enu).max() < 0.05
     pipe = StatePipeline(track)
-    xs = {}
+    frames = {}
     for ev in log.segments[0].events:
         if ev[0] == 1:
             f = pipe.on_attitude_ms(*ev[1:])
             if f is not None:
-                xs[round(f.t_s, 3)] = f.x
+                frames[round(f.t_s, 3)] = f
         else:
             pipe.on_local_position_ned(*ev[1:])
-    m = cols["segment_id"] == 0
-    got = np.array([xs[round(t, 3)] for t in cols["t_s"][m]])
-    np.testing.assert_array_equal(got, cols["x"][m])
+    m = (cols["segment_id"] == 0) & ~cols["mirrored"]
+    got = [frames[round(t, 3)] for t in cols["t_s"][m]]
+    assert len(got) > 100
+    for column, field in (("x", "x"), ("position_enu_m", "position_enu"),
+                          ("velocity_enu_m_s", "velocity_enu"), ("attitude_rad", "attitude_rad"),
+                          ("euler_rates_rad_s", "euler_rates_rad_s"), ("t_s", "t_s"),
+                          ("waypoint_k", "waypoint_k")):  # fmt: skip
+        np.testing.assert_array_equal(np.array([getattr(f, field) for f in got]), cols[column][m])
 
 
 def test_lap_and_waypoint_ids(synth_dataset, synth_log):
