@@ -9,7 +9,6 @@ nearest position of the expert trajectory tau*.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 #: The evaluation's altitude band: a flight more than this from the waypoints' mean
 #: altitude has left the task (training.experiments.evaluate; the companion's envelope).
@@ -44,6 +43,10 @@ def trajectory_deviation(policy_xyz_m: np.ndarray, expert_xyz_m: np.ndarray) -> 
     e = np.asarray(expert_xyz_m, dtype=float).reshape(-1, 3)
     if len(p) == 0 or len(e) == 0:
         return float("nan")
+    # imported here: scipy.spatial is about 0.3 s of every companion's start (the companion
+    # imports this module for d-bar alone)
+    from scipy.spatial import cKDTree
+
     dist, _ = cKDTree(e).query(p, k=1)
     return float(np.mean(dist))
 
