@@ -346,7 +346,9 @@ def _epoch_scripted():
             warnings.simplefilter("ignore")  # torch.jit.script is deprecated (torch 2.5+)
             return torch.jit.script(_epoch)
     except Exception as exc:  # noqa: BLE001 - any failure: run the same function in Python
-        log.warning("TorchScript unavailable (%s): the fast engine runs in Python", exc)
+        # torch 2.16 removed torch.jit.script: the same ops, the same bits, about 3 % slower
+        # at batch 64 (docs/training.md)
+        log.info("TorchScript unavailable (%s): the fast engine runs in Python", exc)
         return _epoch
 
 

@@ -101,6 +101,10 @@ class DaggerSettings:
     never an evaluation task. The selection's flights stay on the demonstration task."""
     waypoints_per_flight: int | None = None
     """Waypoints per flight instead of laps (an open track, as ``random_turns`` is)."""
+    track_flights: int | None = None
+    """With ``track``: how many of each round's flights fly it (the last ones); the others
+    fly the demonstration task, ``laps_per_flight`` laps each, as without ``track``
+    (``waypoints_per_flight`` is then the track flights' alone). None: every flight."""
 
     def __post_init__(self) -> None:
         if not (self.shadow in ("expert", "neutral") or self.shadow.startswith(("expert:", "bc:"))):
@@ -117,6 +121,12 @@ class DaggerSettings:
             raise ValueError(
                 f"dagger.waypoints_per_flight is too small: {self.waypoints_per_flight}"
             )
+        if self.track_flights is not None:
+            if self.track is None:
+                raise ValueError("dagger.track_flights needs dagger.track (the track they fly)")
+            if not 1 <= self.track_flights <= self.flights_per_round:
+                raise ValueError(f"dagger.track_flights must be 1..flights_per_round "
+                                 f"({self.flights_per_round}), got {self.track_flights}")  # fmt: skip
         for name in ("flights_per_round", "select_flights"):
             if getattr(self, name) > 100:
                 raise ValueError(f"dagger.{name} is too large for the seed layout: "
@@ -354,6 +364,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the flight's), e.g. configs/tracks/train_random_turns.yaml")  # fmt: skip
     p.add_argument("--waypoints", type=int, default=None,
                    help="waypoints per flight instead of --laps (an open --track)")  # fmt: skip
+    p.add_argument("--track-flights", type=int, default=None, metavar="N",
+                   help="with --track: only the last N of each round's flights fly it, the "
+                        "others fly --task (--laps laps; --waypoints is the track flights'); "
+                        "default all of them")  # fmt: skip
     p.add_argument("--aircraft", default="f16", help="aircraft (default f16)")
     p.add_argument("--config", default="configs/train/paper.yaml", help="training config")
     p.add_argument("--preprocess-config", default="configs/train/preprocess.yaml",
@@ -390,7 +404,8 @@ def run(args: argparse.Namespace) -> int:
                                   laps_per_flight=args.laps, shadow=args.shadow,
                                   select_candidates=args.select_candidates,
                                   select_flights=args.select_flights, track=args.track,
-                                  waypoints_per_flight=args.waypoints)  # fmt: skip
+                                  waypoints_per_flight=args.waypoints,
+                                  track_flights=args.track_flights)  # fmt: skip
         rec = run_dagger(
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,

@@ -5,6 +5,8 @@ By default every flight flies the demonstration task, ``laps_per_flight`` laps, 
 after another. ``DaggerSettings.track`` sends them elsewhere: a task or a track file, and a
 ``random_turns`` track file (configs/tracks/train_random_turns.yaml) is drawn anew for each
 flight, seeded by the flight's bridge seed, and written beside the round's flights.
+``DaggerSettings.track_flights`` sends only the last flights of each round there, the
+others flying the demonstration task as they would without it.
 """
 
 from __future__ import annotations
@@ -57,15 +59,22 @@ def round_specs(
     seed0: int, bridge_config: str | None,
 ) -> list[evaluate.EpisodeSpec]:  # fmt: skip
     """Round r's flights: ``flights_per_round`` seeds from ``seed0``, on the settings'
-    track (default ``task``), each labelled by the shadow."""
+    track (default ``task``; with ``track_flights``, only the last ones), each labelled by
+    the shadow."""
     seeds = [seed0 + f for f in range(settings.flights_per_round)]
-    tracks = flight_tracks(settings.track or task, out_dir, seeds)
-    wps = settings.waypoints_per_flight
+    if settings.track_flights is None:  # every flight alike
+        tracks = flight_tracks(settings.track or task, out_dir, seeds)
+        wps = [settings.waypoints_per_flight] * len(seeds)
+    else:  # the first ones on the task, as without a track; the last track_flights on it
+        n_task = len(seeds) - settings.track_flights
+        tracks = [evaluate.task_path(task)] * n_task
+        tracks += flight_tracks(settings.track, out_dir, seeds[n_task:])
+        wps = [None] * n_task + [settings.waypoints_per_flight] * settings.track_flights
     specs = []
-    for f, (seed, track) in enumerate(zip(seeds, tracks, strict=True)):
+    for f, (seed, track, wp) in enumerate(zip(seeds, tracks, wps, strict=True)):
         (spec,) = evaluate.evaluation_specs(
             pilot=pilot, task=track, out_dir=out_dir, aircraft=aircraft, runs=1, seed0=seed,
-            laps=None if wps else settings.laps_per_flight, waypoints=wps,
+            laps=None if wp else settings.laps_per_flight, waypoints=wp,
             prefix="dagger_", bridge_config=bridge_config,
         )  # fmt: skip
         specs.append(replace(spec, name=f"dagger_{f:02d}", shadow=settings.shadow))

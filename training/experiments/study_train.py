@@ -57,6 +57,8 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
             cmd += ["--track", d.track]
         if d.waypoints_per_flight is not None:
             cmd += ["--waypoints", str(d.waypoints_per_flight)]
+        if d.track_flights is not None:  # only the last ones there, the others on the task
+            cmd += ["--track-flights", str(d.track_flights)]
         if d.select_candidates > 1:
             cmd += ["--select-candidates", str(d.select_candidates),
                     "--select-flights", str(d.select_flights)]  # fmt: skip

@@ -51,6 +51,28 @@ def test_a_random_turns_track_is_a_new_draw_for_every_flight(tmp_path):
     assert changed != specs[0].track
 
 
+def test_track_flights_send_only_the_last_flights_off_the_task(tmp_path):
+    """``track_flights``: the first flights are exactly the base's (the task, laps, the same
+    seeds), the last ones fly the training track (a new draw each, waypoints)."""
+    base = DaggerSettings(flights_per_round=2, laps_per_flight=2)
+    mixed = DaggerSettings(flights_per_round=3, laps_per_flight=2, track=TRAIN,
+                           waypoints_per_flight=10, track_flights=1)  # fmt: skip
+    args = dict(aircraft="f16", seed0=12100, bridge_config="configs/bridge/eval.yaml")
+    want = round_specs(base, "bc:p.npz", "task1", tmp_path, **args)
+    got = round_specs(mixed, "bc:p.npz", "task1", tmp_path, **args)
+    assert got[:2] == want
+    assert got[2].name == "dagger_02" and got[2].seed == 12102
+    assert got[2].laps is None and got[2].waypoints == 10 and got[2].shadow == "expert"
+    assert read_yaml(got[2].track)["random_turns"]["seed"] == 12102
+    every = round_specs(replace(mixed, track_flights=3), "bc:p.npz", "task1", tmp_path, **args)
+    assert every == round_specs(replace(mixed, track_flights=None), "bc:p.npz", "task1",
+                                tmp_path, **args)  # fmt: skip
+    with pytest.raises(ValueError, match="track_flights needs dagger.track"):
+        DaggerSettings(track_flights=1)
+    with pytest.raises(ValueError, match="track_flights must be 1..flights_per_round"):
+        DaggerSettings(flights_per_round=2, track=TRAIN, track_flights=3)
+
+
 def test_a_fixed_track_or_a_bad_template_is_refused_or_kept_as_it_is(tmp_path):
     assert flight_tracks("task3", tmp_path, [1, 2]) == ["configs/tracks/task3.yaml"] * 2
     bad = tmp_path / "bad.yaml"
@@ -79,4 +101,9 @@ def test_a_recipe_s_dagger_track_reaches_the_dagger_command(tmp_path):
     plain = load_study_config("configs/study/quick.yaml",
                               {"recipes": [{**row, "dagger": {"rounds": 1}}]})  # fmt: skip
     (cmd,) = train_commands(plain, sd, plain.recipes[0], 0)
-    assert "--track" not in cmd and "--waypoints" not in cmd
+    assert "--track" not in cmd and "--waypoints" not in cmd and "--track-flights" not in cmd
+    mixed = load_study_config("configs/study/quick.yaml", {"recipes": [
+        {**row, "dagger": {**row["dagger"], "flights_per_round": 3, "track_flights": 1}}]})  # fmt: skip
+    (cmd,) = train_commands(mixed, sd, mixed.recipes[0], 0)
+    assert cmd[cmd.index("--track-flights") + 1] == "1"
+    assert cmd[cmd.index("--flights") + 1] == "3"
