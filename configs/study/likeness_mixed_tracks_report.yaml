@@ -1,0 +1,61 @@
+# Issue 19, section 2, on the REPORT seeds (K = 5 x N = 4, tasks 1-3): one random-turn DAgger
+# flight per round beside the base's two task-1 flights, which the dev seeds pointed to
+# (configs/study/likeness_mixed_tracks_dev.yaml, docs/likeness.md "One random-turn flight
+# beside the task's"), on the candidate's base, against that base re-flown in the same run
+# (the seeds, demonstrations and evaluation flights of configs/study/likeness_report.yaml):
+# - bcpilot_no_noise / bcpilot_no_noise_ar1_offset: the candidate's base, deterministic and
+#   with its sampling (AR(1) stick noise fitted to its residuals plus their mean);
+# - bcpilot_no_noise_rt1 / bcpilot_no_noise_rt1_ar1_offset: the same with `track_flights: 1`
+#   of `flights_per_round: 3` (the two task-1 flights are the base's own);
+# and the expert flying the same evaluation flights. Nothing here was tuned on these seeds.
+# python -m training study --config configs/study/likeness_mixed_tracks_report.yaml --run-dir runs/mixed-tracks-report
+aircraft: f16
+demo_task: task1
+demo_flights: 2
+demo_laps_per_flight: 3
+sets: 5
+runs_per_task: 4
+eval_tasks:
+  - {task: task1, laps: 9}
+  - {task: task2, laps: 9}
+  - {task: task3, waypoints: 10}
+seeds:
+  dev:    {demo: 10000, train: 10000, eval: 11000, dagger: 12000}
+  report: {demo: 20000, train: 20000, eval: 21000, dagger: 22000}
+seed_range: report
+expert_row: true
+recipes:
+  - name: bcpilot_no_noise   # the base: the default without the training-time input noise
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+  - name: bcpilot_no_noise_ar1_offset   # its policies with the candidate's sampling
+    policy_of: bcpilot_no_noise
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}
+    sampling: {noise_scale: 1.0, offset: true}
+  - name: bcpilot_no_noise_rt1   # the base's two task-1 DAgger flights + one random-turn flight
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+  - name: bcpilot_no_noise_rt1_ar1_offset   # and the candidate's sampling
+    policy_of: bcpilot_no_noise_rt1
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+    sampling: {noise_scale: 1.0, offset: true}
