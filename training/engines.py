@@ -295,7 +295,7 @@ def _epoch(
             if tanh_act:
                 torch.tanh(pre, out=acts[i])
             else:
-                torch.relu(pre, out=acts[i])
+                torch.clamp_min(pre, 0.0, out=acts[i])  # relu: ATen clamps at 0; out= in eager
             h = acts[i]
         if batched:
             out = torch.baddbmm(bias[L - 1], h, Wt[L - 1])  # (M, B, 3)
