@@ -90,7 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink connection string (default udp:127.0.0.1:14550, see below)",
     )
     ap.add_argument(
-        "--pilot", default="expert", help="expert | neutral | bc:PATH (exported policy .npz)"
+        "--pilot",
+        default="expert",
+        help="expert[:OUTPUT][@PRACTICE.yaml] | neutral | bc:PATH (exported policy .npz)",
     )
     ap.add_argument(
         "--shadow",

@@ -235,24 +235,31 @@ def policy_file_for(path: str) -> Path:
 
 
 def make_policy(spec: str, *, aircraft: str = "f16", expert_config: str | None = None) -> Policy:
-    """``neutral``, ``expert[:OUTPUT]`` or ``bc:PATH`` -> a Policy (ConfigError/CheckpointError
-    otherwise). OUTPUT says what the expert answers (``ExpertPilot.OUTPUTS``): ``act`` (its
-    whole path: delay, hand lag, tremor; the default), ``no-tremor`` (delay and hand lag, the
-    tremor drawn but not added) or ``decision`` (its noise-free decision on the frame itself);
-    the variants exist for shadow labels (``--shadow expert:no-tremor``, docs/likeness.md)."""
+    """``neutral``, ``expert[:OUTPUT][@PRACTICE]`` or ``bc:PATH`` -> a Policy
+    (ConfigError/CheckpointError otherwise). OUTPUT says what the expert answers
+    (``ExpertPilot.OUTPUTS``): ``act`` (its whole path: delay, hand lag, tremor; the
+    default), ``no-tremor`` (delay and hand lag, the tremor drawn but not added) or
+    ``decision`` (its noise-free decision on the frame itself); the variants exist for
+    shadow labels (``--shadow expert:no-tremor``, docs/likeness.md). PRACTICE is a practice
+    YAML (``configs/companion/expert_NAME.yaml``'s keys) or such a NAME that this expert
+    flies instead of the aircraft's own: another pilot on the same aircraft (``training
+    likeness-calibrate`` flies such variants)."""
     if spec == "neutral":
         return NeutralPolicy()
-    if spec == "expert" or spec.startswith("expert:"):
+    head, at, practice = spec.partition("@")
+    if head == "expert" or head.startswith("expert:"):
         from .pilots.expert import ExpertPilot, load_expert_config
 
-        output = spec.partition(":")[2] or "act"
+        output = head.partition(":")[2] or "act"
         if output not in ExpertPilot.OUTPUTS:
             raise ConfigError(f"pilot {spec!r}: the expert's output is one of "
                               f"{', '.join(ExpertPilot.OUTPUTS)}")  # fmt: skip
-        return ExpertPilot(load_expert_config(expert_config or aircraft), output=output)
+        if at and not practice:
+            raise ConfigError(f"pilot {spec!r}: 'expert@' needs a practice YAML or name after '@'")
+        return ExpertPilot(load_expert_config(practice or expert_config or aircraft), output=output)
     if spec.startswith("bc:"):
         path = spec[3:]
         if not path:
             raise ConfigError("--pilot bc:PATH needs a policy file path after 'bc:'")
         return BCPolicy(policy_file_for(path))
-    raise ConfigError(f"unknown pilot {spec!r}: use expert[:OUTPUT], neutral or bc:PATH")
+    raise ConfigError(f"unknown pilot {spec!r}: use expert[:OUTPUT][@PRACTICE], neutral or bc:PATH")

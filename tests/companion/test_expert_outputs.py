@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from common.errors import ConfigError
-from companion.pilots.expert import ExpertPilot, load_expert_config
+from companion.pilots.expert import CONFIG_DIR, ExpertPilot, load_expert_config
 from companion.policies import make_policy
 from flightmath.pipeline import StatePipeline
 from flightmath.tracks import polygon_track
@@ -66,3 +66,30 @@ def test_the_factory_names_the_output():
         make_policy("expert:calm")
     with pytest.raises(ValueError):
         ExpertPilot(load_expert_config("f16"), output="calm")
+
+
+def test_another_practice_on_the_same_aircraft(tmp_path):
+    """``expert@PRACTICE``: the expert flies that practice file, not the aircraft's own. With
+    the tremor at zero it answers ``act`` without the tremor: the same draws, so the answers
+    of ``no-tremor`` on the aircraft's own practice (another pilot on the same aircraft)."""
+    import yaml
+
+    base = yaml.safe_load((CONFIG_DIR / "expert_f16.yaml").read_text())
+    base["human"]["tremor"] = [0.0, 0.0, 0.0]
+    calm = tmp_path / "calm.yaml"
+    calm.write_text(yaml.safe_dump(base))
+    frames = _frames(120)
+    p = make_policy(f"expert@{calm}", aircraft="f15")  # the practice wins over the aircraft
+    assert p.config.human.tremor == (0.0, 0.0, 0.0) and p.config.aircraft == "f16"
+    p.reset(TRACK, rng=np.random.default_rng(4))
+    np.testing.assert_array_equal(
+        np.array([p.act(f) for f in frames]), _answers("no-tremor", frames)
+    )
+    assert make_policy("expert:decision@f15").config.aircraft == "f15"
+    assert make_policy("expert:decision@f15").output == "decision"
+    with pytest.raises(ConfigError, match="after '@'"):
+        make_policy("expert@")
+    with pytest.raises(ConfigError, match="no expert practice"):
+        make_policy("expert@nosuchplane")
+    with pytest.raises(ConfigError):
+        make_policy(f"expert@{tmp_path / 'missing.yaml'}")
