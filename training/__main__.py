@@ -24,6 +24,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "dagger": ("training.experiments.dagger", "DAgger: fly, relabel by a shadow expert, retrain"),
     "study": ("training.experiments.study", "reliability over demonstration sets and seeds"),
     "demo": ("training.experiments.demo", "the end-to-end demonstration"),
+    "likeness-calibrate": (
+        "training.experiments.calibrate",
+        "the likeness figures on known pilots: the expert against its variants",
+    ),
 }
 
 

@@ -100,7 +100,7 @@ def fly_expert(cfg, sd, items: list, *, fresh: bool | None = None) -> list[dict]
 # ---------------------------------------------------------------------------
 
 
-def _read(flight: dict) -> dict | None:
+def read_flight(flight: dict) -> dict | None:
     """Columns, behaviour and windows of one completed flight (None: nothing to read)."""
     if not flight.get("completed") or not flight.get("tlog"):
         return None
@@ -198,14 +198,14 @@ def summarise(cfg, sd, flights: list[dict], experts: list[dict] | None, plot: bo
         log.info("%s: made from the same flights: kept", mark)
         return read_json(mark)["likeness"]
     tasks = [t.task for t in cfg.eval_tasks]
-    exp_reads = {t: [r for f in experts if f["task"] == t and (r := _read(f))] for t in tasks}
+    exp_reads = {t: [r for f in experts if f["task"] == t and (r := read_flight(f))] for t in tasks}
     out: dict = {"recipes": {}, "expert_flights": len(experts), "default_recipe": DEFAULT_RECIPE}
     for n, recipe in enumerate(cfg.recipes):
         rows, pairs = {}, {}
         aircraft = cfg.aircraft_of(recipe)
         for t in tasks:
             mine = [f for f in flights if f["recipe"] == recipe.name and f["task"] == t]
-            clone = [r for f in mine if (r := _read(f))]
+            clone = [r for f in mine if (r := read_flight(f))]
             ex = [r for r in exp_reads[t] if r["flight"].get("aircraft", aircraft) == aircraft]
             rows[t] = {**task_figures(clone, ex, seed=cfg.range.eval + n), "runs": len(mine)}
             pairs[t] = (clone, ex)

@@ -6,6 +6,7 @@ fig_transfer.png          d-bar, d-bar tau* and train/val loss against epochs, A
 fig_fdm.png               the two aircraft's responses to the same stick step
 study.png                 the reliability study: completion and d-bar per set and task
 likeness_RECIPE.png       expert and clone tracks overlaid per task, and their stick histograms
+calibration.png           the likeness figures of known pilots (training likeness-calibrate)
 """
 
 from __future__ import annotations
@@ -284,6 +285,38 @@ def likeness_plot(path: Path, recipe: str, per_task: dict[str, tuple]) -> Path:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.suptitle(f"Flies like its pilot? {recipe} against the expert on the same flights")
+    return _save(fig, path)
+
+
+def calibration_plot(path: Path, result: dict, tasks: list[str]) -> Path:
+    """``likeness-calibrate``: per variant, the discriminator's AUC (pooled, with its 95 %
+    interval, and per task) and the like-for-like d-bar tau* ratio per task."""
+    names = list(result["variants"])
+    y = np.arange(len(names))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 0.55 * len(names) + 2), sharey=True,
+                                 layout="constrained")  # fmt: skip
+    for i, n in enumerate(names):
+        r = result["variants"][n]
+        lo, hi = r["all_tasks"]["auc_ci95"]
+        a1.errorbar(_f(r["all_tasks"]["auc"]), i, xerr=[[_f(r["all_tasks"]["auc"]) - _f(lo)],
+                    [_f(hi) - _f(r["all_tasks"]["auc"])]], fmt="o", color="k",
+                    label="pooled (95 % CI)" if i == 0 else None)  # fmt: skip
+        for j, t in enumerate(tasks):
+            a1.plot(_f(r["tasks"][t]["discriminator"]["auc"]), i + 0.15 * (j - 1), "x",
+                    color=f"C{j}", label=t if i == 0 else None)  # fmt: skip
+            a2.plot(_f(r["tasks"][t]["d_tau_ratio"]), i + 0.15 * (j - 1), "o", color=f"C{j}",
+                    label=t if i == 0 else None)  # fmt: skip
+    a1.axvline(0.5, color="grey", lw=0.8)
+    a1.axvline(0.65, color="tab:red", lw=0.8, ls="--", label="issue 19's goal (0.65)")
+    a1.set_xlabel("discriminator AUC, variant against the reference expert")
+    a1.set_xlim(0.3, 1.02)
+    a2.axvline(1.0, color="grey", lw=0.8)
+    a2.set_xlabel("d-bar tau* ratio (like for like)")
+    a1.set_yticks(y, names)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(f"The likeness figures on known pilots ({result['seed_range']} seeds)")
     return _save(fig, path)
 
 

@@ -1,0 +1,28 @@
+# The likeness figures on known pilots (training/experiments/calibrate.py, docs/likeness.md
+# "The figures on known pilots"): the expert on the DEV flights of the issue-19 dev studies
+# (tasks 1-3 at full length, 4 evaluation seeds), then each variant below on the same flights
+# at seed + seed_offset, scored against it as a study scores a clone.
+# python -m training likeness-calibrate --config configs/likeness/calibration_dev.yaml --run-dir runs/likeness-calibration-dev
+study_config: configs/study/likeness_mixed_tracks_dev.yaml
+seed_offset: 500
+variants:
+  - name: same_pilot
+    note: nothing (other seeds only)
+  - name: tremor_x0.8
+    note: tremor x 0.8
+    human: {tremor: [0.048, 0.024, 0.004]}
+  - name: tremor_x1.1
+    note: tremor x 1.1
+    human: {tremor: [0.066, 0.033, 0.0055]}
+  - name: tremor_x1.25
+    note: tremor x 1.25
+    human: {tremor: [0.075, 0.0375, 0.00625]}
+  - name: delay_plus_0.1s
+    note: reaction delay 0.3-0.4 s (from 0.2-0.3)
+    human: {reaction_delay_s: [0.3, 0.4]}
+  - name: roll_damp_x0.8
+    note: roll damping gain x 0.8 (0.256 from 0.32)
+    practice: {k_roll_damp: 0.256}
+  - name: lead_x1.2
+    note: turn lead x 1.2 (336 m from 280 m)
+    practice: {turn_lead_m: 336.0}
