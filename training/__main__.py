@@ -19,7 +19,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("training.train", "behaviour-clone a policy from a dataset"),
     "finetune": ("training.finetune", "continue training a policy on new data (transfer)"),
     "export": ("training.export", "checkpoint -> numpy policy file the companion flies"),
-    "export-minari": ("training.minari_io", "logs or a dataset -> a Minari dataset (docs/gym.md)"),
+    "export-minari": (
+        "training.minari_export",
+        "logs or a dataset -> a Minari dataset (docs/gym.md)",
+    ),
     "eval": ("training.experiments.evaluate", "fly a policy on the bridge and score it"),
     "dagger": ("training.experiments.dagger", "DAgger: fly, relabel by a shadow expert, retrain"),
     "study": ("training.experiments.study", "reliability over demonstration sets and seeds"),

@@ -15,7 +15,8 @@ from training import __main__ as cli
 from training.checkpoint import load_checkpoint
 from training.config import DatasetConfig, MirrorConfig, ResampleConfig
 from training.dataset import build_dataset
-from training.minari_io import MinariIOError, export, minari_to_dataset
+from training.minari_export import export
+from training.minari_io import MinariIOError, minari_to_dataset
 
 
 @pytest.fixture

@@ -23,7 +23,8 @@ from training.checkpoint import load_checkpoint
 from training.config import DatasetConfig, MirrorConfig, ResampleConfig
 from training.datafile import DatasetError, load_dataset, save_dataset
 from training.dataset import build_dataset
-from training.minari_io import MinariIOError, export
+from training.minari_export import export
+from training.minari_io import MinariIOError
 
 REPO = Path(__file__).resolve().parents[2]
 RAW = dict(mirror=MirrorConfig(enabled=False), resample=ResampleConfig(enabled=False))
