@@ -40,8 +40,9 @@ from .link import (
     request_rates,
     wait_vehicle,
 )
+from .outcome import EXIT_ERROR, EXIT_HEARTBEAT_LOST, EXIT_OK, Goal
 from .policies import make_policy
-from .runner import EXIT_ERROR, EXIT_HEARTBEAT_LOST, EXIT_OK, Companion, Goal
+from .runner import Companion
 
 log = logging.getLogger("companion")
 

@@ -18,7 +18,7 @@ from common.plane_modes import PLANE_MODES, mode_name
 
 from .config import HandbackConfig
 from .link import command_mode, link_closed
-from .runner import EXIT_EMERGENCY, EXIT_ENVELOPE, EXIT_MODE_CHANGED
+from .outcome import EXIT_EMERGENCY, EXIT_ENVELOPE, EXIT_MODE_CHANGED
 
 log = logging.getLogger("companion")
 M = cmav.mav

@@ -7,7 +7,7 @@ import pytest
 
 from companion.config import HandbackConfig
 from companion.handback import NO_HANDBACK, hand_back
-from companion.runner import EXIT_EMERGENCY, EXIT_ENVELOPE, EXIT_MODE_CHANGED
+from companion.outcome import EXIT_EMERGENCY, EXIT_ENVELOPE, EXIT_MODE_CHANGED
 
 
 @pytest.mark.parametrize("code", [EXIT_EMERGENCY, EXIT_MODE_CHANGED, EXIT_ENVELOPE])
