@@ -9,7 +9,7 @@ from envs.reward import RewardConfig, WaypointReward, departure
 from flightmath.frames import rotation_global_to_body
 from flightmath.sequencer import WaypointSequencer
 from flightmath.tracks import Track
-from training.experiments.evaluate import DEPARTURE_ALT_BAND_M, REACHED_M
+from training.experiments.scoring import DEPARTURE_ALT_BAND_M, REACHED_M
 
 TRACK = Track(
     name="two",

@@ -36,7 +36,7 @@ from common.jsonio import read_json, write_json_atomic
 from common.trackfile import load_track
 from flightmath.metrics import leave_one_out_deviation
 
-from . import evaluate, transfer
+from . import evaluate, scoring, transfer
 from .demo_config import DemoConfig, load_demo_config
 from .executors import add_executor_arguments, executor_from_args
 from .kept import file_sha, fly_kept, json_kept, key, step_kept
@@ -165,8 +165,8 @@ def stage_eval(cfg: DemoConfig, rd: RunDir) -> None:
             desc=f"policy on {t.task}",
             executor=cfg.executor,
         )
-        agg = evaluate.aggregate(runs, seed=cfg.eval_seed)
-        evaluate.print_table(f"policy on {t.task} ({cfg.aircraft})", agg, runs)
+        agg = scoring.aggregate(runs, seed=cfg.eval_seed)
+        scoring.print_table(f"policy on {t.task} ({cfg.aircraft})", agg, runs)
         results[t.task] = {
             "config": to_dict(t),
             "aggregate": agg,

@@ -33,7 +33,7 @@ from common.policy_file import load_policy_file
 from common.trackfile import load_track
 from flightmath.features import ACTION_NAMES, FEATURE_NAMES, N_FEATURES
 
-from . import evaluate
+from . import evaluate, scoring
 from .kept import file_sha, key
 
 log = logging.getLogger("training.experiments.diagnose")
@@ -57,7 +57,7 @@ def open_loop_mae(net, datasets: list) -> list[float]:
 def _trajectory(tlog: str, task: str):
     """(track, per-frame columns) of a flight, rebuilt once from its tlog."""
     track, origin = load_track(evaluate.task_path(task))
-    return track, evaluate.flight_trajectory(tlog, track, origin)
+    return track, scoring.flight_trajectory(tlog, track, origin)
 
 
 def flight_ood(tlog: str, task: str, lo: np.ndarray, hi: np.ndarray, flight=None) -> dict:

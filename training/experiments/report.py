@@ -19,7 +19,7 @@ from common.atomic import atomic_write
 from common.jsonio import read_json
 from common.trackfile import load_track
 
-from . import evaluate, fidelity, plots
+from . import evaluate, fidelity, plots, scoring
 from .study_config import task_label
 
 #: The paper's figures (SPEC.md section 6), for comparison only.
@@ -83,7 +83,7 @@ def make_figures(rd, ev: dict, tr: dict | None) -> list[tuple[str, str]]:
         trajs = []
         for r in runs:
             try:
-                trajs.append(evaluate.flight_trajectory(r["tlog"], track, origin))
+                trajs.append(scoring.flight_trajectory(r["tlog"], track, origin))
             except Exception:  # a failed run may have an unreadable log; it is listed in the table
                 continue
         exp_pos = None
@@ -144,7 +144,7 @@ def _task_row(task: str, res: dict | None) -> str:
     if res is None:
         return f"| {task} d̄ | not run | |"
     a = res["aggregate"]
-    reached = evaluate.count_reached([d for r in res["runs"] for d in r["passing_distances_m"]])
+    reached = scoring.count_reached([d for r in res["runs"] for d in r["passing_distances_m"]])
     laps = res["config"].get("laps")
     length = f"{laps} laps" if laps else f"{res['config'].get('waypoints')} waypoints"
     ours = f"{_pm(a)} / {_fmt(a.get('d_tau_m'))} m" if task != "task3" else _pm(a)
@@ -156,7 +156,7 @@ def _task_row(task: str, res: dict | None) -> str:
     return (
         f"| {task} d̄{' / d̄τ*' if task != 'task3' else ''} | {paper} | {ours}; "
         f"{a['completed_runs']}/{a['runs']} runs of {length} completed, {a['waypoints_passed']} waypoints "
-        f"passed, {reached} within {evaluate.REACHED_M:.0f} m |"
+        f"passed, {reached} within {scoring.REACHED_M:.0f} m |"
     )
 
 
@@ -347,13 +347,13 @@ def _transfer_section(tr: dict) -> list[str]:
     e = tr["expert"]["aggregate"]
     L += ["", f"Expert on the second FDM (its own practised gains): d̄ = {_pm(e)}, {e['completed_runs']}/{e['runs']} flights completed.", "",
           f"Each point: {tr['config']['runs']} seeded runs of at most {tr['max_waypoints']} waypoints.", "",
-          f"A waypoint counts as reached when passed within {evaluate.REACHED_M:.0f} m; a waypoint passed "
+          f"A waypoint counts as reached when passed within {scoring.REACHED_M:.0f} m; a waypoint passed "
           "only by crossing its finish line farther away is a miss (the sequencer: docs/ARCHITECTURE.md).", "",
           "| policy | epoch | waypoints reached / passed / attempted | runs completed | d̄ m | d̄τ* m | train loss | val loss |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for name in ("A", "B"):
         for p in tr["curves"][name]:
             a = p["aggregate"]
-            reached = evaluate.count_reached(
+            reached = scoring.count_reached(
                 [d for r in p["runs"] for d in r["passing_distances_m"]]
             )
             L.append(f"| {name} | {p['epoch']} | {reached} / {a['waypoints_passed']} / {a['runs'] * tr['max_waypoints']} | {a['completed_runs']}/{a['runs']} | "
@@ -362,7 +362,7 @@ def _transfer_section(tr: dict) -> list[str]:
     if cmp:
         L += ["", f"A's d̄ is lower than B's at {cmp['a_better_points']} of {cmp['points']} epochs "
               f"({', '.join(map(str, cmp['a_better_d_bar_at'])) or 'none'}); waypoints reached within "
-              f"{evaluate.REACHED_M:.0f} m over those epochs: A {cmp['waypoints_reached']['A']}, "
+              f"{scoring.REACHED_M:.0f} m over those epochs: A {cmp['waypoints_reached']['A']}, "
               f"B {cmp['waypoints_reached']['B']}. d̄ ± is the bootstrap 1σ over a point's passes."]  # fmt: skip
     zero, last = tr["curves"]["A"][0], tr["curves"]["A"][-1]
     L += ["", f"Zero-shot (A at epoch 0, the F-16 policy untouched): d̄ = {_pm(zero['aggregate'])}; "

@@ -9,7 +9,7 @@ import numpy as np
 
 from common.config import to_dict
 
-from . import evaluate, fidelity
+from . import fidelity, scoring
 from .pathcheck import paths_line, paths_summary
 from .stats import bootstrap_mean_interval, iqm, wilson_interval
 from .study_config import StudyConfig, task_label
@@ -52,7 +52,7 @@ def summarise_task(flights: list[dict], sets: int, *, seed: int) -> dict:
             "d_bar_completed_m": float(np.mean(d_done)) if d_done else math.nan,
             "d_tau_completed_m": _mean([f.get("d_tau_m") for f in done]),
             "waypoints_passed": sum(f["waypoints_passed"] for f in mine),
-            "waypoints_reached": sum(evaluate.count_reached(f["passing_distances_m"]) for f in mine),
+            "waypoints_reached": sum(scoring.count_reached(f["passing_distances_m"]) for f in mine),
         })  # fmt: skip
     n_runs = len(flights)
     n_done = sum(f["completed"] for f in flights)

@@ -34,7 +34,7 @@ from common.errors import BcpilotError
 from common.jsonio import read_json, write_json_atomic
 from common.trackfile import load_track
 
-from . import evaluate
+from . import evaluate, scoring
 from .dagger import fly_candidates, policy_path_for, run_dagger
 from .demo_config import TransferConfig
 from .executors import ExecutorConfig
@@ -213,7 +213,7 @@ def run_target(
     }
     for name, epoch, _ in points:
         rs = [r for r, o in zip(runs, owners, strict=True) if o == (name, epoch)]
-        agg = evaluate.aggregate(rs, seed=cfg.seed)
+        agg = scoring.aggregate(rs, seed=cfg.seed)
         hist = histories[name]
         curves[name].append({
             "epoch": epoch,
@@ -338,8 +338,8 @@ def fly_final_tasks(
     out: dict[str, dict] = {}
     for t in cfg.final_tasks:
         rs = [r for r, o in zip(runs, owners, strict=True) if o == t.task]
-        agg = evaluate.aggregate(rs, seed=cfg.final_seed)
-        evaluate.print_table(f"final policy on {t.task} ({aircraft})", agg, rs)
+        agg = scoring.aggregate(rs, seed=cfg.final_seed)
+        scoring.print_table(f"final policy on {t.task} ({aircraft})", agg, rs)
         out[t.task] = {"config": to_dict(t), "aggregate": agg, "runs": rs,
                        "n_waypoints": load_track(evaluate.task_path(t.task))[0].n_waypoints}  # fmt: skip
     return out

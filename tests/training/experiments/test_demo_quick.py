@@ -13,7 +13,7 @@ import pytest
 
 from common.jsonio import read_json
 from common.trackfile import load_track
-from training.experiments.evaluate import flight_trajectory
+from training.experiments.scoring import flight_trajectory
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,4 @@
-"""training.experiments.evaluate: scoring one flight and aggregating runs (eq. 12, bootstrap spread)."""
+"""training.experiments.evaluate and .scoring: scoring one flight and aggregating runs (eq. 12, bootstrap spread)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from common.errors import BcpilotError
-from training.experiments.evaluate import aggregate, evaluation_specs, pilot_arg, task_path
+from training.experiments.evaluate import evaluation_specs, pilot_arg, task_path
+from training.experiments.scoring import aggregate
 
 
 def _run(name, dists, completed=True, tau=None):
@@ -71,7 +72,7 @@ def test_bad_task_and_model_are_named(tmp_path):
 
 
 def test_far_passes_are_not_reached():
-    from training.experiments.evaluate import REACHED_M, count_reached
+    from training.experiments.scoring import REACHED_M, count_reached
 
     assert count_reached([10.0, REACHED_M, REACHED_M + 1, 17000.0, None]) == 2
     agg = aggregate([_run("a", [50.0, 60.0, 16000.0])], seed=0)
@@ -80,7 +81,7 @@ def test_far_passes_are_not_reached():
 
 def test_score_run_carries_the_companions_envelope_events(tmp_path):
     from common.trackfile import load_track
-    from training.experiments.evaluate import score_run
+    from training.experiments.scoring import score_run
 
     track, origin = load_track("configs/tracks/task1.yaml")
     events = {"bank": 2, "pitch": 0, "altitude": 1}
@@ -103,7 +104,7 @@ def test_vehicle_alerts_from_columns_equal_pymavlinks_reading(tmp_path):
     from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
     from common.tlog import TlogWriter
-    from training.experiments.evaluate import vehicle_alerts
+    from training.experiments.scoring import vehicle_alerts
 
     path = tmp_path / "alerts.tlog"
     texts = [(1, 2, "crashed: below the floor"), (1, 6, "info only"), (2, 1, "not the vehicle"),

@@ -113,7 +113,7 @@ def test_ray_flies_the_same_flights_into_the_same_run_folder(tmp_path, embedded_
     names = {p.name for p in (tmp_path / "local").iterdir()}
     assert names == {p.name for p in (tmp_path / "ray").iterdir()}
     # the columns and samples caches: scoring decoded each tlog once and ran the pipeline
-    # once (training.logread, evaluate.flight_trajectory), beside the tlog, local and Ray alike
+    # once (training.logread, scoring.flight_trajectory), beside the tlog, local and Ray alike
     # and the first flight flew again over MAVLink (ExecutorConfig.mavlink_check), its
     # twin's files brought back from Ray too
     assert names == {f"run{k:02d}{s}" for k in range(2)

@@ -13,7 +13,7 @@ from bridge_fixture import REPO, running_bridge
 from common.trackfile import load_track
 from flightmath.features import waypoint_vector_body
 from flightmath.frames import rotation_global_to_body
-from training.experiments.evaluate import flight_trajectory
+from training.experiments.scoring import flight_trajectory
 
 pytestmark = pytest.mark.slow
 TASK1, TASK2 = "configs/tracks/task1.yaml", "configs/tracks/task2.yaml"
