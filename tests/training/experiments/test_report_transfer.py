@@ -5,7 +5,7 @@ figure, with zero-shot A drawn as the bar to beat. Synthetic records here (what
 import json
 from types import SimpleNamespace
 
-from training.experiments import plots, report
+from training.experiments import plots, report, report_figures
 
 
 def _point(epoch: int, d: float) -> dict:
@@ -27,12 +27,12 @@ def test_every_target_is_read_and_the_zero_shot_line_is_drawn(tmp_path):
     top = {**_record("f15", 60.0), "targets": {
         "f15": {"transfer_json": str(rd.transfer / "f15" / "transfer.json")},
         "f16_heavy_sluggish": {"transfer_json": "/moved/elsewhere.json"}}}  # fmt: skip
-    targets = report.transfer_targets(rd, top)
+    targets = report_figures.transfer_targets(rd, top)
     assert list(targets) == ["f15", "f16_heavy_sluggish"]  # a moved run: found beside it
     assert targets["f16_heavy_sluggish"]["curves"]["A"][0]["aggregate"]["d_bar_m"] == 21.0
     old = _record("f15", 60.0)  # a single-target record from before the list of targets
-    assert list(report.transfer_targets(rd, old)) == ["f15"]
-    assert report.transfer_targets(rd, None) == {}
+    assert list(report_figures.transfer_targets(rd, old)) == ["f15"]
+    assert report_figures.transfer_targets(rd, None) == {}
     t = targets["f16_heavy_sluggish"]
     png = plots.transfer_plot(tmp_path / "t.png", t["curves"], 3, zero_shot=t["curves"]["A"][0])
     assert png.is_file() and png.stat().st_size > 10_000
