@@ -48,7 +48,7 @@ WANTED = TELEMETRY_TYPES + MISSION_TYPES + (
     "GPS_GLOBAL_ORIGIN", "DEBUG_VECT", "MANUAL_CONTROL", "NAMED_VALUE_FLOAT", "PARAM_VALUE",
 )  # fmt: skip
 #: The types decoded into the columns beside a tlog: the reader's, and STATUSTEXT for the
-#: evaluation's failure reasons (``evaluate.vehicle_alerts``), so one decode serves both.
+#: evaluation's failure reasons (``scoring.vehicle_alerts``), so one decode serves both.
 COLUMNS = WANTED + ("STATUSTEXT",)
 #: The fields the reader uses, per type (after the source system and component).
 _FIELDS = {

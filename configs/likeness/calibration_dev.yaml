@@ -11,6 +11,12 @@ variants:
   - name: tremor_x0.8
     note: tremor x 0.8
     human: {tremor: [0.048, 0.024, 0.004]}
+  - name: tremor_x0.95
+    note: tremor x 0.95
+    human: {tremor: [0.057, 0.0285, 0.00475]}
+  - name: tremor_x1.05
+    note: tremor x 1.05
+    human: {tremor: [0.063, 0.0315, 0.00525]}
   - name: tremor_x1.1
     note: tremor x 1.1
     human: {tremor: [0.066, 0.033, 0.0055]}
@@ -20,6 +26,9 @@ variants:
   - name: delay_plus_0.1s
     note: reaction delay 0.3-0.4 s (from 0.2-0.3)
     human: {reaction_delay_s: [0.3, 0.4]}
+  - name: delay_plus_0.05s
+    note: reaction delay 0.25-0.35 s (from 0.2-0.3)
+    human: {reaction_delay_s: [0.25, 0.35]}
   - name: roll_damp_x0.8
     note: roll damping gain x 0.8 (0.256 from 0.32)
     practice: {k_roll_damp: 0.256}

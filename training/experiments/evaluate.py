@@ -37,7 +37,6 @@ from .executors import (
 from .rollout import EpisodeSpec, RolloutError, fly_episode
 from .scoring import (
     aggregate,
-    flight_trajectory,  # noqa: F401  (re-exported: fidelity calls evaluate.flight_trajectory)
     print_table,
     score_run,
 )

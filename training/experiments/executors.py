@@ -3,7 +3,7 @@
 Every figure is a batch of independent jobs of two kinds:
 
 ``EpisodeSpec``  one flight (a bridge + companion pair, ``rollout.fly_episode``),
-                 scored on the driver (``evaluate.score_run``);
+                 scored on the driver (``scoring.score_run``);
 ``CommandJob``   the documented commands of one demonstration set (dataset + train,
                  or dagger), with the files they read and the folders they write.
 

@@ -48,7 +48,7 @@ from common.trackfile import load_track
 from flightmath import behaviour as bh
 from flightmath.metrics import leave_one_out_deviation, trajectory_deviation
 
-from . import evaluate, likeness
+from . import evaluate, likeness, scoring
 from .kept import fly_kept, is_kept, keep, key
 
 log = logging.getLogger("training.experiments.fidelity")
@@ -106,7 +106,7 @@ def read_flight(flight: dict) -> dict | None:
         return None
     track, origin = load_track(evaluate.task_path(flight["task"]))
     try:
-        cols = evaluate.flight_trajectory(flight["tlog"], track, origin)
+        cols = scoring.flight_trajectory(flight["tlog"], track, origin)
     except (BcpilotError, OSError) as exc:
         log.warning("%s: unreadable (%s): left out of the likeness figures", flight["tlog"], exc)
         return None

@@ -1,7 +1,7 @@
 """Can a classifier tell the clone from its pilot? A discriminator on 10-s windows of flights.
 
 What it sees. Each flight (its per-frame columns, rebuilt from its tlog by the shared
-pipeline: ``evaluate.flight_trajectory``) is cut into non-overlapping windows of
+pipeline: ``scoring.flight_trajectory``) is cut into non-overlapping windows of
 ``WINDOW_S`` (100 control frames at 10 Hz). A window's features are, for every channel of
 the (state, stick) sequence, its mean, its standard deviation and its mean absolute
 frame-to-frame change (``window_features``). The channels: the sticks u (aileron,
