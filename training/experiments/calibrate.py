@@ -32,6 +32,7 @@ import logging
 import math
 import shlex
 import sys
+import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -162,7 +163,10 @@ def score(cfg: CalibrationConfig, study, flights: list[dict]) -> dict:
             r["flight"] = {**f, "seed": f["paired_seed"], "flown_seed": f["seed"]}
             reads.setdefault((f["recipe"], f["task"]), []).append(r)
     out = {}
-    for n, v in enumerate(cfg.variants):
+    for v in cfg.variants:
+        # the discriminator's folds and bootstrap seeded by the variant's name, so adding a
+        # variant to a config changes no other variant's figures
+        n = zlib.crc32(v.name.encode()) % 1000
         per_task, pooled = {}, []
         for t in tasks:
             mine, ref = reads.get((v.name, t), []), reads.get((REFERENCE, t), [])
