@@ -6,7 +6,9 @@
 # end, where some labels answer a state newer than the one paired with them), beside the 0.2 s
 # rows re-trained and re-flown in the same run, the same dev sets, seeds, DAgger seeds and
 # evaluation flights as likeness_delay_rt1_dev.yaml, and the expert on the same flights; the
-# report seeds are untouched.
+# report seeds are untouched. And one more lever on the 0.2 s row: no mirrored twins
+# (configs/train/ablation/preprocess_delay02_no_mirror.yaml: the expert's texture is not the
+# same both ways, and mirroring forces the clone's to be).
 # python -m training study --config configs/study/likeness_delay03_rt1_dev.yaml --run-dir runs/mixed-tracks-dev
 aircraft: f16
 demo_task: task1
@@ -53,6 +55,24 @@ recipes:
   - name: bcpilot_no_noise_rt1_delay03_ar1_offset   # and the candidate's sampling (a noise fitted to the delayed policy's residuals)
     policy_of: bcpilot_no_noise_rt1_delay03
     preprocess_config: configs/train/ablation/preprocess_delay03.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+    sampling: {noise_scale: 1.0, offset: true}
+  - name: bcpilot_no_noise_rt1_delay02_no_mirror   # the 0.2 s row without the mirrored twins
+    preprocess_config: configs/train/ablation/preprocess_delay02_no_mirror.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+  - name: bcpilot_no_noise_rt1_delay02_no_mirror_ar1_offset   # and the candidate's sampling (a noise fitted to the delayed policy's residuals)
+    policy_of: bcpilot_no_noise_rt1_delay02_no_mirror
+    preprocess_config: configs/train/ablation/preprocess_delay02_no_mirror.yaml
     train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6
