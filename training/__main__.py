@@ -31,6 +31,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "training.experiments.calibrate",
         "the likeness figures on known pilots: the expert against its variants",
     ),
+    "likeness-curve": (
+        "training.experiments.tradeoff",
+        "a lever's trade-off curve: completion and likeness figures of study rows per setting",
+    ),
 }
 
 

@@ -7,6 +7,7 @@ fig_fdm.png               the two aircraft's responses to the same stick step
 study.png                 the reliability study: completion and d-bar per set and task
 likeness_RECIPE.png       expert and clone tracks overlaid per task, and their stick histograms
 calibration.png           the likeness figures of known pilots (training likeness-calibrate)
+curve.png                 a lever's trade-off: completion and likeness figures per setting
 """
 
 from __future__ import annotations
@@ -317,6 +318,43 @@ def calibration_plot(path: Path, result: dict, tasks: list[str]) -> Path:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
     fig.suptitle(f"The likeness figures on known pilots ({result['seed_range']} seeds)")
+    return _save(fig, path)
+
+
+def curve_plot(path: Path, curve: dict) -> Path:
+    """``likeness-curve``: per task, completion, the d-bar ratio, the d-bar tau* ratio and the
+    discriminator's AUC (pooled with its 95 % interval) against the lever's setting, with
+    issue 19's goals drawn in."""
+    pts, tasks = curve["points"], curve["tasks"]
+    x = [p["setting"] for p in pts] if curve["numeric"] else list(range(len(pts)))
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8), layout="constrained")
+    panels = [("completion", "completion", [curve["goals"]["completion"]]),
+              ("d_bar_ratio", "d-bar ratio (clone / expert)", curve["goals"]["d_bar_ratio"]),
+              ("d_tau_ratio", "d-bar tau* ratio (like for like)", [curve["goals"]["d_tau_ratio"]]),
+              ("auc", "discriminator AUC", [curve["goals"]["auc"]])]  # fmt: skip
+    for ax, (key, label, goals) in zip(axes, panels, strict=True):
+        for j, t in enumerate(tasks):
+            ax.plot(x, [_f(p["tasks"][t][key]) for p in pts], "o-", color=f"C{j}", label=t)
+        if key == "auc":
+            y = np.array([_f(p["auc_pooled"]) for p in pts])
+            ci = np.array([[_f(v) for v in p["auc_pooled_ci95"]] for p in pts])
+            ax.errorbar(x, y, yerr=[y - ci[:, 0], ci[:, 1] - y], fmt="s-", color="k",
+                        label="pooled (95 % CI)")  # fmt: skip
+            ax.axhline(0.5, color="grey", lw=0.8)
+        if key == "completion":
+            ax.set_ylim(-0.02, 1.05)
+        for g in goals:
+            ax.axhline(g, color="tab:red", lw=0.8, ls="--")
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel(curve["lever"])
+        if not curve["numeric"]:
+            ax.set_xticks(x, [str(p["setting"]) for p in pts], rotation=20)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[3].legend(fontsize=8)
+    fig.suptitle(
+        f"Trade-off: {curve['lever']} ({curve['seed_range']} seeds; red: issue 19's goals)"
+    )
     return _save(fig, path)
 
 

@@ -205,6 +205,35 @@ def test_a_sampling_row_flies_the_default_s_own_training(quick_run):
     assert "bcpilot_ar1_offset" in res["likeness"]["recipes"]
 
 
+def test_a_trade_off_curve_reads_the_study_s_own_figures(quick_run, tmp_path):
+    """``training likeness-curve`` on the quick study's two rows (categorical settings): each
+    point carries that row's completion and likeness figures from study.json, and the
+    table, the JSON and the PNG are written."""
+    study = quick_run / "06_study" / "study.json"
+    out = tmp_path / "curve"
+    res = subprocess.run(
+        [sys.executable, "-m", "training", "likeness-curve", "--study", str(study),
+         "--point", "mean=bcpilot", "--point", "ar1=bcpilot_ar1_offset",
+         "--lever", "sampling", "--out", str(out)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    curve = read_json(out / "curve.json")
+    res_study = read_json(study)
+    assert [p["recipe"] for p in curve["points"]] == ["bcpilot", "bcpilot_ar1_offset"]
+    assert not curve["numeric"] and [p["setting"] for p in curve["points"]] == ["mean", "ar1"]
+    for p in curve["points"]:
+        lk = res_study["likeness"]["recipes"][p["recipe"]]
+        for t, row in p["tasks"].items():
+            assert row["completed"] == res_study["recipes"][p["recipe"]]["tasks"][t]["completed"]
+            want = lk["tasks"][t]["d_tau_ratio"]
+            assert row["d_tau_ratio"] == want or (want is None and row["d_tau_ratio"] is None)
+        assert p["auc_pooled"] == lk["all_tasks"]["auc"] or lk["all_tasks"]["auc"] is None
+    text = (out / "CURVE.md").read_text()
+    assert "| mean | bcpilot |" in text and "| ar1 | bcpilot_ar1_offset |" in text
+    assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_stage_rerun_alone(quick_run):
     """The report stage re-runs alone from the previous stages' files."""
     report = quick_run / "REPORT.md"
