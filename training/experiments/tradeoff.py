@@ -57,10 +57,10 @@ def parse_point(text: str, default_study: str | None) -> tuple[str, str, str]:
 
 def _eval_flights(study: dict) -> tuple:
     """What a point's figures are measured on: the tasks and the evaluation seeds."""
-    return (json_tasks(study), tuple(study.get("eval_seeds") or ()))
+    return (_tasks_of(study), tuple(study.get("eval_seeds") or ()))
 
 
-def json_tasks(study: dict) -> tuple:
+def _tasks_of(study: dict) -> tuple:
     return tuple((t["task"], t.get("laps"), t.get("waypoints")) for t in study["tasks"])
 
 
@@ -148,7 +148,7 @@ def build_curve(points: list[tuple[str, str, str]], lever: str) -> dict:
     return {
         "lever": lever,
         "numeric": numeric,
-        "tasks": [t[0] for t in json_tasks(first)],
+        "tasks": [t[0] for t in _tasks_of(first)],
         "seed_range": first.get("seed_range"),
         "points": out,
         "studies": {p: s.get("command") for p, s in studies.items()},
