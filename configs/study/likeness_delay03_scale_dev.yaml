@@ -8,7 +8,9 @@
 # the AR(1) noise scaled by 0.5, 0.65 and 0.8 (the expert's texture over the 0.3 s row's, task
 # by task, is 0.64-0.66: a choice made on these dev flights, to be judged on the report seeds),
 # the same dev sets, seeds, DAgger seeds and evaluation flights as likeness_delay03_rt1_dev.yaml,
-# and the expert on the same flights; the report seeds are untouched.
+# and the expert on the same flights; the report seeds are untouched. The last row scales the
+# aileron's noise alone (added after the first three rows flew: their first cues were a rudder and
+# an elevator calmer than the expert's).
 # python -m training study --config configs/study/likeness_delay03_scale_dev.yaml --run-dir runs/delay03-scale-dev
 aircraft: f16
 demo_task: task1
@@ -64,3 +66,13 @@ recipes:
     dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
              track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
     sampling: {noise_scale: 0.8, offset: true}
+  - name: bcpilot_no_noise_rt1_delay03_ar1_offset_s065_aileron   # the same, the aileron's noise alone scaled by 0.65 (the scaled rows' first cues were the rudder and elevator: too calm)
+    policy_of: bcpilot_no_noise_rt1_delay03
+    preprocess_config: configs/train/ablation/preprocess_delay03.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+    sampling: {noise_scale: [0.65, 1.0, 1.0], offset: true}

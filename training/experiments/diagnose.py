@@ -194,6 +194,12 @@ def diagnose(cfg, sd, flights: list[dict], *, fresh: bool = False) -> dict:
     return out
 
 
+def most_common(names: list[str]) -> str:
+    """The name that occurs most often; a tie goes to the one seen first (never to a set's
+    iteration order, which changes with the process's string hashing); "-" for none."""
+    return max(names, key=lambda n: (names.count(n), -names.index(n))) if names else "-"
+
+
 def _mean(values) -> float:
     v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
     return float(np.mean(v)) if v else math.nan
@@ -217,7 +223,7 @@ def markdown(diag: dict, tasks: list[str]) -> list[str]:
                 firsts = [
                     f.get("first_ood_feature") for f in d["flights"] if f.get("first_ood_feature")
                 ]
-                common = max(set(firsts), key=firsts.count) if firsts else "-"
+                common = most_common(firsts)
                 share = d["ood_share_mean"]
                 cells.append(
                     f"{d['completed']}/{d['runs']}, {'n/a' if share is None or not math.isfinite(share) else f'{100 * share:.1f} %'}, {common}"

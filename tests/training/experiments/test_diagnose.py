@@ -97,3 +97,11 @@ def test_a_previous_stick_policys_range_is_read_for_the_state_features():
         got["ood_share"]
         == diagnose.flight_ood("", "task1", lo[:12], hi[:12], (None, {"x": x}))["ood_share"]
     )
+
+
+def test_the_first_feature_out_of_range_is_the_most_common_and_a_tie_goes_to_the_first_seen():
+    assert diagnose.most_common([]) == "-"
+    assert diagnose.most_common(["wp_i_y", "dist_i_n", "dist_i_n"]) == "dist_i_n"
+    # a tie: the first seen, whatever the string hashing of the process
+    assert diagnose.most_common(["wp_i_y", "dist_i_n", "dist_i_n", "wp_i_y"]) == "wp_i_y"
+    assert diagnose.most_common(["roll_rate", "wp_i_x", "wp_next_x"]) == "roll_rate"
