@@ -4,6 +4,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,18 @@ def test_shipped_configs_load_and_keep_dev_and_report_apart():
         assert cfg.seeds.dev != cfg.seeds.report
     assert load_study_config("configs/study/default.yaml").seed_range == "report"
     assert load_study_config("configs/study/ablation.yaml").seed_range == "dev"
+
+
+def test_every_shipped_study_config_loads_and_flies_the_seeds_its_name_says():
+    configs = sorted(Path("configs/study").glob("*.yaml"))
+    assert len(configs) > 3
+    for path in configs:
+        cfg = load_study_config(path)
+        assert cfg.seeds.dev != cfg.seeds.report, path
+        if path.stem.endswith("_dev"):
+            assert cfg.seed_range == "dev", path
+        if path.stem.endswith("_report"):
+            assert cfg.seed_range == "report", path
 
 
 def test_overlapping_seed_ranges_are_refused():
