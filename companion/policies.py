@@ -14,7 +14,11 @@ docs/likeness.md): instead of the deterministic ensemble mean, the clone then fl
 - ``noise: {kind: ar1, rho, sigma, scale[, offset]}``: stick noise with the texture of the expert's
   residuals, an AR(1) process per axis (``StickNoise``) fitted to the expert's
   demonstrations minus the policy's own answer on them (``flightmath.behaviour.fit_ar1``);
-  ``offset``, where present, is the policy's mean residual, added to every frame.
+  ``offset``, where present, is the policy's mean residual, added to every frame, and/or
+- ``delay: {kind: uniform, range_s: [lo, hi]}``: the network sees, at every frame, the state of
+  a delay drawn afresh in that range (``flightmath.delay.JitteredDelayLine``: the frame nearest
+  t - delay, the expert's own rule), instead of its trained ``perception_delay_s`` every
+  frame; the range must contain the trained delay.
 
 Every draw comes from a generator spawned at ``reset`` from the companion's (``--seed``):
 the same seed gives the same flight. A file without the record (every file written before
@@ -43,7 +47,7 @@ import numpy as np
 from common.errors import CheckpointError, ConfigError
 from common.policy_file import load_policy_file
 from companion.safety import ActionCounters, sanitize_action
-from flightmath.delay import DelayLine, check_delay
+from flightmath.delay import DelayLine, JitteredDelayLine, check_delay
 from flightmath.features import N_ACTIONS, n_inputs, uses_previous_stick, with_previous_stick
 from flightmath.mlp import NumpyMLP
 from flightmath.pipeline import Frame
@@ -152,7 +156,7 @@ class BCPolicy:
         where = f"{self.path}: sampling record {s!r}"
         if not isinstance(s, dict) or s.get("version") != SAMPLING_VERSION:
             raise CheckpointError(f"{where}: this runtime reads version {SAMPLING_VERSION}")
-        unknown = set(s) - {"version", "member", "noise"}
+        unknown = set(s) - {"version", "member", "noise", "delay"}
         if unknown or s.get("member", "mean") not in MEMBER_MODES:
             raise CheckpointError(f"{where}: unknown keys {sorted(unknown)} or member mode "
                                   f"(known: {', '.join(MEMBER_MODES)})")  # fmt: skip
@@ -170,13 +174,28 @@ class BCPolicy:
                                         noise.get("offset"))  # fmt: skip
             except (KeyError, TypeError, ValueError) as exc:
                 raise CheckpointError(f"{where}: bad AR(1) noise: {exc}") from exc
-        if self.member_mode != "mean" or self.noise is not None:
+        delay = s.get("delay")
+        if delay is not None:
+            if not isinstance(delay, dict) or delay.get("kind") != "uniform" or set(delay) != {
+                "kind", "range_s"}:  # fmt: skip
+                raise CheckpointError(
+                    f"{where}: delay must be {{kind: uniform, range_s: [lo, hi]}}"
+                )
+            try:
+                self._delay = JitteredDelayLine(delay["range_s"], self.perception_delay_s)
+            except ValueError as exc:
+                raise CheckpointError(f"{where}: {exc}") from exc
+        if self.samples:
             self.name = "bc-sampling"
 
     @property
     def samples(self) -> bool:
         """Whether this policy draws (a sampling record), or flies the deterministic mean."""
-        return self.member_mode != "mean" or self.noise is not None
+        return (
+            self.member_mode != "mean"
+            or self.noise is not None
+            or isinstance(self._delay, JitteredDelayLine)
+        )
 
     def reset(self, track: Track, *, rng: np.random.Generator) -> None:
         self._member_k = None
@@ -187,6 +206,8 @@ class BCPolicy:
             self._rng = np.random.default_rng(rng.integers(2**63))
             if self.noise is not None:
                 self.noise.reset(np.random.default_rng(self._rng.integers(2**63)))
+            if isinstance(self._delay, JitteredDelayLine):  # after the noise: its draws stay
+                self._delay.reset(np.random.default_rng(self._rng.integers(2**63)))
 
     def act(self, frame: Frame) -> np.ndarray:
         x = with_previous_stick(frame.x, self._prev) if self.previous_stick else frame.x

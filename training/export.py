@@ -15,6 +15,10 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
   the bias no mirroring explains, e.g. a constant rudder), added to every frame;
 - ``--member-per-segment``: the companion follows one ensemble member per segment
   (drawn at every waypoint switch) instead of their mean.
+- ``--delay-range LO HI``: the companion feeds the network, at every frame, the state of a
+  delay drawn afresh in [LO, HI] s (the frame nearest t - delay, the synthetic expert's own
+  rule; ``flightmath.delay.JitteredDelayLine``) instead of its trained perception delay every
+  frame. The range must contain the delay the network was trained with.
 
 The file then carries ``meta["sampling"]`` (``companion.policies``: version, member mode,
 noise with rho, sigma, scale and what it was fitted on), and the companion draws from
@@ -36,6 +40,7 @@ from common.atomic import atomic_write
 from common.errors import BcpilotError, CheckpointError
 from common.policy_file import POLICY_FORMAT, load_policy_file
 from flightmath.behaviour import consecutive, fit_ar1
+from flightmath.delay import check_delay_range
 from flightmath.mlp import NumpyMLP
 
 from .checkpoint import export_policy, load_checkpoint, policy_path_for
@@ -89,9 +94,11 @@ def residual_noise(
     }
 
 
-def attach_sampling(path: str | Path, *, noise: dict | None = None, member: str = "mean") -> Path:
-    """Rewrite a policy file with a sampling record (atomically; arrays unchanged). No noise
-    and the mean member mode remove the record: the file flies the mean again."""
+def attach_sampling(
+    path: str | Path, *, noise: dict | None = None, member: str = "mean", delay: dict | None = None
+) -> Path:
+    """Rewrite a policy file with a sampling record (atomically; arrays unchanged). No noise,
+    the mean member mode and no delay range remove the record: the file flies the mean again."""
     path = Path(path)
     load_policy_file(path)  # refuse a file the companion would refuse
     with np.load(path, allow_pickle=False) as z:
@@ -99,10 +106,12 @@ def attach_sampling(path: str | Path, *, noise: dict | None = None, member: str 
     meta = json.loads(str(arrays["meta"]))
     if meta.get("format") != POLICY_FORMAT:
         raise CheckpointError(f"{path}: not a {POLICY_FORMAT} file")
-    if noise is None and member == "mean":
+    if noise is None and member == "mean" and delay is None:
         meta.pop("sampling", None)
     else:
         meta["sampling"] = {"version": SAMPLING_VERSION, "member": member, "noise": noise}
+        if delay is not None:
+            meta["sampling"]["delay"] = delay
     arrays["meta"] = np.array(json.dumps(meta))
     with atomic_write(path) as fh:
         np.savez(fh, **arrays)
@@ -123,6 +132,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "included) to every frame")  # fmt: skip
     p.add_argument("--member-per-segment", action="store_true",
                    help="fly one ensemble member per segment, drawn at each waypoint switch")  # fmt: skip
+    p.add_argument("--delay-range", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="feed the network the state of a delay drawn every frame in [LO, HI] s "
+                   "(must contain its trained perception delay; default: the trained delay)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -150,8 +162,17 @@ def run(args: argparse.Namespace) -> int:
         member = "per_segment" if args.member_per_segment else "mean"
         if member != "mean" and net.members < 2:
             raise CheckpointError(f"{args.checkpoint}: --member-per-segment needs an ensemble")
-        if noise is not None or member != "mean":
-            attach_sampling(tmp, noise=noise, member=member)
+        delay = None
+        if args.delay_range is not None:
+            _, meta = load_policy_file(tmp)
+            trained = float(meta.get("perception_delay_s", 0.0))
+            try:
+                lo, hi = check_delay_range(args.delay_range, trained)
+            except ValueError as exc:
+                raise CheckpointError(f"{args.checkpoint}: --delay-range: {exc}") from exc
+            delay = {"kind": "uniform", "range_s": [lo, hi]}
+        if noise is not None or member != "mean" or delay is not None:
+            attach_sampling(tmp, noise=noise, member=member, delay=delay)
             load_policy_file(tmp)
         os.replace(tmp, out)
     except BcpilotError as exc:

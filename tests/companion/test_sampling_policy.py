@@ -19,7 +19,7 @@ SIZES = [12, 16, 16, 3]
 NOISE = {"kind": "ar1", "rho": [0.5, 0.2, 0.0], "sigma": [0.1, 0.04, 0.01], "scale": 1.0}
 
 
-def _policy_file(path, *, members=3, sampling=None, seed=0):
+def _policy_file(path, *, members=3, sampling=None, seed=0, delay_s=None):
     rng = np.random.default_rng(seed)
     lead = (members,) if members > 1 else ()
     ws = [rng.normal(0, 0.4, (*lead, o, i)) for i, o in zip(SIZES[:-1], SIZES[1:], strict=True)]
@@ -27,6 +27,8 @@ def _policy_file(path, *, members=3, sampling=None, seed=0):
     meta = {"feature_spec": feature_spec()}
     if sampling is not None:
         meta["sampling"] = sampling
+    if delay_s is not None:
+        meta["perception_delay_s"] = delay_s
     save_policy_file(path, weights=ws, biases=bs, activation="tanh", output="clip",
                      input_mean=np.zeros(12), input_std=np.ones(12), meta=meta)  # fmt: skip
     return path
@@ -142,3 +144,39 @@ def test_the_noise_offset_is_added_to_every_frame():
     np.testing.assert_array_equal(old.offset, 0.0)
     with pytest.raises(ValueError):
         StickNoise(NOISE["rho"], NOISE["sigma"], offset=[np.nan, 0, 0])
+
+
+def test_a_delay_range_feeds_the_state_of_a_fresh_delay_every_frame(tmp_path):
+    rec = {"version": 1, "member": "mean", "noise": None,
+           "delay": {"kind": "uniform", "range_s": [0.2, 0.3]}}  # fmt: skip
+    p = BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec, delay_s=0.2))
+    assert p.samples and p.name == "bc-sampling"
+    frames = _frames(200)
+    x = np.array([f.x for f in frames])
+    u = _fly(p, frames, 3)
+    ages = []
+    for i in range(3, len(frames)):  # the network's answer to the state of 2 or 3 frames ago
+        hits = [k for k in (2, 3) if np.allclose(u[i], p.net(x[i - k]), atol=1e-12)]
+        assert len(hits) == 1, i
+        ages.append(hits[0])
+    assert 0.35 < np.mean(np.array(ages) == 2) < 0.65
+    np.testing.assert_array_equal(_fly(p, frames, 3), u)  # the same seed, the same flight
+    assert not np.array_equal(_fly(p, frames, 4), u)
+    fixed = BCPolicy(_policy_file(tmp_path / "f.npz", delay_s=0.2))  # no record: 0.2 s always
+    assert not fixed.samples
+    np.testing.assert_allclose(_fly(fixed, frames, 3)[2:], fixed.net(x[:-2]), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "delay, why",
+    [
+        ({"kind": "uniform", "range_s": [0.25, 0.3]}, "does not contain the 0.2 s"),
+        ({"kind": "normal", "range_s": [0.2, 0.3]}, "delay must be"),
+        ({"kind": "uniform", "range_s": [0.2, 0.3], "p": 1}, "delay must be"),
+        ({"kind": "uniform", "range_s": [0.3, 0.2]}, "lo <= hi"),
+    ],
+)
+def test_a_bad_delay_range_is_refused(tmp_path, delay, why):
+    rec = {"version": 1, "member": "mean", "noise": None, "delay": delay}
+    with pytest.raises(CheckpointError, match=why):
+        BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec, delay_s=0.2))

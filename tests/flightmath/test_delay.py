@@ -40,3 +40,50 @@ def test_bad_delays_are_refused():
             check_delay(bad)
     with pytest.raises(ValueError):
         DelayLine(-1)
+
+
+def test_a_jittered_delay_sees_the_nearest_frame_to_a_fresh_draw_each_frame():
+    from flightmath.delay import JitteredDelayLine
+
+    t = np.round(np.arange(0.0, 60.0, 0.1), 3)  # 10 Hz, 600 frames
+    line = JitteredDelayLine((0.2, 0.3), trained_s=0.2)
+    line.reset(np.random.default_rng(7))
+    ages = np.array([ti - t[line.push(ti, i)] for i, ti in enumerate(t)])[3:]
+    ages = np.round(ages, 3)
+    # the expert's rule: a delay in 0.2-0.3 s is nearest the frame of 0.2 or of 0.3 s ago
+    assert set(ages.tolist()) == {0.2, 0.3}
+    assert 0.4 < np.mean(ages == 0.2) < 0.6
+    # the same generator, the same choices; another, others
+    again = JitteredDelayLine((0.2, 0.3), trained_s=0.2)
+    again.reset(np.random.default_rng(7))
+    assert [again.push(ti, i) for i, ti in enumerate(t)][3:] == [
+        i - round(a * 10) for i, a in zip(range(3, len(t)), ages, strict=True)
+    ]
+    other = JitteredDelayLine((0.2, 0.3), trained_s=0.2)
+    other.reset(np.random.default_rng(8))
+    assert [other.push(ti, i) for i, ti in enumerate(t)] != [
+        again.push(ti, i) for i, ti in enumerate(t)
+    ]
+
+
+def test_a_range_of_one_delay_is_the_fixed_delay_and_the_start_sees_the_first_frame():
+    from flightmath.delay import JitteredDelayLine
+
+    t = np.round(np.arange(0.0, 5.0, 0.1), 3)
+    fixed, line = DelayLine(0.2), JitteredDelayLine((0.2, 0.2), trained_s=0.2)
+    line.reset(np.random.default_rng(0))
+    assert [line.push(ti, i) for i, ti in enumerate(t)] == [
+        fixed.push(ti, i) for i, ti in enumerate(t)
+    ]
+
+
+def test_bad_delay_ranges_are_refused():
+    from flightmath.delay import JitteredDelayLine, check_delay_range
+
+    assert check_delay_range([0.2, 0.3], 0.2) == (0.2, 0.3)
+    for bad, match in (((0.3, 0.2), "lo <= hi"), ((-0.1, 0.2), "lo <= hi"), ((0.1, 2.5), "lo <= hi"),
+                       ((0.2,), "two numbers"), ("ab", "two numbers"), (None, "two numbers")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            check_delay_range(bad, 0.2)
+    with pytest.raises(ValueError, match="does not contain the 0.2 s"):
+        JitteredDelayLine((0.25, 0.3), trained_s=0.2)

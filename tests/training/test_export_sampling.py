@@ -137,3 +137,23 @@ def test_a_failed_noise_fit_leaves_the_file_at_out_as_it_was(model, tmp_path, ca
     fresh = tmp_path / "new.npz"
     assert _run(export, model, "--out", fresh, "--stick-noise", bad) == 1
     assert not fresh.exists()  # nothing where nothing good could be written
+
+
+def test_a_delay_range_is_carried_and_one_without_the_trained_delay_is_refused(
+    model, synth_dataset, tmp_path, caplog
+):
+    data, _ = synth_dataset
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--delay-range", 0.0, 0.1) == 0
+    rec = _meta(out)["sampling"]
+    assert rec["delay"] == {"kind": "uniform", "range_s": [0.0, 0.1]} and rec["noise"] is None
+    p = BCPolicy(out)
+    assert p.samples and p.noise is None and p.member_mode == "mean"
+    assert _run(export, model, "--out", out, "--stick-noise", data, "--delay-range", 0, 0.1) == 0
+    assert BCPolicy(out).noise is not None and "delay" in _meta(out)["sampling"]
+    before = out.read_bytes()
+    # this network was trained on the current state (0 s): a range without it is refused
+    assert _run(export, model, "--out", out, "--delay-range", 0.1, 0.2) == 1
+    assert "does not contain the 0 s" in caplog.text
+    assert out.read_bytes() == before
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["p.npz"]

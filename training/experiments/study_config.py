@@ -57,10 +57,25 @@ class SamplingSettings:
     """``--noise-offset``: add the policy's mean residual to every frame."""
     member_per_segment: bool = False
     """``--member-per-segment``: fly one ensemble member, drawn again at each waypoint."""
+    noise: bool = True
+    """Attach the stick noise (``--stick-noise``); false for a row that only varies the
+    member or the delay."""
+    delay_range_s: tuple[float, float] | None = None
+    """``--delay-range LO HI``: the network sees the state of a delay drawn every frame in
+    this range, s (it must contain the trained perception delay)."""
 
     def __post_init__(self) -> None:
         if not all(v >= 0 and v == v for v in self.noise_scales):
             raise ValueError(f"noise_scale must be >= 0, got {self.noise_scale}")
+        if self.delay_range_s is not None:
+            lo, hi = self.delay_range_s
+            if not 0 <= lo <= hi:
+                raise ValueError(f"delay_range_s must be [lo, hi] with 0 <= lo <= hi, got "
+                                 f"{self.delay_range_s}")  # fmt: skip
+        if not (self.noise or self.member_per_segment or self.delay_range_s is not None):
+            raise ValueError("sampling with noise: false needs member_per_segment or delay_range_s")
+        if not self.noise and (self.offset or self.noise_scale != 1.0):
+            raise ValueError("offset and noise_scale need noise: true")
 
     @property
     def noise_scales(self) -> tuple[float, ...]:

@@ -23,11 +23,15 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
     cmds = [] if shared else _learn_commands(cfg, sd, recipe, j)
     s = recipe.sampling
     if s is not None:
-        export = python_m("training", "export", str(sd.checkpoint(recipe, j)), "--stick-noise",
-                           str(sd.dataset(recipe, j)), "--noise-scale", *map(repr, s.noise_scales))  # fmt: skip
+        export = python_m("training", "export", str(sd.checkpoint(recipe, j)))
+        if s.noise:
+            export += ["--stick-noise", str(sd.dataset(recipe, j)),
+                       "--noise-scale", *map(repr, s.noise_scales)]  # fmt: skip
         export += ["--out", str(sd.policy_file(recipe, j))] if shared else []
         export += ["--noise-offset"] if s.offset else []
         export += ["--member-per-segment"] if s.member_per_segment else []
+        if s.delay_range_s is not None:
+            export += ["--delay-range", *map(repr, s.delay_range_s)]
         cmds.append(export)
     return cmds
 

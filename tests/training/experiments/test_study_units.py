@@ -99,6 +99,30 @@ def test_a_sampling_recipe_exports_its_noise_after_training_and_flies_in_process
                           {"recipes": [{"name": "x", "sampling": {"noise_scale": -1}}]})  # fmt: skip
 
 
+def test_a_delay_range_row_exports_the_range_with_or_without_the_noise(tmp_path):
+    """configs/study/likeness_delay_jitter_dev.yaml: rows that fly the 0.2 s policy with the
+    delay drawn every frame; ``noise: false`` leaves the stick noise out of the export."""
+    from training.experiments.study import StudyDir, train_commands
+
+    cfg = load_study_config("configs/study/likeness_delay_jitter_dev.yaml")
+    sd = StudyDir(tmp_path)
+    rows = {r.name: r for r in cfg.recipes}
+    base = rows["bcpilot_no_noise_rt1_delay02"]
+    (jitter,) = train_commands(cfg, sd, rows["bcpilot_no_noise_rt1_delay02_jitter"], 0)
+    assert jitter[2:] == ["training", "export", str(sd.checkpoint(base, 0)), "--out",
+                          str(sd.policy_file(rows["bcpilot_no_noise_rt1_delay02_jitter"], 0)),
+                          "--delay-range", "0.2", "0.3"]  # fmt: skip
+    (both,) = train_commands(cfg, sd, rows["bcpilot_no_noise_rt1_delay02_ar1_offset_jitter"], 0)
+    assert both[5:9] == ["--stick-noise", str(sd.dataset(base, 0)), "--noise-scale", "1.0"]
+    assert both[-4:] == ["--noise-offset", "--delay-range", "0.2", "0.3"]
+    for bad, why in (({"noise": False}, "needs member_per_segment or delay_range_s"),
+                     ({"noise": False, "offset": True, "delay_range_s": [0.2, 0.3]}, "need noise"),
+                     ({"delay_range_s": [0.3, 0.2]}, "lo <= hi")):  # fmt: skip
+        with pytest.raises(ConfigError, match=why):
+            load_study_config("configs/study/quick.yaml",
+                              {"recipes": [{"name": "x", "sampling": bad}]})  # fmt: skip
+
+
 def test_a_row_that_shares_a_training_only_exports_its_sampling(tmp_path):
     """policy_of: the row flies the named recipe's checkpoint of each set, exported with its
     own sampling into its own folder; it must train exactly as that recipe does."""
