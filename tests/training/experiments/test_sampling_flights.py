@@ -78,3 +78,24 @@ def test_the_shadow_outputs_label_the_tlog(tmp_path):
     np.testing.assert_array_equal(_aileron(full["tlog"]), _aileron(calm["tlog"]))
     inside = np.abs(lf) < 1.0
     assert np.std((lf - lc)[inside]) == pytest.approx(0.06, rel=0.25)
+
+
+def test_a_delay_drawn_every_frame_is_the_same_flight_both_ways(policies, tmp_path):
+    """A policy file that draws its perception delay every frame (``--delay-range``) flies
+    the same flight in process and over MAVLink from one seed, and not the fixed delay's."""
+    mean, _ = policies
+    jitter = tmp_path / "jitter.npz"
+    assert _run(export, mean.with_name("m.pt"), "--out", jitter, "--delay-range", 0.0, 0.1) == 0
+    mem = _fly(tmp_path, "mem", f"bc:{jitter}")
+    spec = EpisodeSpec(name="udp", out_dir=str(tmp_path), pilot=f"bc:{jitter}", track=TRACK,
+                       seed=3, max_sim_s=30.0, bridge_config="configs/bridge/eval.yaml",
+                       path="mavlink")  # fmt: skip
+    udp = fly_episode(spec)
+    # the 2-epoch network flies about 13 s before the vehicle's envelope ends the flight, the
+    # same way on both paths: every frame up to it is compared
+    assert mem["summary"]["frames"] > 100 and mem["summary"]["pilot"] == "bc-sampling"
+    assert mem["exit_reason"] == udp["exit_reason"]
+    result = pathcheck.compare_flights(mem["tlog"], udp["tlog"])
+    assert result["identical"], result["differences"]
+    fixed = _fly(tmp_path, "fixed", f"bc:{mean}")
+    assert not pathcheck.compare_flights(mem["tlog"], fixed["tlog"])["identical"]
