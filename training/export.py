@@ -21,7 +21,7 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
   frame. The range must contain the delay the network was trained with.
 
 The file then carries ``meta["sampling"]`` (``companion.policies``: version, member mode,
-noise with rho, sigma, scale and what it was fitted on), and the companion draws from
+noise with rho, sigma, scale and what it was fitted on, the delay range), and the companion draws from
 its own seed. ``attach_sampling`` does the same to an existing policy file.
 """
 
