@@ -14,7 +14,11 @@ docs/likeness.md): instead of the deterministic ensemble mean, the clone then fl
 - ``noise: {kind: ar1, rho, sigma, scale[, offset]}``: stick noise with the texture of the expert's
   residuals, an AR(1) process per axis (``StickNoise``) fitted to the expert's
   demonstrations minus the policy's own answer on them (``flightmath.behaviour.fit_ar1``);
-  ``offset``, where present, is the policy's mean residual, added to every frame, and/or
+  ``offset``, where present, is the policy's mean residual, added to every frame, or
+  ``noise: {kind: ar1_state, rho, sigma, scale, state[, offset]}``: the same process with unit
+  size, times a size that follows the state the network answered (``StateStickNoise``:
+  ``state`` is a ``flightmath.noise_scale.LogVarianceModel`` record fitted by likelihood to
+  the same residuals; rho is the residual's over that size), and/or
 - ``delay: {kind: uniform, range_s: [lo, hi]}``: the network sees, at every frame, the state of
   a delay drawn afresh in that range (``flightmath.delay.JitteredDelayLine``: the frame nearest
   t - delay, the expert's own rule), instead of its trained ``perception_delay_s`` every
@@ -50,6 +54,7 @@ from companion.safety import ActionCounters, sanitize_action
 from flightmath.delay import DelayLine, JitteredDelayLine, check_delay
 from flightmath.features import N_ACTIONS, n_inputs, uses_previous_stick, with_previous_stick
 from flightmath.mlp import NumpyMLP
+from flightmath.noise_scale import LogVarianceModel
 from flightmath.pipeline import Frame
 from flightmath.tracks import Track
 
@@ -57,6 +62,8 @@ NEUTRAL = np.zeros(N_ACTIONS)
 #: The sampling record a policy file may carry (``meta["sampling"]["version"]``).
 SAMPLING_VERSION = 1
 MEMBER_MODES = ("mean", "per_segment")
+#: ``ar1``: one size per axis; ``ar1_state``: a size that follows the state.
+NOISE_KINDS = ("ar1", "ar1_state")
 
 
 @runtime_checkable
@@ -108,11 +115,32 @@ class StickNoise:
         self._rng = rng
         self._n = self.sigma * rng.standard_normal(N_ACTIONS)
 
-    def step(self) -> np.ndarray:
-        """The noise of this frame (advances the process one frame)."""
+    def step(self, x: np.ndarray | None = None) -> np.ndarray:
+        """The noise of this frame (advances the process one frame); ``x``, the state the
+        network answered, is what ``StateStickNoise`` sizes its noise by."""
         n = self._n
         self._n = self.rho * n + self._innov * self._rng.standard_normal(N_ACTIONS)
         return n + self.offset
+
+
+class StateStickNoise(StickNoise):
+    """AR(1) noise whose size follows the state (``flightmath.noise_scale``): a unit AR(1)
+    process n_k (the same law with sigma = 1) times scale * sigma(x_k), x_k the state the
+    network answered this frame, plus the offset."""
+
+    def __init__(self, rho, state: LogVarianceModel, scale=1.0, offset=None) -> None:
+        super().__init__(rho, np.ones(N_ACTIONS), scale, offset)
+        if state.intercept.shape != (N_ACTIONS,):
+            raise ValueError(f"the state model sizes {state.intercept.shape[0]} axes, not "
+                             f"{N_ACTIONS}")  # fmt: skip
+        self.state = state
+
+    def step(self, x: np.ndarray | None = None) -> np.ndarray:
+        if x is None:
+            raise ValueError("StateStickNoise.step needs the state the network answered")
+        n = self._n
+        self._n = self.rho * n + self._innov * self._rng.standard_normal(N_ACTIONS)
+        return self.state.sigma(x) * n + self.offset
 
 
 class BCPolicy:
@@ -167,11 +195,20 @@ class BCPolicy:
             self._members = [member_net(self.net, m) for m in range(self.net.members)]
         noise = s.get("noise")
         if noise is not None:
-            if not isinstance(noise, dict) or noise.get("kind") != "ar1":
-                raise CheckpointError(f"{where}: noise kind must be ar1")
+            if not isinstance(noise, dict) or noise.get("kind") not in NOISE_KINDS:
+                raise CheckpointError(f"{where}: noise kind must be one of "
+                                      f"{', '.join(NOISE_KINDS)}")  # fmt: skip
             try:
-                self.noise = StickNoise(noise["rho"], noise["sigma"], noise.get("scale", 1.0),
-                                        noise.get("offset"))  # fmt: skip
+                if noise["kind"] == "ar1":
+                    self.noise = StickNoise(noise["rho"], noise["sigma"],
+                                            noise.get("scale", 1.0), noise.get("offset"))  # fmt: skip
+                else:
+                    state = LogVarianceModel.from_record(noise["state"])
+                    if state.n_inputs != self.net.n_inputs:
+                        raise ValueError(f"its state model reads {state.n_inputs} inputs, the "
+                                         f"network {self.net.n_inputs}")  # fmt: skip
+                    self.noise = StateStickNoise(noise["rho"], state, noise.get("scale", 1.0),
+                                                 noise.get("offset"))  # fmt: skip
             except (KeyError, TypeError, ValueError) as exc:
                 raise CheckpointError(f"{where}: bad AR(1) noise: {exc}") from exc
         delay = s.get("delay")
@@ -220,7 +257,7 @@ class BCPolicy:
         else:
             u = self.net(x)
         if self.noise is not None:
-            u = np.clip(u + self.noise.step(), -1.0, 1.0)
+            u = np.clip(u + self.noise.step(x), -1.0, 1.0)
         if self.previous_stick:
             self._prev = flown_stick(u)
         return u

@@ -10,6 +10,9 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
   to the residuals of the exported policy on that dataset's demonstrations (the labels
   minus the policy's answer on the same states, original rows in frame order, mirrored
   twins left out) and store it in the file; ``--noise-scale S`` (or one S per axis) multiplies its sigma;
+  ``--noise-state`` sizes the noise by the state (kind ``ar1_state``: a log variance linear in
+  the inputs' absolute values, fitted by likelihood to the same residuals;
+  ``flightmath.noise_scale``);
   ``--noise-offset`` also stores the policy's mean residual over the dataset's training rows
   (kept originals with their mirrored twins, so a turn's bias and its mirror's cancel and what is left is
   the bias no mirroring explains, e.g. a constant rudder), added to every frame;
@@ -42,6 +45,7 @@ from common.policy_file import POLICY_FORMAT, load_policy_file
 from flightmath.behaviour import consecutive, fit_ar1
 from flightmath.delay import check_delay_range
 from flightmath.mlp import NumpyMLP
+from flightmath.noise_scale import fit_log_variance
 
 from .checkpoint import export_policy, load_checkpoint, policy_path_for
 from .datafile import load_dataset
@@ -52,12 +56,20 @@ SAMPLING_VERSION = 1
 
 
 def residual_noise(
-    net: NumpyMLP, data_path: str | Path, *, scale=1.0, offset: bool = False
+    net: NumpyMLP,
+    data_path: str | Path,
+    *,
+    scale=1.0,
+    offset: bool = False,
+    state: bool = False,
 ) -> dict:
     """The AR(1) noise record of ``net``'s residuals on a dataset's demonstrations: rows not
     mirrored, grouped by (log, segment) and ordered by time; only consecutive frames
     (``behaviour.consecutive``) pair up for rho. ``offset``: also the mean residual over
-    the training rows, twins included (module docstring)."""
+    the training rows, twins included (module docstring). ``state``: kind ``ar1_state``, a
+    size that follows the state (``flightmath.noise_scale.fit_log_variance`` on the centred
+    residual and the states it was taken at), rho then fitted to the residual over that
+    size; ``sigma`` stays the residual's own standard deviation (what the size averages to)."""
     per_axis = np.ndim(scale) == 1
     values = np.atleast_1d(np.asarray(scale, dtype=float))
     if values.shape not in ((1,), (3,)) or not np.all(values >= 0):
@@ -69,17 +81,25 @@ def residual_noise(
     rows = rows[np.lexsort((c["t_s"][rows], group))]
     group = c["log_id"][rows].astype(np.int64) * 1_000_000 + c["segment_id"][rows]
     residual = c["u"][rows] - net(c["x"][rows])
+    follows = consecutive(c["t_s"][rows], group)
+    extra = {}
     try:
-        fit = fit_ar1(residual, consecutive(c["t_s"][rows], group))
+        fit = fit_ar1(residual, follows)
+        if state:
+            centred = residual - np.asarray(fit["mean"])
+            model = fit_log_variance(centred, c["x"][rows])
+            unit = fit_ar1(centred / model.sigma(c["x"][rows]), follows)
+            extra = {"state": model.to_record(), "unit_sigma": unit["sigma"]}
+            fit = {**fit, "rho": unit["rho"]}
     except ValueError as exc:
         raise BcpilotError(f"{data_path}: {exc}") from exc
     sha = hashlib.sha256(Path(data_path).read_bytes()).hexdigest()
-    extra = {}
     if offset:
         kept = c["kept"].astype(bool)  # the training rows: each kept original with its twin
         extra["offset"] = (c["u"][kept] - net(c["x"][kept])).mean(axis=0).tolist()
+    fitted_extra = {"unit_sigma": extra.pop("unit_sigma")} if state else {}
     return {
-        "kind": "ar1",
+        "kind": "ar1_state" if state else "ar1",
         "rho": fit["rho"],
         "sigma": fit["sigma"],
         "scale": values.tolist() if per_axis else float(values[0]),
@@ -89,6 +109,7 @@ def residual_noise(
             "rows": fit["rows"],
             "pairs": fit["pairs"],
             "residual_mean": fit["mean"],
+            **fitted_extra,
         },  # fmt: skip
         **extra,
     }
@@ -130,6 +151,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-offset", action="store_true",
                    help="with --stick-noise: add the policy's mean residual (training rows, twins "
                    "included) to every frame")  # fmt: skip
+    p.add_argument("--noise-state", action="store_true",
+                   help="with --stick-noise: size the noise by the state, as fitted by likelihood "
+                   "to the same residuals (kind ar1_state; default: one size per axis)")  # fmt: skip
     p.add_argument("--member-per-segment", action="store_true",
                    help="fly one ensemble member per segment, drawn at each waypoint switch")  # fmt: skip
     p.add_argument("--delay-range", type=float, nargs=2, metavar=("LO", "HI"),
@@ -146,8 +170,9 @@ def run(args: argparse.Namespace) -> int:
         if len(args.noise_scale) not in (1, 3):  # before anything is written
             raise BcpilotError(f"--noise-scale takes one value or three (aileron, elevator, "
                                f"rudder), got {len(args.noise_scale)}")  # fmt: skip
-        if args.noise_offset and not args.stick_noise:
-            raise BcpilotError("--noise-offset needs --stick-noise DATA.npz")
+        for flag in ("noise_offset", "noise_state"):
+            if getattr(args, flag) and not args.stick_noise:
+                raise BcpilotError(f"--{flag.replace('_', '-')} needs --stick-noise DATA.npz")
         model, ckpt = load_checkpoint(args.checkpoint)
         out.parent.mkdir(parents=True, exist_ok=True)
         export_policy(model, ckpt, tmp, checkpoint_path=args.checkpoint)
@@ -155,10 +180,16 @@ def run(args: argparse.Namespace) -> int:
         noise = None
         if args.stick_noise:
             scale = args.noise_scale[0] if len(args.noise_scale) == 1 else args.noise_scale
-            noise = residual_noise(net, args.stick_noise, scale=scale, offset=args.noise_offset)
-            log.info("stick noise from %s: rho %s, sigma %s (x %s)", args.stick_noise,
-                     np.round(noise["rho"], 3).tolist(), np.round(noise["sigma"], 3).tolist(),
-                     noise["scale"])  # fmt: skip
+            noise = residual_noise(net, args.stick_noise, scale=scale, offset=args.noise_offset,
+                                   state=args.noise_state)  # fmt: skip
+            log.info("stick noise (%s) from %s: rho %s, sigma %s (x %s)", noise["kind"],
+                     args.stick_noise, np.round(noise["rho"], 3).tolist(),
+                     np.round(noise["sigma"], 3).tolist(), noise["scale"])  # fmt: skip
+            if args.noise_state:
+                lv = np.asarray(noise["state"]["log_var_range"])
+                log.info("its size follows the state: sigma from %s to %s per axis",
+                         np.round(np.exp(0.5 * lv[:, 0]), 3).tolist(),
+                         np.round(np.exp(0.5 * lv[:, 1]), 3).tolist())  # fmt: skip
         member = "per_segment" if args.member_per_segment else "mean"
         if member != "mean" and net.members < 2:
             raise CheckpointError(f"{args.checkpoint}: --member-per-segment needs an ensemble")

@@ -9,8 +9,9 @@ import pytest
 
 from common.errors import CheckpointError
 from common.policy_file import load_policy_file, save_policy_file
-from companion.policies import BCPolicy, StickNoise, make_policy, member_net
+from companion.policies import BCPolicy, StateStickNoise, StickNoise, make_policy, member_net
 from flightmath.features import feature_spec
+from flightmath.noise_scale import LogVarianceModel
 from flightmath.pipeline import StatePipeline
 from flightmath.tracks import polygon_track
 
@@ -115,6 +116,15 @@ def test_member_per_segment_follows_one_member_until_the_waypoint_changes(tmp_pa
         ({"version": 1, "member": "mean", "noise": None, "temperature": 1}, "unknown keys"),
         ({"version": 1, "member": "mean", "noise": {"kind": "gauss"}}, "ar1"),
         ({"version": 1, "member": "mean", "noise": {"kind": "ar1", "rho": [0, 0]}}, "AR"),
+        ({"version": 1, "member": "mean", "noise": {**NOISE, "kind": "ar1_state"}}, "AR"),
+        (
+            {
+                "version": 1,
+                "member": "mean",
+                "noise": {**NOISE, "kind": "ar1_state", "state": {"weights": []}},
+            },
+            "AR",
+        ),
     ],
 )
 def test_an_unknown_record_is_refused(tmp_path, record, why):
@@ -180,3 +190,46 @@ def test_a_bad_delay_range_is_refused(tmp_path, delay, why):
     rec = {"version": 1, "member": "mean", "noise": None, "delay": delay}
     with pytest.raises(CheckpointError, match=why):
         BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec, delay_s=0.2))
+
+
+def _state_model(weights_aileron=(0.0,) * 12, sigma=(0.1, 0.04, 0.01), n_inputs=12):
+    """A log-variance record: log sigma^2 = log sigma0^2 + w . |x| on the aileron (abs_mean 0,
+    abs_std 1), a wide clip range."""
+    w = np.zeros((3, n_inputs))
+    w[0, : len(weights_aileron)] = weights_aileron
+    b = 2 * np.log(sigma)
+    return LogVarianceModel(abs_mean=np.zeros(n_inputs), abs_std=np.ones(n_inputs), intercept=b,
+                            weights=w, log_var_range=np.c_[b - 20, b + 20])  # fmt: skip
+
+
+def test_a_flat_state_model_flies_the_ar1_noise_of_that_size(tmp_path):
+    """kind ar1_state with no weights is the ar1 noise of its intercept's size, draw for draw."""
+    flat = {**NOISE, "kind": "ar1_state", "state": _state_model().to_record()}
+    a = BCPolicy(_policy_file(tmp_path / "a.npz", sampling={"version": 1, "noise": flat}))
+    b = BCPolicy(_policy_file(tmp_path / "b.npz", sampling={"version": 1, "noise": NOISE}))
+    assert isinstance(a.noise, StateStickNoise) and a.name == "bc-sampling"
+    frames = _frames(200)
+    np.testing.assert_allclose(_fly(a, frames, 4), _fly(b, frames, 4), atol=1e-12)
+    np.testing.assert_array_equal(_fly(a, frames, 4), _fly(a, frames, 4))
+
+
+def test_the_state_sized_noise_grows_where_the_state_says():
+    """Aileron log variance + 2 |x_2|: at |x_2| = 1 the noise is e times the size at 0."""
+    model = _state_model(weights_aileron=(0.0, 0.0, 2.0))
+    n = StateStickNoise(NOISE["rho"], model, scale=0.5)
+    n.reset(np.random.default_rng(0))
+    calm, busy = np.zeros(12), np.zeros(12)
+    busy[2] = -1.0  # the sign does not matter: |x|
+    a = np.array([n.step(calm) for _ in range(20_000)])
+    b = np.array([n.step(busy) for _ in range(20_000)])
+    np.testing.assert_allclose(a.std(0), 0.5 * np.array([0.1, 0.04, 0.01]), rtol=0.05)
+    assert b[:, 0].std() / a[:, 0].std() == pytest.approx(np.e, rel=0.05)
+    np.testing.assert_allclose(b[:, 1:].std(0), a[:, 1:].std(0), rtol=0.05)
+    with pytest.raises(ValueError, match="state"):
+        n.step()
+
+
+def test_a_state_model_for_other_inputs_is_refused(tmp_path):
+    rec = {**NOISE, "kind": "ar1_state", "state": _state_model(n_inputs=15).to_record()}
+    with pytest.raises(CheckpointError, match="15 inputs"):
+        BCPolicy(_policy_file(tmp_path / "p.npz", sampling={"version": 1, "noise": rec}))

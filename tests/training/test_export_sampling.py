@@ -11,6 +11,7 @@ import pytest
 
 from common.policy_file import load_policy_file
 from companion.policies import BCPolicy
+from flightmath.noise_scale import LogVarianceModel
 from training import export, train
 from training.datafile import save_dataset
 from training.export import attach_sampling, residual_noise
@@ -103,6 +104,48 @@ def test_noise_offset_is_the_bias_mirroring_leaves(model, synth_dataset, tmp_pat
     assert _run(export, model, "--out", out, "--stick-noise", path, "--noise-offset") == 0
     np.testing.assert_allclose(BCPolicy(out).noise.offset, -bias, atol=1e-12)
     assert _run(export, model, "--out", out, "--noise-offset") == 1  # needs --stick-noise
+
+
+def test_noise_state_fits_a_size_that_follows_the_state(model, synth_dataset, tmp_path):
+    """Labels = the policy's answer + white noise whose aileron log variance is linear in the
+    distance to the waypoint (input 11, a saw-tooth over each leg): --noise-state finds that
+    input and its slope, the elevator's size stays flat, rho is the noise's over its size (0
+    here), and the policy flies it; without --stick-noise it is refused, nothing written."""
+    _, ds = synth_dataset
+    net, _ = load_policy_file(model.with_name(model.stem + ".policy.npz"))
+    cols = {k: v.copy() for k, v in ds.columns.items()}
+    rng = np.random.default_rng(0)
+    x = cols["x"]
+    orig = ~cols["mirrored"].astype(bool)
+    d = np.abs(x[:, 11])
+    z = (d - d[orig].mean()) / d[orig].std()
+    sigma = np.c_[0.05 * np.exp(0.5 * 0.8 * z), np.full(len(x), 0.03), np.full(len(x), 0.005)]
+    cols["u"] = net(x) + sigma * rng.standard_normal(sigma.shape)
+    path = save_dataset(tmp_path / "d.npz", cols, ds.meta)
+    rec = residual_noise(net, path, state=True)
+    assert rec["kind"] == "ar1_state"
+    w = np.array(rec["state"]["weights"])
+    assert np.argmax(np.abs(w[0])) == 11 and w[0, 11] == pytest.approx(0.8, abs=0.15)
+    fitted = LogVarianceModel.from_record(rec["state"]).sigma(x[orig])
+    assert np.corrcoef(fitted[:, 0], sigma[orig, 0])[0, 1] > 0.9
+    p5, p95 = np.percentile(fitted[:, 1], [5, 95])
+    assert p95 / p5 < 1.3 and p5 < 0.03 < p95  # the elevator's stays about 0.03 everywhere
+    np.testing.assert_allclose(rec["rho"], 0.0, atol=0.06)
+    np.testing.assert_allclose(rec["fitted_on"]["unit_sigma"], 1.0, atol=0.05)
+    assert residual_noise(net, path)["kind"] == "ar1"  # the default is one size per axis
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--stick-noise", path, "--noise-state",
+                "--noise-offset") == 0  # fmt: skip
+    p = BCPolicy(out)
+    assert p.samples and type(p.noise).__name__ == "StateStickNoise" and "offset" in _meta(out)[
+        "sampling"]["noise"]  # fmt: skip
+    assert _run(export, model, "--out", tmp_path / "q.npz", "--noise-state") == 1
+    assert not (tmp_path / "q.npz").exists()
+    from training.experiments.study_config import SamplingSettings
+
+    assert SamplingSettings(noise_state=True).noise_state
+    with pytest.raises(ValueError, match="noise_state"):
+        SamplingSettings(noise=False, noise_state=True, member_per_segment=True)
 
 
 def test_the_noise_scale_may_be_one_per_axis(model, synth_dataset, tmp_path, caplog):

@@ -55,6 +55,9 @@ class SamplingSettings:
     (aileron, elevator, rudder)."""
     offset: bool = False
     """``--noise-offset``: add the policy's mean residual to every frame."""
+    noise_state: bool = False
+    """``--noise-state``: size the noise by the state (fitted by likelihood to the same
+    residuals) instead of one size per axis."""
     member_per_segment: bool = False
     """``--member-per-segment``: fly one ensemble member, drawn again at each waypoint."""
     noise: bool = True
@@ -74,8 +77,8 @@ class SamplingSettings:
                                  f"{self.delay_range_s}")  # fmt: skip
         if not (self.noise or self.member_per_segment or self.delay_range_s is not None):
             raise ValueError("sampling with noise: false needs member_per_segment or delay_range_s")
-        if not self.noise and (self.offset or self.noise_scale != 1.0):
-            raise ValueError("offset and noise_scale need noise: true")
+        if not self.noise and (self.offset or self.noise_state or self.noise_scale != 1.0):
+            raise ValueError("offset, noise_state and noise_scale need noise: true")
 
     @property
     def noise_scales(self) -> tuple[float, ...]:

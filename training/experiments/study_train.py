@@ -29,6 +29,7 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
                        "--noise-scale", *map(repr, s.noise_scales)]  # fmt: skip
         export += ["--out", str(sd.policy_file(recipe, j))] if shared else []
         export += ["--noise-offset"] if s.offset else []
+        export += ["--noise-state"] if s.noise_state else []
         export += ["--member-per-segment"] if s.member_per_segment else []
         if s.delay_range_s is not None:
             export += ["--delay-range", *map(repr, s.delay_range_s)]

@@ -99,3 +99,24 @@ def test_a_delay_drawn_every_frame_is_the_same_flight_both_ways(policies, tmp_pa
     assert result["identical"], result["differences"]
     fixed = _fly(tmp_path, "fixed", f"bc:{mean}")
     assert not pathcheck.compare_flights(mem["tlog"], fixed["tlog"])["identical"]
+
+
+def test_a_noise_sized_by_the_state_is_the_same_flight_both_ways(policies, synth_dataset, tmp_path):
+    """A policy file whose noise follows the state (``--noise-state``) flies the same flight in
+    process and over MAVLink from one seed, and not the flight of the noise of one size."""
+    mean, sized_once = policies
+    data, _ = synth_dataset
+    sized = tmp_path / "state.npz"
+    assert _run(export, mean.with_name("m.pt"), "--out", sized, "--stick-noise", data,
+                "--noise-state") == 0  # fmt: skip
+    mem = _fly(tmp_path, "mem", f"bc:{sized}")
+    spec = EpisodeSpec(name="udp", out_dir=str(tmp_path), pilot=f"bc:{sized}", track=TRACK,
+                       seed=3, max_sim_s=30.0, bridge_config="configs/bridge/eval.yaml",
+                       path="mavlink")  # fmt: skip
+    udp = fly_episode(spec)
+    assert mem["summary"]["frames"] > 100 and mem["summary"]["pilot"] == "bc-sampling"
+    assert mem["exit_reason"] == udp["exit_reason"]
+    result = pathcheck.compare_flights(mem["tlog"], udp["tlog"])
+    assert result["identical"], result["differences"]
+    once = _fly(tmp_path, "once", f"bc:{sized_once}")
+    assert not pathcheck.compare_flights(mem["tlog"], once["tlog"])["identical"]

@@ -123,6 +123,28 @@ def test_a_delay_range_row_exports_the_range_with_or_without_the_noise(tmp_path)
                               {"recipes": [{"name": "x", "sampling": bad}]})  # fmt: skip
 
 
+def test_a_state_sized_noise_row_exports_with_noise_state(tmp_path):
+    """configs/study/likeness_state_noise_dev.yaml: the row flies the 0.2 s policy with the
+    noise sized by the state (``--noise-state`` after the offset); it needs the noise."""
+    from training.experiments.study import StudyDir, train_commands
+
+    cfg = load_study_config("configs/study/likeness_state_noise_dev.yaml")
+    sd = StudyDir(tmp_path)
+    rows = {r.name: r for r in cfg.recipes}
+    base = rows["bcpilot_no_noise_rt1_delay02"]
+    row = rows["bcpilot_no_noise_rt1_delay02_ar1s_offset"]
+    (cmd,) = train_commands(cfg, sd, row, 0)
+    assert cmd[2:] == ["training", "export", str(sd.checkpoint(base, 0)),
+                       "--stick-noise", str(sd.dataset(base, 0)), "--noise-scale", "1.0",
+                       "--out", str(sd.policy_file(row, 0)), "--noise-offset", "--noise-state"]  # fmt: skip
+    (plain,) = train_commands(cfg, sd, rows["bcpilot_no_noise_rt1_delay02_ar1_offset"], 0)
+    assert "--noise-state" not in plain
+    with pytest.raises(ConfigError, match="need noise"):
+        load_study_config("configs/study/quick.yaml",
+                          {"recipes": [{"name": "x", "sampling": {
+                              "noise": False, "noise_state": True, "member_per_segment": True}}]})  # fmt: skip
+
+
 def test_a_row_that_shares_a_training_only_exports_its_sampling(tmp_path):
     """policy_of: the row flies the named recipe's checkpoint of each set, exported with its
     own sampling into its own folder; it must train exactly as that recipe does."""
