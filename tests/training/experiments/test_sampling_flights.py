@@ -35,10 +35,10 @@ def policies(tmp_path_factory, synth_dataset):
     return d / "m.policy.npz", d / "noise.npz"
 
 
-def _fly(tmp_path, name, pilot, seed=3, **kw):
+def _fly(tmp_path, name, pilot, seed=3, path="inprocess", **kw):
     spec = EpisodeSpec(name=name, out_dir=str(tmp_path), pilot=pilot, track=TRACK, seed=seed,
                        max_sim_s=30.0, bridge_config="configs/bridge/eval.yaml",
-                       path="inprocess", **kw)  # fmt: skip
+                       path=path, **kw)  # fmt: skip
     return fly_episode(spec)
 
 
@@ -80,25 +80,28 @@ def test_the_shadow_outputs_label_the_tlog(tmp_path):
     assert np.std((lf - lc)[inside]) == pytest.approx(0.06, rel=0.25)
 
 
-def test_a_delay_drawn_every_frame_is_the_same_flight_both_ways(policies, tmp_path):
-    """A policy file that draws its perception delay every frame (``--delay-range``) flies
-    the same flight in process and over MAVLink from one seed, and not the fixed delay's."""
-    mean, _ = policies
-    jitter = tmp_path / "jitter.npz"
-    assert _run(export, mean.with_name("m.pt"), "--out", jitter, "--delay-range", 0.0, 0.1) == 0
-    mem = _fly(tmp_path, "mem", f"bc:{jitter}")
-    spec = EpisodeSpec(name="udp", out_dir=str(tmp_path), pilot=f"bc:{jitter}", track=TRACK,
-                       seed=3, max_sim_s=30.0, bridge_config="configs/bridge/eval.yaml",
-                       path="mavlink")  # fmt: skip
-    udp = fly_episode(spec)
+def _same_both_ways(tmp_path, policy_file, other_file) -> None:
+    """``policy_file`` flies the same flight in process and over MAVLink from one seed, and
+    not ``other_file``'s."""
+    mem = _fly(tmp_path, "mem", f"bc:{policy_file}")
+    udp = _fly(tmp_path, "udp", f"bc:{policy_file}", path="mavlink")
     # the 2-epoch network flies about 13 s before the vehicle's envelope ends the flight, the
     # same way on both paths: every frame up to it is compared
     assert mem["summary"]["frames"] > 100 and mem["summary"]["pilot"] == "bc-sampling"
     assert mem["exit_reason"] == udp["exit_reason"]
     result = pathcheck.compare_flights(mem["tlog"], udp["tlog"])
     assert result["identical"], result["differences"]
-    fixed = _fly(tmp_path, "fixed", f"bc:{mean}")
-    assert not pathcheck.compare_flights(mem["tlog"], fixed["tlog"])["identical"]
+    other = _fly(tmp_path, "other", f"bc:{other_file}")
+    assert not pathcheck.compare_flights(mem["tlog"], other["tlog"])["identical"]
+
+
+def test_a_delay_drawn_every_frame_is_the_same_flight_both_ways(policies, tmp_path):
+    """A policy file that draws its perception delay every frame (``--delay-range``) flies
+    the same flight in process and over MAVLink from one seed, and not the fixed delay's."""
+    mean, _ = policies
+    jitter = tmp_path / "jitter.npz"
+    assert _run(export, mean.with_name("m.pt"), "--out", jitter, "--delay-range", 0.0, 0.1) == 0
+    _same_both_ways(tmp_path, jitter, mean)
 
 
 def test_a_noise_sized_by_the_state_is_the_same_flight_both_ways(policies, synth_dataset, tmp_path):
@@ -109,14 +112,4 @@ def test_a_noise_sized_by_the_state_is_the_same_flight_both_ways(policies, synth
     sized = tmp_path / "state.npz"
     assert _run(export, mean.with_name("m.pt"), "--out", sized, "--stick-noise", data,
                 "--noise-state") == 0  # fmt: skip
-    mem = _fly(tmp_path, "mem", f"bc:{sized}")
-    spec = EpisodeSpec(name="udp", out_dir=str(tmp_path), pilot=f"bc:{sized}", track=TRACK,
-                       seed=3, max_sim_s=30.0, bridge_config="configs/bridge/eval.yaml",
-                       path="mavlink")  # fmt: skip
-    udp = fly_episode(spec)
-    assert mem["summary"]["frames"] > 100 and mem["summary"]["pilot"] == "bc-sampling"
-    assert mem["exit_reason"] == udp["exit_reason"]
-    result = pathcheck.compare_flights(mem["tlog"], udp["tlog"])
-    assert result["identical"], result["differences"]
-    once = _fly(tmp_path, "once", f"bc:{sized_once}")
-    assert not pathcheck.compare_flights(mem["tlog"], once["tlog"])["identical"]
+    _same_both_ways(tmp_path, sized, sized_once)
