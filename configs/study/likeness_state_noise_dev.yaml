@@ -8,6 +8,8 @@
 # noise_state, `training export --noise-state`, flightmath.noise_scale), beside the 0.2 s rows
 # re-flown (kept) in the same run: the dev sets, seeds, DAgger seeds and evaluation flights of
 # likeness_delay_jitter_dev.yaml, and the expert on the same flights; the report seeds are untouched.
+# The last row adds the delay drawn every frame in 0.2-0.3 s (likeness_delay_jitter_dev.yaml), which
+# brought task 2 nearer the pilot and task 1 further; the noise sized by the state did the opposite.
 # python -m training study --config configs/study/likeness_state_noise_dev.yaml --run-dir runs/delay-jitter-dev
 aircraft: f16
 demo_task: task1
@@ -53,3 +55,13 @@ recipes:
     dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
              track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
     sampling: {noise_scale: 1.0, offset: true, noise_state: true}
+  - name: bcpilot_no_noise_rt1_delay02_ar1s_offset_jitter   # and the delay drawn every frame in 0.2-0.3 s
+    policy_of: bcpilot_no_noise_rt1_delay02
+    preprocess_config: configs/train/ablation/preprocess_delay02.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+    sampling: {noise_scale: 1.0, offset: true, noise_state: true, delay_range_s: [0.2, 0.3]}
