@@ -4,7 +4,9 @@
 # ratios unchanged), beside the best report-seed row (bcpilot_no_noise_rt1_delay02 with the
 # candidate's sampling) and its deterministic policy, trained and flown again here from scratch:
 # the seeds, demonstrations and evaluation flights of likeness_delay_rt1_report.yaml, and the expert
-# on the same flights. Nothing here was tuned on these seeds.
+# on the same flights. The last row adds the delay drawn every frame in 0.2-0.3 s, the dev seeds'
+# row meeting the most goals (14 of 18: likeness_state_noise_dev.yaml). Nothing here was tuned on
+# these seeds.
 # python -m training study --config configs/study/likeness_state_noise_report.yaml --run-dir runs/state-noise-report
 aircraft: f16
 demo_task: task1
@@ -50,3 +52,13 @@ recipes:
     dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
              track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
     sampling: {noise_scale: 1.0, offset: true, noise_state: true}
+  - name: bcpilot_no_noise_rt1_delay02_ar1s_offset_jitter   # and the delay drawn every frame in 0.2-0.3 s
+    policy_of: bcpilot_no_noise_rt1_delay02
+    preprocess_config: configs/train/ablation/preprocess_delay02.yaml
+    train_config: configs/train/ablation/bcpilot_b64_no_noise.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 3, laps_per_flight: 2, track_flights: 1,
+             track: configs/tracks/train_random_turns.yaml, waypoints_per_flight: 10}
+    sampling: {noise_scale: 1.0, offset: true, noise_state: true, delay_range_s: [0.2, 0.3]}
