@@ -22,7 +22,11 @@ docs/likeness.md): instead of the deterministic ensemble mean, the clone then fl
 - ``delay: {kind: uniform, range_s: [lo, hi]}``: the network sees, at every frame, the state of
   a delay drawn afresh in that range (``flightmath.delay.JitteredDelayLine``: the frame nearest
   t - delay, the expert's own rule), instead of its trained ``perception_delay_s`` every
-  frame; the range must contain the trained delay.
+  frame; the range must contain the trained delay, and/or
+- ``hand: {kind: first_order, lag_s}``: the network's answer is the stick the clone wants, and
+  what it flies follows it with a first-order lag (``flightmath.hand.HandLag``, the synthetic
+  expert's own hand rule), before the noise is added, as the expert's tremor is added to the
+  stick its hand holds. It draws nothing: a file with only a hand flies deterministically.
 
 Every draw comes from a generator spawned at ``reset`` from the companion's (``--seed``):
 the same seed gives the same flight. A file without the record (every file written before
@@ -53,6 +57,7 @@ from common.policy_file import load_policy_file
 from companion.safety import ActionCounters, sanitize_action
 from flightmath.delay import DelayLine, JitteredDelayLine, check_delay
 from flightmath.features import N_ACTIONS, n_inputs, uses_previous_stick, with_previous_stick
+from flightmath.hand import HandLag, check_lag
 from flightmath.mlp import NumpyMLP
 from flightmath.noise_scale import LogVarianceModel
 from flightmath.pipeline import Frame
@@ -166,7 +171,7 @@ class BCPolicy:
                 f"its feature spec ({spec.get('version')}) needs {want} -> {N_ACTIONS}"
             )
         self._prev = NEUTRAL.copy()
-        self.member_mode, self.noise, self._members = "mean", None, None
+        self.member_mode, self.noise, self._members, self.hand = "mean", None, None, None
         try:  # the state the network was trained to answer: that long ago (flightmath.delay)
             delay = check_delay(self.meta.get("perception_delay_s", 0.0))
         except (TypeError, ValueError) as exc:
@@ -184,7 +189,7 @@ class BCPolicy:
         where = f"{self.path}: sampling record {s!r}"
         if not isinstance(s, dict) or s.get("version") != SAMPLING_VERSION:
             raise CheckpointError(f"{where}: this runtime reads version {SAMPLING_VERSION}")
-        unknown = set(s) - {"version", "member", "noise", "delay"}
+        unknown = set(s) - {"version", "member", "noise", "delay", "hand"}
         if unknown or s.get("member", "mean") not in MEMBER_MODES:
             raise CheckpointError(f"{where}: unknown keys {sorted(unknown)} or member mode "
                                   f"(known: {', '.join(MEMBER_MODES)})")  # fmt: skip
@@ -222,7 +227,16 @@ class BCPolicy:
                 self._delay = JitteredDelayLine(delay["range_s"], self.perception_delay_s)
             except ValueError as exc:
                 raise CheckpointError(f"{where}: {exc}") from exc
-        if self.samples:
+        hand = s.get("hand")
+        if hand is not None:
+            if not isinstance(hand, dict) or hand.get("kind") != "first_order" or set(hand) != {
+                "kind", "lag_s"}:  # fmt: skip
+                raise CheckpointError(f"{where}: hand must be {{kind: first_order, lag_s: S}}")
+            try:
+                self.hand = HandLag(check_lag(hand["lag_s"]), N_ACTIONS)
+            except ValueError as exc:
+                raise CheckpointError(f"{where}: {exc}") from exc
+        if self.samples or self.hand is not None:
             self.name = "bc-sampling"
 
     @property
@@ -239,6 +253,8 @@ class BCPolicy:
         self._prev = NEUTRAL.copy()
         if self._delay is not None:
             self._delay.reset()
+        if self.hand is not None:
+            self.hand.reset()
         if self.samples:  # the mean policy draws nothing: the companion's stream is untouched
             self._rng = np.random.default_rng(rng.integers(2**63))
             if self.noise is not None:
@@ -256,6 +272,8 @@ class BCPolicy:
             u = self._members[self._member](x)
         else:
             u = self.net(x)
+        if self.hand is not None:  # the stick wanted -> the stick held
+            u = self.hand.push(frame.t_s, u).copy()
         if self.noise is not None:
             u = np.clip(u + self.noise.step(x), -1.0, 1.0)
         if self.previous_stick:

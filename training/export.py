@@ -22,10 +22,12 @@ Sampling (issue 19, docs/likeness.md; default off: the file flies the determinis
   delay drawn afresh in [LO, HI] s (the frame nearest t - delay, the synthetic expert's own
   rule; ``flightmath.delay.JitteredDelayLine``) instead of its trained perception delay every
   frame. The range must contain the delay the network was trained with.
+- ``--hand-lag S``: the companion flies the network's answer through a first-order lag of
+  S seconds (``flightmath.hand``, the synthetic expert's hand rule), before the noise.
 
 The file then carries ``meta["sampling"]`` (``companion.policies``: version, member mode,
-noise with rho, sigma, scale and what it was fitted on, the delay range), and the companion draws from
-its own seed. ``attach_sampling`` does the same to an existing policy file.
+noise with rho, sigma, scale and what it was fitted on, the delay range, the hand), and the
+companion draws from its own seed. ``attach_sampling`` does the same to an existing policy file.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from common.errors import BcpilotError, CheckpointError
 from common.policy_file import POLICY_FORMAT, load_policy_file
 from flightmath.behaviour import consecutive, fit_ar1
 from flightmath.delay import check_delay_range
+from flightmath.hand import check_lag
 from flightmath.mlp import NumpyMLP
 from flightmath.noise_scale import fit_log_variance
 
@@ -116,10 +119,16 @@ def residual_noise(
 
 
 def attach_sampling(
-    path: str | Path, *, noise: dict | None = None, member: str = "mean", delay: dict | None = None
+    path: str | Path,
+    *,
+    noise: dict | None = None,
+    member: str = "mean",
+    delay: dict | None = None,
+    hand: dict | None = None,
 ) -> Path:
     """Rewrite a policy file with a sampling record (atomically; arrays unchanged). No noise,
-    the mean member mode and no delay range remove the record: the file flies the mean again."""
+    the mean member mode, no delay range and no hand remove the record: the file flies the
+    mean again."""
     path = Path(path)
     load_policy_file(path)  # refuse a file the companion would refuse
     with np.load(path, allow_pickle=False) as z:
@@ -127,12 +136,14 @@ def attach_sampling(
     meta = json.loads(str(arrays["meta"]))
     if meta.get("format") != POLICY_FORMAT:
         raise CheckpointError(f"{path}: not a {POLICY_FORMAT} file")
-    if noise is None and member == "mean" and delay is None:
+    if noise is None and member == "mean" and delay is None and hand is None:
         meta.pop("sampling", None)
     else:
         meta["sampling"] = {"version": SAMPLING_VERSION, "member": member, "noise": noise}
         if delay is not None:
             meta["sampling"]["delay"] = delay
+        if hand is not None:
+            meta["sampling"]["hand"] = hand
     arrays["meta"] = np.array(json.dumps(meta))
     with atomic_write(path) as fh:
         np.savez(fh, **arrays)
@@ -159,6 +170,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delay-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="feed the network the state of a delay drawn every frame in [LO, HI] s "
                    "(must contain its trained perception delay; default: the trained delay)")  # fmt: skip
+    p.add_argument("--hand-lag", type=float, metavar="S",
+                   help="fly the network's answer through a first-order lag of S seconds, the "
+                   "expert's hand rule, before the noise (default: none)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -173,6 +187,12 @@ def run(args: argparse.Namespace) -> int:
         for flag in ("noise_offset", "noise_state"):
             if getattr(args, flag) and not args.stick_noise:
                 raise BcpilotError(f"--{flag.replace('_', '-')} needs --stick-noise DATA.npz")
+        hand = None
+        if args.hand_lag is not None:
+            try:
+                hand = {"kind": "first_order", "lag_s": check_lag(args.hand_lag)}
+            except ValueError as exc:
+                raise BcpilotError(f"--hand-lag: {exc}") from exc
         model, ckpt = load_checkpoint(args.checkpoint)
         out.parent.mkdir(parents=True, exist_ok=True)
         export_policy(model, ckpt, tmp, checkpoint_path=args.checkpoint)
@@ -202,8 +222,8 @@ def run(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 raise CheckpointError(f"{args.checkpoint}: --delay-range: {exc}") from exc
             delay = {"kind": "uniform", "range_s": [lo, hi]}
-        if noise is not None or member != "mean" or delay is not None:
-            attach_sampling(tmp, noise=noise, member=member, delay=delay)
+        if noise is not None or member != "mean" or delay is not None or hand is not None:
+            attach_sampling(tmp, noise=noise, member=member, delay=delay, hand=hand)
             load_policy_file(tmp)
         os.replace(tmp, out)
     except BcpilotError as exc:

@@ -53,6 +53,7 @@ import numpy as np
 
 from common.config import load_config
 from common.errors import ConfigError
+from flightmath.hand import lag_alpha
 from flightmath.pipeline import Frame
 from flightmath.tracks import Track
 
@@ -200,8 +201,7 @@ class ExpertPilot:
         wanted = self.decide(perceived)
         dt = 0.1 if self._t_last is None else max(0.0, frame.t_s - self._t_last)
         self._t_last = frame.t_s
-        alpha = 1.0 if h.hand_lag_s == 0 else 1.0 - math.exp(-dt / h.hand_lag_s)
-        self._stick = self._stick + alpha * (wanted - self._stick)
+        self._stick = self._stick + lag_alpha(dt, h.hand_lag_s) * (wanted - self._stick)
         sigma = np.asarray(h.tremor)
         if h.tremor_tau_s == 0:
             self._tremor = sigma * self._rng.normal(size=3)

@@ -233,3 +233,83 @@ def test_a_state_model_for_other_inputs_is_refused(tmp_path):
     rec = {**NOISE, "kind": "ar1_state", "state": _state_model(n_inputs=15).to_record()}
     with pytest.raises(CheckpointError, match="15 inputs"):
         BCPolicy(_policy_file(tmp_path / "p.npz", sampling={"version": 1, "noise": rec}))
+
+
+def _lagged(u, t_s, lag_s):
+    """The expert's hand rule written out: held += (1 - exp(-dt / lag)) (wanted - held)."""
+    held, out, t_last = np.zeros(3), [], None
+    for ui, t in zip(u, t_s, strict=True):
+        dt = 0.1 if t_last is None else t - t_last
+        t_last = t
+        held = held + (1.0 - np.exp(-dt / lag_s)) * (ui - held)
+        out.append(held)
+    return np.array(out)
+
+
+def test_a_hand_flies_the_network_through_the_lag_and_draws_nothing(tmp_path):
+    rec = {"version": 1, "member": "mean", "noise": None,
+           "hand": {"kind": "first_order", "lag_s": 0.15}}  # fmt: skip
+    p = BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec))
+    assert p.name == "bc-sampling" and not p.samples and p.hand.lag_s == 0.15
+    frames = _frames(120)
+    rng = np.random.default_rng(5)
+    p.reset(TRACK, rng=rng)
+    u = np.array([p.act(f) for f in frames])
+    wanted = p.net(np.array([f.x for f in frames]))
+    np.testing.assert_allclose(u, _lagged(wanted, [f.t_s for f in frames], 0.15), atol=1e-12)
+    assert np.abs(u - wanted).max() > 0.05  # it does lag
+    assert rng.integers(2**63) == np.random.default_rng(5).integers(2**63)  # untouched
+    np.testing.assert_allclose(_fly(p, frames, 9), u, atol=0)  # reset: from neutral again
+
+
+def test_the_noise_is_added_after_the_hand_draw_for_draw(tmp_path):
+    """With a hand, the flown stick is the lagged answer plus the very noise the same file
+    without a hand flies from the same seed (the expert's tremor on the stick its hand holds)."""
+    hand = {"kind": "first_order", "lag_s": 0.1}
+    a = BCPolicy(_policy_file(tmp_path / "a.npz", sampling={"version": 1, "noise": NOISE,
+                                                             "hand": hand}))  # fmt: skip
+    b = BCPolicy(_policy_file(tmp_path / "b.npz", sampling={"version": 1, "noise": NOISE}))
+    frames = _frames(200)
+    t = [f.t_s for f in frames]
+    wanted = a.net(np.array([f.x for f in frames]))
+    ua, ub = _fly(a, frames, 4), _fly(b, frames, 4)
+    inside = (np.abs(ua) < 1) & (np.abs(ub) < 1)  # away from the [-1, 1] bound
+    assert inside.mean() > 0.9
+    np.testing.assert_allclose((ua - _lagged(wanted, t, 0.1))[inside], (ub - wanted)[inside],
+                               atol=1e-12)  # fmt: skip
+
+
+def test_a_bad_answer_does_not_stay_in_the_hand(tmp_path):
+    rec = {"version": 1, "member": "mean", "noise": None,
+           "hand": {"kind": "first_order", "lag_s": 0.1}}  # fmt: skip
+    p = BCPolicy(_policy_file(tmp_path / "p.npz", sampling=rec))
+    frames = _frames(40)
+    good = _fly(p, frames, 0)
+    real = p.net
+    p.reset(TRACK, rng=np.random.default_rng(0))
+    out = []
+    for i, f in enumerate(frames):
+        p.net = (lambda x: np.full(3, np.nan)) if i == 10 else real
+        out.append(p.act(f))
+    assert np.all(np.isnan(out[10]))  # the companion's rule flies neutral and counts it
+    held = _lagged(real(np.array([f.x for f in frames])), [f.t_s for f in frames], 0.1)
+    np.testing.assert_allclose(out[9], good[9], atol=0)
+    # frame 11 moves from the stick held at frame 9 over the 0.2 s since it
+    expect = held[9] + (1 - np.exp(-0.2 / 0.1)) * (real(frames[11].x) - held[9])
+    np.testing.assert_allclose(out[11], expect, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "hand, why",
+    [
+        ({"kind": "first_order", "lag_s": -0.1}, "hand lag must be in"),
+        ({"kind": "first_order", "lag_s": float("nan")}, "hand lag must be in"),
+        ({"kind": "first_order", "lag_s": "slow"}, "a number of seconds"),
+        ({"kind": "second_order", "lag_s": 0.1}, "hand must be"),
+        ({"kind": "first_order"}, "hand must be"),
+        ([0.1], "hand must be"),
+    ],
+)
+def test_a_bad_hand_is_refused(tmp_path, hand, why):
+    with pytest.raises(CheckpointError, match=why):
+        BCPolicy(_policy_file(tmp_path / "p.npz", sampling={"version": 1, "hand": hand}))

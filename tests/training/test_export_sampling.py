@@ -200,3 +200,22 @@ def test_a_delay_range_is_carried_and_one_without_the_trained_delay_is_refused(
     assert "does not contain the 0 s" in caplog.text
     assert out.read_bytes() == before
     assert sorted(q.name for q in tmp_path.iterdir()) == ["p.npz"]
+
+
+def test_a_hand_lag_is_carried_and_a_bad_one_refused(model, synth_dataset, tmp_path, caplog):
+    data, _ = synth_dataset
+    out = tmp_path / "p.npz"
+    assert _run(export, model, "--out", out, "--hand-lag", 0.1) == 0
+    rec = _meta(out)["sampling"]
+    assert rec["hand"] == {"kind": "first_order", "lag_s": 0.1} and rec["noise"] is None
+    p = BCPolicy(out)
+    assert not p.samples and p.hand.lag_s == 0.1 and p.name == "bc-sampling"
+    assert _run(export, model, "--out", out, "--stick-noise", data, "--hand-lag", 0.2) == 0
+    p = BCPolicy(out)
+    assert p.noise is not None and p.hand.lag_s == 0.2
+    before = out.read_bytes()
+    for bad in (-0.1, 3.0, float("nan")):
+        assert _run(export, model, "--out", out, "--hand-lag", bad) == 1
+        assert "--hand-lag: hand lag must be in" in caplog.text
+    assert out.read_bytes() == before
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["p.npz"]

@@ -66,6 +66,9 @@ class SamplingSettings:
     delay_range_s: tuple[float, float] | None = None
     """``--delay-range LO HI``: the network sees the state of a delay drawn every frame in
     this range, s (it must contain the trained perception delay)."""
+    hand_lag_s: float | None = None
+    """``--hand-lag S``: fly the network's answer through the expert's first-order hand lag
+    of S seconds, before the noise."""
 
     def __post_init__(self) -> None:
         if not all(v >= 0 and v == v for v in self.noise_scales):
@@ -75,8 +78,13 @@ class SamplingSettings:
             if not 0 <= lo <= hi:
                 raise ValueError(f"delay_range_s must be [lo, hi] with 0 <= lo <= hi, got "
                                  f"{self.delay_range_s}")  # fmt: skip
-        if not (self.noise or self.member_per_segment or self.delay_range_s is not None):
-            raise ValueError("sampling with noise: false needs member_per_segment or delay_range_s")
+        if self.hand_lag_s is not None and not 0 < self.hand_lag_s <= 2:
+            raise ValueError(f"hand_lag_s must be in (0, 2] s, got {self.hand_lag_s}")
+        if not (self.noise or self.member_per_segment or self.delay_range_s is not None
+                or self.hand_lag_s is not None):  # fmt: skip
+            raise ValueError(
+                "sampling with noise: false needs member_per_segment, delay_range_s or hand_lag_s"
+            )
         if not self.noise and (self.offset or self.noise_state or self.noise_scale != 1.0):
             raise ValueError("offset, noise_state and noise_scale need noise: true")
 

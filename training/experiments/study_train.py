@@ -33,6 +33,8 @@ def train_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> li
         export += ["--member-per-segment"] if s.member_per_segment else []
         if s.delay_range_s is not None:
             export += ["--delay-range", *map(repr, s.delay_range_s)]
+        if s.hand_lag_s is not None:
+            export += ["--hand-lag", repr(s.hand_lag_s)]
         cmds.append(export)
     return cmds
 

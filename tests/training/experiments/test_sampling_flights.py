@@ -113,3 +113,12 @@ def test_a_noise_sized_by_the_state_is_the_same_flight_both_ways(policies, synth
     assert _run(export, mean.with_name("m.pt"), "--out", sized, "--stick-noise", data,
                 "--noise-state") == 0  # fmt: skip
     _same_both_ways(tmp_path, sized, sized_once)
+
+
+def test_a_hand_is_the_same_flight_both_ways(policies, tmp_path):
+    """A policy file that flies its answer through a hand lag (``--hand-lag``), with no draw
+    at all, flies the same flight in process and over MAVLink, and not the mean policy's."""
+    mean, _ = policies
+    hand = tmp_path / "hand.npz"
+    assert _run(export, mean.with_name("m.pt"), "--out", hand, "--hand-lag", 0.15) == 0
+    _same_both_ways(tmp_path, hand, mean)

@@ -115,7 +115,7 @@ def test_a_delay_range_row_exports_the_range_with_or_without_the_noise(tmp_path)
     (both,) = train_commands(cfg, sd, rows["bcpilot_no_noise_rt1_delay02_ar1_offset_jitter"], 0)
     assert both[5:9] == ["--stick-noise", str(sd.dataset(base, 0)), "--noise-scale", "1.0"]
     assert both[-4:] == ["--noise-offset", "--delay-range", "0.2", "0.3"]
-    for bad, why in (({"noise": False}, "needs member_per_segment or delay_range_s"),
+    for bad, why in (({"noise": False}, "needs member_per_segment, delay_range_s or hand_lag_s"),
                      ({"noise": False, "offset": True, "delay_range_s": [0.2, 0.3]}, "need noise"),
                      ({"delay_range_s": [0.3, 0.2]}, "lo <= hi")):  # fmt: skip
         with pytest.raises(ConfigError, match=why):
@@ -143,6 +143,28 @@ def test_a_state_sized_noise_row_exports_with_noise_state(tmp_path):
         load_study_config("configs/study/quick.yaml",
                           {"recipes": [{"name": "x", "sampling": {
                               "noise": False, "noise_state": True, "member_per_segment": True}}]})  # fmt: skip
+
+
+def test_a_hand_row_exports_the_lag_with_or_without_the_noise(tmp_path):
+    """configs/study/likeness_hand_dev.yaml: rows that fly the 0.2 s policy through a hand lag
+    (``--hand-lag``), alone (``noise: false``) or before the noise; a lag must be in (0, 2] s."""
+    from training.experiments.study import StudyDir, train_commands
+
+    cfg = load_study_config("configs/study/likeness_hand_dev.yaml")
+    sd = StudyDir(tmp_path)
+    rows = {r.name: r for r in cfg.recipes}
+    base = rows["bcpilot_no_noise_rt1_delay02"]
+    alone = rows["bcpilot_no_noise_rt1_delay02_hand01"]
+    (cmd,) = train_commands(cfg, sd, alone, 0)
+    assert cmd[2:] == ["training", "export", str(sd.checkpoint(base, 0)), "--out",
+                       str(sd.policy_file(alone, 0)), "--hand-lag", "0.1"]  # fmt: skip
+    (both,) = train_commands(cfg, sd, rows["bcpilot_no_noise_rt1_delay02_hand015_ar1s_offset"], 0)
+    assert both[5:9] == ["--stick-noise", str(sd.dataset(base, 0)), "--noise-scale", "1.0"]
+    assert both[-4:] == ["--noise-offset", "--noise-state", "--hand-lag", "0.15"]
+    for bad in (0.0, -0.1, 2.5):
+        with pytest.raises(ConfigError, match="hand_lag_s must be in"):
+            load_study_config("configs/study/quick.yaml",
+                              {"recipes": [{"name": "x", "sampling": {"hand_lag_s": bad}}]})  # fmt: skip
 
 
 def test_a_row_that_shares_a_training_only_exports_its_sampling(tmp_path):
