@@ -42,7 +42,10 @@ microsecond); neutral at the start of an episode, as the vehicle's sticks are.
 A policy file may also carry ``meta["perception_delay_s"]`` (a network trained on labels
 paired with older states, ``DatasetConfig.perception_delay_s``): the network is then fed the
 state of that long ago (``flightmath.delay.DelayLine``), the pilot's reaction time. Without
-the key, the current state.
+the key, the current state. With ``meta["perception_delay_interpolated"]`` as well, the state
+of that long ago interpolated between the two frames around it
+(``flightmath.delay.InterpolatedDelayLine``, not across a waypoint switch), as the dataset
+paired it.
 """
 
 from __future__ import annotations
@@ -55,8 +58,14 @@ import numpy as np
 from common.errors import CheckpointError, ConfigError
 from common.policy_file import load_policy_file
 from companion.safety import ActionCounters, sanitize_action
-from flightmath.delay import DelayLine, JitteredDelayLine, check_delay
-from flightmath.features import N_ACTIONS, n_inputs, uses_previous_stick, with_previous_stick
+from flightmath.delay import DelayLine, InterpolatedDelayLine, JitteredDelayLine, check_delay
+from flightmath.features import (
+    FEATURE_NAMES,
+    N_ACTIONS,
+    n_inputs,
+    uses_previous_stick,
+    with_previous_stick,
+)
 from flightmath.hand import HandLag, check_lag
 from flightmath.mlp import NumpyMLP
 from flightmath.noise_scale import LogVarianceModel
@@ -177,7 +186,15 @@ class BCPolicy:
         except (TypeError, ValueError) as exc:
             raise CheckpointError(f"{self.path}: perception_delay_s: {exc}") from exc
         self.perception_delay_s = delay
-        self._delay = DelayLine(delay) if delay else None
+        self.delay_interpolated = self.meta.get("perception_delay_interpolated", False)
+        if self.delay_interpolated not in (False, True) or (self.delay_interpolated and not delay):
+            raise CheckpointError(f"{self.path}: perception_delay_interpolated must be true or "
+                                  "false, and true only with a perception delay")  # fmt: skip
+        if self.delay_interpolated:
+            roll_n = FEATURE_NAMES.index("roll_n")
+            self._delay = InterpolatedDelayLine(delay, wrap_turns=(roll_n,))
+        else:
+            self._delay = DelayLine(delay) if delay else None
         sampling = self.meta.get("sampling")
         if sampling is not None:
             self._read_sampling(sampling)
@@ -223,6 +240,9 @@ class BCPolicy:
                 raise CheckpointError(
                     f"{where}: delay must be {{kind: uniform, range_s: [lo, hi]}}"
                 )
+            if self.delay_interpolated:
+                raise CheckpointError(f"{where}: a delay range is not flown with a delay "
+                                      "between two frames")  # fmt: skip
             try:
                 self._delay = JitteredDelayLine(delay["range_s"], self.perception_delay_s)
             except ValueError as exc:
@@ -264,7 +284,10 @@ class BCPolicy:
 
     def act(self, frame: Frame) -> np.ndarray:
         x = with_previous_stick(frame.x, self._prev) if self.previous_stick else frame.x
-        x = x if self._delay is None else self._delay.push(frame.t_s, x)
+        if isinstance(self._delay, InterpolatedDelayLine):
+            x = self._delay.push(frame.t_s, x, frame.waypoint_k)
+        elif self._delay is not None:
+            x = self._delay.push(frame.t_s, x)
         if self._members is not None:
             if frame.waypoint_k != self._member_k:  # a new segment: follow another member
                 self._member_k = frame.waypoint_k

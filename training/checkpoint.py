@@ -112,6 +112,8 @@ def export_policy(
     delay = float(ckpt.get("perception_delay_s", 0.0))
     if delay:  # only then: every other file stays as it was before the delay existed
         meta["perception_delay_s"] = delay
+    if ckpt.get("perception_delay_interpolated"):  # likewise
+        meta["perception_delay_interpolated"] = True
     if checkpoint_path is not None:
         meta["checkpoint"] = {"path": str(checkpoint_path), "sha256": _sha256(checkpoint_path)}
     return save_policy_file(

@@ -72,6 +72,11 @@ class DatasetConfig:
     flies with the same delay (it is written into the checkpoint and the policy file, and the
     companion feeds the network that old a state): the pilot's reaction time (issue 19,
     docs/likeness.md). Applies to RC and shadow labels alike; 0 = off (the paper)."""
+    perception_delay_interpolated: bool = False
+    """With ``perception_delay_s``: the state of t - delay interpolated between the two frames
+    around it (``flightmath.delay.interpolated_rows``), for a delay that is not a whole number
+    of frames (0.25 s at 10 Hz; docs/likeness.md, "A delay between two frames"), instead of
+    the latest frame at or before it. Written into the checkpoint and the policy file."""
     previous_stick: bool = False
     """Append the stick being flown when each frame was observed (the last RC_CHANNELS at or
     before the frame, within ``max_label_gap_s``) to its state: 15 inputs, feature spec
@@ -97,6 +102,8 @@ class DatasetConfig:
         if self.max_label_gap_s <= 0:
             raise ValueError(f"max_label_gap_s must be > 0, got {self.max_label_gap_s}")
         check_delay(self.perception_delay_s)
+        if self.perception_delay_interpolated and not self.perception_delay_s:
+            raise ValueError("perception_delay_interpolated needs perception_delay_s > 0")
 
 
 # ---------------------------------------------------------------------------

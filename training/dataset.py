@@ -135,7 +135,8 @@ def build_dataset(
             ss.columns["log_id"][:] = log_id
             for k, v in ss.counts.items():
                 counts[k] = max(counts.get(k, 0), v) if k == "max_gap_s" else counts.get(k, 0) + v
-            cols, dropped = delay_states(ss.columns, cfg.perception_delay_s)
+            cols, dropped = delay_states(ss.columns, cfg.perception_delay_s,
+                                         interpolated=cfg.perception_delay_interpolated)  # fmt: skip
             parts.append(cols)
             if cfg.perception_delay_s:
                 counts["samples"] -= dropped
@@ -242,7 +243,8 @@ def _samples_key(vlog: VehicleLog, track: Track, cfg, ned_offset, rc_cal) -> str
         return None if a is None else np.asarray(a, dtype=float).tobytes().hex()
 
     # the delay re-pairs the cached samples afterwards (build_dataset): not part of them
-    config = {k: v for k, v in to_dict(cfg).items() if k != "perception_delay_s"}
+    config = {k: v for k, v in to_dict(cfg).items()
+              if k not in ("perception_delay_s", "perception_delay_interpolated")}  # fmt: skip
     parts = [vlog.sha256, config, track.name, arr(track.waypoints_enu), track.closed,
              repr(track.leg_m), arr(track.start_enu), arr(ned_offset), repr(rc_cal),
              _code_digest()]  # fmt: skip

@@ -217,6 +217,10 @@ def run(args: argparse.Namespace) -> int:
         if args.delay_range is not None:
             _, meta = load_policy_file(tmp)
             trained = float(meta.get("perception_delay_s", 0.0))
+            if meta.get("perception_delay_interpolated"):
+                raise CheckpointError(f"{args.checkpoint}: --delay-range: this network sees "
+                                      "the state between two frames; a drawn delay is not "
+                                      "flown with it")  # fmt: skip
             try:
                 lo, hi = check_delay_range(args.delay_range, trained)
             except ValueError as exc:

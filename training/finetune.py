@@ -57,6 +57,7 @@ from .train import (
     add_common_arguments,
     config_from_args,
     data_provenance,
+    delay_record,
     normalisation_info,
     parse_epochs,
     perception_delay_of,
@@ -230,6 +231,12 @@ def run(args: argparse.Namespace) -> int:
                                f"{delay} s and {args.base} flies with "
                                f"{float(base.get('perception_delay_s', 0.0))} s: build the "
                                "dataset with the base's perception_delay_s")  # fmt: skip
+        interp = bool(delay_record(ds).get("perception_delay_interpolated"))
+        if interp != bool(base.get("perception_delay_interpolated")):
+            raise DatasetError(f"{args.data} pairs its labels with the state "
+                               f"{'between' if interp else 'of'} frames and {args.base} flies "
+                               f"{'between' if not interp else 'of'} frames: build the dataset "
+                               "with the base's perception_delay_interpolated")  # fmt: skip
         if ds.meta.get("feature_spec") != base.get("feature_spec"):
             raise DatasetError(f"{args.data} has feature spec "
                                f"{(ds.meta.get('feature_spec') or {}).get('version')!r} and "
@@ -272,7 +279,7 @@ def run(args: argparse.Namespace) -> int:
     info = {
         "kind": "finetune",
         "feature_spec": base["feature_spec"],
-        "perception_delay_s": delay,
+        **delay_record(ds),
         "normalisation": normalisation_info(model, bool(base["normalisation"]["standardize"])),
         "train_config": to_dict(cfg),
         "config_file": args.config,

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flightmath.delay import delayed_rows
-from flightmath.features import N_ACTIONS, N_FEATURES, with_previous_stick
+from flightmath.delay import delayed_rows, interpolate_states, interpolated_rows
+from flightmath.features import FEATURE_NAMES, N_ACTIONS, N_FEATURES, with_previous_stick
 from flightmath.pipeline import StatePipeline
 from flightmath.sticks import RcCalibration
 from flightmath.tracks import Track
@@ -218,23 +218,52 @@ def _previous_sticks(segment: Segment, frame_ms: np.ndarray, cfg: DatasetConfig,
 #: Columns that describe the state a sample's policy saw; the others describe its label.
 STATE_COLUMNS = ("x", "t_s", "lap_id", "waypoint_k", "position_enu_m", "velocity_enu_m_s",
                  "attitude_rad", "euler_rates_rad_s")  # fmt: skip
+#: The state columns a delay between two frames interpolates (the others: the earlier frame's).
+INTERPOLATED_COLUMNS = ("x", "t_s", "position_enu_m", "velocity_enu_m_s", "attitude_rad",
+                        "euler_rates_rad_s")  # fmt: skip
 #: With a perception delay, the state must be within this of t - delay (half a 10 Hz frame:
 #: the very frame the companion would have seen, or none).
 DELAY_MAX_AGE_S = 0.05
 
 
-def delay_states(cols: dict[str, np.ndarray], delay_s: float) -> tuple[dict[str, np.ndarray], int]:
+def delay_states(
+    cols: dict[str, np.ndarray], delay_s: float, *, interpolated: bool = False
+) -> tuple[dict[str, np.ndarray], int]:
     """One segment's samples re-paired for a perception delay (``flightmath.delay``): each
     label keeps its own columns and takes the state columns of the sample that a policy
     delayed by ``delay_s`` sees at the label's frame; labels with no state of that age (the
     segment's first frames, lost frames) are dropped. Returns the columns and the number
-    dropped. ``delay_s`` 0 returns the columns as they are."""
+    dropped. ``delay_s`` 0 returns the columns as they are.
+
+    ``interpolated``: the state of t - delay between the two frames around it
+    (``flightmath.delay.interpolated_rows``, not across a waypoint switch): the float state
+    columns interpolated (roll_n in x, roll and yaw in the attitude across their wrap), the
+    frame counters (lap, waypoint) the earlier frame's, ``t_s`` the time the state is of."""
     if delay_s == 0.0 or not len(cols["t_s"]):
         return cols, 0
-    j = delayed_rows(cols["t_s"], delay_s, DELAY_MAX_AGE_S)
-    keep = np.flatnonzero(j >= 0)
-    out = {k: (v[j[keep]] if k in STATE_COLUMNS else v[keep]) for k, v in cols.items()}
-    return out, int(len(j) - len(keep))
+    if not interpolated:
+        j = delayed_rows(cols["t_s"], delay_s, DELAY_MAX_AGE_S)
+        keep = np.flatnonzero(j >= 0)
+        out = {k: (v[j[keep]] if k in STATE_COLUMNS else v[keep]) for k, v in cols.items()}
+        return out, int(len(j) - len(keep))
+    j0, j1, w = interpolated_rows(cols["t_s"], delay_s, DELAY_MAX_AGE_S, cols["waypoint_k"])
+    keep = np.flatnonzero(j0 >= 0)
+    a, b, wk = j0[keep], j1[keep], w[keep]
+    wrap = {"x": ((FEATURE_NAMES.index("roll_n"),), ()), "attitude_rad": ((), (0, 2))}
+    out = {}
+    for k, v in cols.items():
+        if k not in STATE_COLUMNS:
+            out[k] = v[keep]
+        elif k in INTERPOLATED_COLUMNS:
+            turns, rad = wrap.get(k, ((), ()))
+            if v.ndim == 1:
+                out[k] = (v[a] + wk * (v[b] - v[a])).astype(v.dtype)
+            else:
+                out[k] = interpolate_states(v[a], v[b], wk, wrap_turns=turns,
+                                            wrap_rad=rad).astype(v.dtype)  # fmt: skip
+        else:
+            out[k] = v[a]
+    return out, int(len(j0) - len(keep))
 
 
 def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:

@@ -111,6 +111,16 @@ def perception_delay_of(ds: Dataset) -> float:
     return float((ds.meta.get("config") or {}).get("perception_delay_s", 0.0))
 
 
+def delay_record(ds: Dataset) -> dict:
+    """The checkpoint's perception-delay keys for a dataset: ``perception_delay_s``, and
+    ``perception_delay_interpolated: true`` only for a delay between two frames (every other
+    checkpoint stays as it was before that existed)."""
+    rec = {"perception_delay_s": perception_delay_of(ds)}
+    if (ds.meta.get("config") or {}).get("perception_delay_interpolated"):
+        rec["perception_delay_interpolated"] = True
+    return rec
+
+
 def load_training_data(data: str) -> Dataset:
     """A dataset file, or a Minari dataset: ``minari:ID`` or its folder (training.minari_io)."""
     from .minari_io import is_minari_source, minari_to_dataset
@@ -235,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
     info = {
         "kind": "train",
         "feature_spec": ds.meta["feature_spec"],
-        "perception_delay_s": perception_delay_of(ds),
+        **delay_record(ds),
         "normalisation": normalisation_info(model, cfg.model.standardize),
         "train_config": to_dict(cfg),
         "config_file": args.config,
