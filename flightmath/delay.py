@@ -96,7 +96,7 @@ def interpolated_rows(
     interpolated between."""
     t = np.asarray(t_s, dtype=float)
     d = check_delay(delay_s)
-    j0 = delayed_rows(t, d, MAX_INTERP_GAP_S)  # the frame before; kept below if it is usable
+    j0 = delayed_rows(t, d, max(max_age_s, MAX_INTERP_GAP_S))  # the frame before, checked below
     j1 = j0.copy()
     w = np.zeros(len(t))
     for i in np.flatnonzero(j0 >= 0):

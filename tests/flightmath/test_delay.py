@@ -87,3 +87,41 @@ def test_bad_delay_ranges_are_refused():
             check_delay_range(bad, 0.2)
     with pytest.raises(ValueError, match="does not contain the 0.2 s"):
         JitteredDelayLine((0.25, 0.3), trained_s=0.2)
+
+
+def test_a_delay_between_frames_frame_by_frame_is_the_segment_rule():
+    """``InterpolatedDelayLine`` and ``interpolated_rows`` agree on irregular stamps with lost
+    frames and waypoint switches; a whole number of frames is the step rule."""
+    from flightmath.delay import InterpolatedDelayLine, interpolated_rows
+
+    rng = np.random.default_rng(4)
+    t = np.round(np.cumsum(rng.choice([0.1, 0.1, 0.1, 0.2, 0.098, 0.103], size=300)), 3)
+    key = np.cumsum(rng.random(300) < 0.05)
+    values = rng.normal(size=(300, 2))
+    for delay in (0.15, 0.25, 0.27, 0.3):
+        line = InterpolatedDelayLine(delay)
+        seen = np.array([line.push(ti, values[i], key[i]) for i, ti in enumerate(t)])
+        j0, j1, w = interpolated_rows(t, delay, 10.0, key)
+        ok = j0 >= 0
+        want = values[j0[ok]] + w[ok, None] * (values[j1[ok]] - values[j1[ok] * 0 + j0[ok]])
+        np.testing.assert_allclose(seen[ok], want, atol=1e-12, err_msg=str(delay))
+        assert np.all(seen[~ok] == values[0])  # before the delay has passed: the first frame
+        assert 0 < np.mean(w > 0) and np.all((w >= 0) & (w <= 1))
+        assert np.all(key[j0[ok]][w[ok] > 0] == key[j1[ok]][w[ok] > 0])  # never across a switch
+    j0, j1, w = interpolated_rows(np.round(np.arange(0, 2, 0.1), 3), 0.2, 0.05)
+    assert np.all(w == 0) and j0.tolist() == delayed_rows(np.round(np.arange(0, 2, 0.1), 3),
+                                                          0.2, 0.05).tolist()  # fmt: skip
+    j0, j1, w = interpolated_rows(np.round(np.arange(0, 2, 0.1), 3), 0.25, 0.05)
+    assert j0[3:].tolist() == list(range(17)) and np.allclose(w[3:], 0.5)
+
+
+def test_interpolating_angles_goes_the_short_way_round():
+    from flightmath.delay import interpolate_states
+
+    a = np.array([[0.45, 3.1, 1.0], [0.1, -3.0, 2.0]])
+    b = np.array([[-0.45, -3.1, 2.0], [0.3, 3.0, 4.0]])
+    out = interpolate_states(a, b, np.array([0.5, 0.25]), wrap_turns=(0,), wrap_rad=(1,))
+    np.testing.assert_allclose(out[:, 0], [0.5, 0.15])
+    np.testing.assert_allclose(out[:, 1], [np.pi, -3.0 - 0.25 * (2 * np.pi - 6.0)])
+    np.testing.assert_allclose(out[:, 2], [1.5, 2.5])
+    np.testing.assert_array_equal(interpolate_states(a, b, 0.0), a)
