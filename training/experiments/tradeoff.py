@@ -69,11 +69,17 @@ def _num(v) -> float:
     return math.nan if v is None else float(v)
 
 
+#: Figures this close count as equal when checked against the expert's range: the reaction
+#: times are differences of stamps (whole 0.1 s frames, read from ms), so one frame can come
+#: out as 0.0999999999999 for the clone and 0.1000000000001 for the expert.
+TIE_TOLERANCE = 1e-9
+
+
 def _in_iqr(value: float, stats: dict) -> bool | None:
     lo, hi = (_num(v) for v in stats.get("iqr") or [None, None])
     if any(not math.isfinite(v) for v in (value, lo, hi)):
         return None
-    return bool(lo <= value <= hi)
+    return bool(lo - TIE_TOLERANCE <= value <= hi + TIE_TOLERANCE)
 
 
 def point_figures(study: dict, recipe: str) -> dict:

@@ -124,3 +124,16 @@ def test_the_cli_writes_the_curve_and_fails_cleanly(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(["likeness-curve", "--help"])
     assert exc.value.code == 0 and "SETTING=RECIPE" in capsys.readouterr().out
+
+
+def test_one_frame_read_two_ways_is_inside_the_range_and_a_frame_less_is_not(tmp_path):
+    """Reaction times are differences of ms stamps: one frame is 0.0999999999999 for one flight
+    and 0.1000000000001 for another; the same frame meets the goal, a frame less does not."""
+    same = _row(reaction=0.09999999999990905)
+    same[1]["expert"]["reaction_s"]["iqr"] = [0.10000000000013642, 0.7]
+    less = _row(reaction=0.0)
+    less[1]["expert"]["reaction_s"]["iqr"] = [0.10000000000013642, 0.7]
+    s = _study(tmp_path, "a", {"same": {"task1": same}, "less": {"task1": less}})
+    study = read_json(s)
+    assert tradeoff.point_figures(study, "same")["tasks"]["task1"]["goals"]["reaction_s"] is True
+    assert tradeoff.point_figures(study, "less")["tasks"]["task1"]["goals"]["reaction_s"] is False
