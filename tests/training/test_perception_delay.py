@@ -73,6 +73,13 @@ def _train(data, out, *extra):
     return train.run(p.parse_args(args))
 
 
+def _finetune(base, data, out):
+    p = argparse.ArgumentParser()
+    finetune.add_arguments(p)
+    return finetune.run(p.parse_args([str(base), str(data), "--out", str(out), "--epochs", "1",
+                                      "--no-plot", "--no-progress"]))  # fmt: skip
+
+
 def test_the_delay_travels_to_the_policy_file_and_the_companion_flies_it(synth_log, tmp_path):
     path, _ = synth_log
     columns, meta = build_dataset([path], DatasetConfig(perception_delay_s=0.3), progress=False)
@@ -116,11 +123,7 @@ def test_a_fine_tune_on_data_of_another_delay_is_refused(
     path, _ = synth_log
     columns, meta = build_dataset([path], DatasetConfig(perception_delay_s=0.2), progress=False)
     save_dataset(tmp_path / "d.npz", columns, meta)
-    p = argparse.ArgumentParser()
-    finetune.add_arguments(p)
-    args = p.parse_args([str(tmp_path / "base.pt"), str(tmp_path / "d.npz"), "--out",
-                         str(tmp_path / "ft.pt"), "--epochs", "1", "--no-plot", "--no-progress"])  # fmt: skip
-    assert finetune.run(args) == 1
+    assert _finetune(tmp_path / "base.pt", tmp_path / "d.npz", tmp_path / "ft.pt") == 1
     assert "perception delay of 0.2 s" in caplog.text and not (tmp_path / "ft.pt").exists()
 
 
@@ -203,11 +206,7 @@ def test_a_delay_between_frames_travels_to_the_policy_and_is_flown_so(synth_log,
     # a fine-tune of this base on data paired at whole frames is refused
     plain, pmeta = build_dataset([path], DatasetConfig(perception_delay_s=0.25), progress=False)
     save_dataset(tmp_path / "step.npz", plain, pmeta)
-    p = argparse.ArgumentParser()
-    finetune.add_arguments(p)
-    args = p.parse_args([str(tmp_path / "m.pt"), str(tmp_path / "step.npz"), "--out",
-                         str(tmp_path / "ft.pt"), "--epochs", "1", "--no-plot", "--no-progress"])  # fmt: skip
-    assert finetune.run(args) == 1
+    assert _finetune(tmp_path / "m.pt", tmp_path / "step.npz", tmp_path / "ft.pt") == 1
     assert "perception_delay_interpolated" in caplog.text and not (tmp_path / "ft.pt").exists()
     with pytest.raises(ValueError, match="needs perception_delay_s"):
         DatasetConfig(perception_delay_interpolated=True)
