@@ -100,3 +100,15 @@ def test_a_shakier_pilot_is_told_apart_and_the_same_pilot_is_not_the_reference(t
     for name in ("CALIBRATION.md", "calibration.json", "calibration.png"):
         assert (tmp_path / "run" / name).stat().st_size > 0
     assert "| shaky |" in (tmp_path / "run/CALIBRATION.md").read_text()
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "configs/likeness").glob("*.yaml")), ids=str)
+def test_every_shipped_calibration_config_loads_with_its_practices(path, tmp_path, monkeypatch):
+    """Every configs/likeness file loads, its variants' practices are valid expert configs,
+    and its seeds keep away from the reference's and the other seed range's."""
+    monkeypatch.chdir(ROOT)
+    cfg = load_config(calibrate.CalibrationConfig, path)
+    study = load_study_config(cfg.study_config)
+    calibrate.check_seeds(cfg, study)
+    files = calibrate.practice_files(cfg, study.aircraft, tmp_path / "practice")
+    assert {v.name for v in cfg.variants} <= set(files)
