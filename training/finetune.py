@@ -233,10 +233,10 @@ def run(args: argparse.Namespace) -> int:
                                "dataset with the base's perception_delay_s")  # fmt: skip
         interp = bool(delay_record(ds).get("perception_delay_interpolated"))
         if interp != bool(base.get("perception_delay_interpolated")):
-            raise DatasetError(f"{args.data} pairs its labels with the state "
-                               f"{'between' if interp else 'of'} frames and {args.base} flies "
-                               f"{'between' if not interp else 'of'} frames: build the dataset "
-                               "with the base's perception_delay_interpolated")  # fmt: skip
+            how = ("between two frames", "of whole frames")
+            raise DatasetError(f"{args.data} pairs its labels with the state {how[not interp]} "
+                               f"and {args.base} flies with the state {how[interp]}: build the "
+                               "dataset with the base's perception_delay_interpolated")  # fmt: skip
         if ds.meta.get("feature_spec") != base.get("feature_spec"):
             raise DatasetError(f"{args.data} has feature spec "
                                f"{(ds.meta.get('feature_spec') or {}).get('version')!r} and "
