@@ -14,6 +14,10 @@ its share of a frame is a cost no change of ours removes. In one run, side by si
               tlog record of every message (``common.tlog.TlogWriter``, to a temporary file);
   flight   -- with a flight flown here: its wall us per frame in process (no sockets).
 
+The codec is timed twice on the same messages: pymavlink's own calls (the reference) and
+``common.mavcodec`` (what the bridge and the companion call now: the same bytes and message
+objects, ``tests/common/test_mavcodec.py``), with their ratio per piece.
+
 It prints the ceiling the codec alone leaves (raw / (raw + codec): a flight that did
 nothing but the physics and pymavlink), and what the target leaves for everything else per
 frame (raw - codec: the filter, the features, the policy, the sequencer, the safety layer,
@@ -46,8 +50,11 @@ VEHICLE_SYSID = 1
 def frames_of(tlog: Path) -> tuple[list[list], list]:
     """The vehicle's messages of each frame (those between two overrides) and the
     companion's overrides, as pymavlink message objects, from the first override on."""
+    import os
+
     from pymavlink import mavutil
 
+    os.environ["MAVLINK20"] = "1"  # MAVLink 2 message classes, as the bridge packs them
     conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     frames: list[list] = []
     overrides: list = []
@@ -66,26 +73,38 @@ def frames_of(tlog: Path) -> tuple[list[list], list]:
     return frames, overrides[: len(frames)]
 
 
-def codec_us_per_frame(frames: list[list], overrides: list) -> dict:
-    """pymavlink's work per frame on these messages, us (see the module docstring)."""
+def codec_us_per_frame(frames: list[list], overrides: list, *, fast: bool = False) -> dict:
+    """pymavlink's work per frame on these messages, us (see the module docstring); with
+    ``fast``, the same work through ``common.mavcodec``."""
     from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+    from common import mavcodec
     from common.tlog import TlogWriter
+
+    if fast:
+        pack, parse = mavcodec.pack, mavcodec.parse_buffer
+    else:
+
+        def pack(m, mav):
+            return m.pack(mav)
+
+        def parse(mav, d):
+            return mav.parse_buffer(d)
 
     bridge = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     companion = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     n = len(frames)
     t0 = time.perf_counter()
-    datagrams = [b"".join(m.pack(bridge) for m in msgs) for msgs in frames]
+    datagrams = [b"".join(pack(m, bridge) for m in msgs) for msgs in frames]
     t1 = time.perf_counter()
     parsed = 0
     for d in datagrams:
-        parsed += len(companion.parse_buffer(d) or ())
+        parsed += len(parse(companion, d) or ())
     t2 = time.perf_counter()
-    sent = [o.pack(companion) for o in overrides]
+    sent = [pack(o, companion) for o in overrides]
     t3 = time.perf_counter()
     for s in sent:
-        bridge.parse_buffer(s)
+        parse(bridge, s)
     t4 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         w = TlogWriter(Path(tmp) / "r.tlog")
@@ -138,10 +157,14 @@ def main(argv: list[str] | None = None) -> int:
                 f = fly_inprocess(REPO, args, Path(tmp) / f"f{i}")
                 flight_us = 0.1e6 / f["sim_s_per_wall_s"]
                 tlog = Path(tmp) / f"f{i}" / "flight.tlog"
-            codec = codec_us_per_frame(*frames_of(tlog))
-            rows.append({"raw_us": raw_us, "codec_us": codec, "flight_us": flight_us})
+            msgs = frames_of(tlog)
+            codec = codec_us_per_frame(*msgs)
+            fast = codec_us_per_frame(*msgs, fast=True)
+            rows.append({"raw_us": raw_us, "codec_us": codec, "fast_us": fast,
+                         "flight_us": flight_us})  # fmt: skip
             print(f"[{i + 1}/{args.repeat}] raw JSBSim {raw_us:6.0f} us/frame, pymavlink "
-                  f"{codec['total']:5.0f} us/frame ({codec['messages_per_frame']:.1f} messages)"
+                  f"{codec['total']:5.0f} us/frame ({codec['messages_per_frame']:.1f} messages), "
+                  f"mavcodec {fast['total']:5.0f}"
                   + (f", flight in process {flight_us:6.0f} us/frame" if flight_us else ""))  # fmt: skip
 
     def med(xs):
@@ -149,24 +172,28 @@ def main(argv: list[str] | None = None) -> int:
 
     raw = med([r["raw_us"] for r in rows])
     parts = {k: med([r["codec_us"][k] for r in rows]) for k in rows[0]["codec_us"]}
-    codec = parts["total"]
-    print(f"\nmedian of {len(rows)}, us per 0.1 s frame:")
+    fparts = {k: med([r["fast_us"][k] for r in rows]) for k in rows[0]["fast_us"]}
+    print(f"\nmedian of {len(rows)}, us per 0.1 s frame:        pymavlink  mavcodec  faster")
     print(f"  raw JSBSim                       {raw:7.0f}")
     for k in ("telemetry_pack", "telemetry_parse", "override_pack", "override_parse",
-              "tlog_record"):  # fmt: skip
-        print(f"  pymavlink / record: {k:<13}{parts[k]:7.0f}")
-    print(f"  pymavlink and the record, total  {codec:7.0f}  ({codec / raw:.2f}x the physics)")
-    print(f"  ceiling with the codec alone: raw / (raw + codec) = {raw / (raw + codec):.2f}x raw")
-    print(f"  left for everything else at 0.5x raw: raw - codec = {raw - codec:.0f} us")
-    out = {"raw_us": raw, "codec_us": parts, "ceiling_ratio": raw / (raw + codec),
-           "budget_left_us": raw - codec, "rows": rows}  # fmt: skip
+              "tlog_record", "total"):  # fmt: skip
+        print(f"  codec / record: {k:<17}{parts[k]:7.0f}  {fparts[k]:8.0f}  "
+              f"{parts[k] / max(fparts[k], 1e-9):5.2f}x")  # fmt: skip
+    out = {"raw_us": raw, "codec_us": parts, "mavcodec_us": fparts, "rows": rows}
+    for name, codec in (("pymavlink", parts["total"]), ("mavcodec", fparts["total"])):
+        print(f"  {name}: {codec / raw:.2f}x the physics; ceiling raw / (raw + codec) = "
+              f"{raw / (raw + codec):.2f}x raw; left for everything else at 0.5x raw: "
+              f"{raw - codec:.0f} us")  # fmt: skip
+        out[name] = {"ceiling_ratio": raw / (raw + codec), "budget_left_us": raw - codec}
+    codec = fparts["total"]  # what this tree's flight spends on the codec
     flights = [r["flight_us"] for r in rows if r["flight_us"]]
     if flights:
         fl = med(flights)
         rest = fl - raw - codec
         print(
-            f"  the in-process flight: {fl:.0f} us/frame = {raw / fl:.2f}x raw; everything "
-            f"else {rest:.0f} us, {rest / max(raw - codec, 1e-9):.1f}x what 0.5x leaves"
+            f"  the in-process flight (this tree, mavcodec): {fl:.0f} us/frame = "
+            f"{raw / fl:.2f}x raw; everything else {rest:.0f} us, "
+            f"{rest / max(raw - codec, 1e-9):.1f}x what 0.5x leaves"
         )
         out.update(flight_us=fl, flight_ratio=raw / fl, everything_else_us=rest)
     if args.json:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pymavlink import mavutil
 
 from common import mav as cmav
+from common import mavcodec
 from common.errors import LinkClosedError, LinkError
 from common.plane_modes import MODE_MANUAL, mode_name
 from common.tlog import TlogWriter
@@ -138,8 +139,8 @@ class MessageReader:
     without mavutil's per-message bookkeeping (issue 18).
 
     One read of the connection's own transport (``conn.recv``: a datagram on UDP, with
-    its client and EOF handling) is parsed by pymavlink's MAVLink object in one go
-    (``parse_buffer``), and each message goes to the connection's ``message_hooks`` (the
+    its client and EOF handling) is parsed in one go as pymavlink's MAVLink object parses
+    it (``parse_buffer``; ``common.mavcodec``, held equal to it), and each message goes to the connection's ``message_hooks`` (the
     recorder) in order, as ``post_message`` would. What is left out is what the loop never
     reads: the per-system message tables, packet-loss counts and timestamps. Kept: the
     signing link-id adoption. pymavlink stays the codec: the messages are its objects, and
@@ -170,7 +171,7 @@ class MessageReader:
             return None
         if conn.first_byte:
             conn.auto_mavlink_version(data)
-        msgs = conn.mav.parse_buffer(data)
+        msgs = mavcodec.parse_buffer(conn.mav, data)
         if msgs:
             for m in msgs:
                 for hook in conn.message_hooks:
@@ -306,9 +307,9 @@ class OverrideSender:
                 raise AssertionError(f"refusing to send PWM {v!r}")
         i = OVERRIDE_IGNORE
         c = self.conn
-        c.mav.rc_channels_override_send(
+        mavcodec.send(c.mav, c.mav.rc_channels_override_encode(
             c.target_system, c.target_component, a, e, self.ch3, r, i, i, i, i
-        )
+        ))  # fmt: skip
         self.sent += 1
 
     def release(self) -> None:

@@ -1,4 +1,4 @@
-"""UDP link: one socket, many peers, pymavlink for every byte (MAVLINK.md).
+"""UDP link: one socket, many peers, pymavlink's codec for every byte (MAVLINK.md).
 
 Each peer address gets its own ``MAVLink`` parser (so interleaved datagrams
 from two clients never corrupt each other's frames); outgoing messages are
@@ -16,6 +16,8 @@ import time
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from common import mavcodec
 
 from .counters import Rejects
 
@@ -69,9 +71,10 @@ class Link:
         self.signing_key = signing_key
         self.peer_timeout_s = peer_timeout_s
         self.max_peers = max_peers
-        # pymavlink packs every message (``msg.pack(sender)``: header with the link's
-        # sequence number, CRC, signature when signing is on); this class numbers them as
-        # ``MAVLink.send`` would and puts the bytes on the socket itself.
+        # every message is packed as pymavlink's ``msg.pack(sender)`` packs it (header with
+        # the link's sequence number, CRC, signature when signing is on; ``common.mavcodec``,
+        # held byte for byte to pymavlink); this class numbers them as ``MAVLink.send``
+        # would and puts the bytes on the socket itself.
         self.sender = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
         if signing_key is not None:
             s = self.sender.signing
@@ -101,7 +104,7 @@ class Link:
             if new:
                 peer = Peer(addr, self._new_parser(), now)
             try:
-                msgs = peer.parser.parse_buffer(data) or []
+                msgs = mavcodec.parse_buffer(peer.parser, data) or []
             except Exception as exc:  # robust parsing should not raise; never crash
                 self.rejects.add("bad_data")
                 log.debug("parse error from %s: %s", addr, exc)
@@ -199,10 +202,10 @@ class Link:
         self._sendall(buf)
 
     def _pack(self, msg) -> bytes:
-        """One message as bytes, packed by pymavlink (sequence number, signature): what
+        """One message as bytes, as pymavlink packs it (sequence number, signature): what
         ``MAVLink.send`` writes, without its file write and statistics."""
         sender = self.sender
-        buf = msg.pack(sender)
+        buf = mavcodec.pack(msg, sender)
         sender.seq = (sender.seq + 1) % 256
         self.tx_messages += 1
         return buf

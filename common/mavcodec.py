@@ -1,0 +1,234 @@
+"""MAVLink 2 frames packed and parsed as pymavlink does, without its byte-by-byte parser.
+
+pymavlink stays the codec (MAVLINK.md, issue 18): every message here is its message
+class, built by its constructor from its own struct layout, and every frame this module
+does not handle is handed to pymavlink itself. What is left out is bookkeeping that a
+frame of our flights never needs: the parser's buffer round trips (``parse_char`` is
+called once per message and re-slices its buffer each time), ``MAVLink_header`` objects
+built twice, and the CRC object.
+
+- ``parse_buffer(mav, data)`` returns what ``mav.parse_buffer(data)`` returns and leaves
+  ``mav`` as pymavlink would (buffer, expected length, counters). It decodes unsigned
+  MAVLink 2 frames of plain messages itself (no arrays); at the first frame it cannot (a
+  signed or MAVLink 1 frame, a bad CRC, an unknown id, garbage, a frame cut short, a
+  parser with a signing key, a callback or bytes left over from an earlier read) it hands
+  the rest of the datagram to ``mav.parse_buffer``, so errors, BAD_DATA reasons and
+  statistics are pymavlink's own.
+- ``pack(msg, mav)`` returns ``msg.pack(mav)``'s bytes and sets the same attributes on
+  ``msg`` (``_payload``, ``_header``, ``_msgbuf``, ``_crc``); a signing link or a message
+  with arrays or strings is packed by pymavlink.
+
+``tests/common/test_mavcodec.py`` holds both equal to pymavlink on recorded flights (every
+message of a real bridge's tlogs, field for field and byte for byte, and the parser's state
+after each datagram), on every plain message class of both dialects, and on broken input.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from dataclasses import dataclass
+from operator import attrgetter, itemgetter
+
+_MARKER_V2 = 253
+_HEADER_LEN_V2 = 10
+_HEAD = struct.Struct("<BBBBBBB")  # marker, length, incompat, compat, seq, system, component
+_CRC = struct.Struct("<H")
+
+
+@dataclass(frozen=True)
+class _Layout:
+    cls: type
+    unpacker: struct.Struct
+    size: int
+    crc_extra: bytes  # one byte, appended to the CRC's input
+    order: object  # the wire tuple -> the constructor's arguments
+    wire: object | None  # a message -> its fields in wire order (None: pymavlink packs it)
+    strings: tuple[int, ...]  # constructor arguments that are strings (zeros stripped)
+    msg_id: int  # the class's (a message may have a field named ``id``)
+    id_bytes: bytes  # the 3-byte message id of the header
+
+
+def _layout(cls) -> _Layout | None:
+    if cls.lengths and sum(cls.lengths) != len(cls.lengths):
+        return None  # arrays: pymavlink's own regrouping
+    fmt = cls.unpacker.format
+    fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
+    orders = list(cls.orders)
+    if len(orders) == 1:
+        only = orders[0]
+
+        def order(t, only=only):
+            return (t[only],)
+    else:
+        order = itemgetter(*orders)
+    # pymavlink strips the zeros off every field that unpacks as bytes ('s' and 'c')
+    strings = tuple(i for i, w in enumerate(orders) if _field_code(fmt, w)[-1] in "sc")
+    plain = not strings
+    wire = None
+    if plain:
+        names = list(cls.ordered_fieldnames)
+        wire = attrgetter(*names) if len(names) > 1 else (lambda m, n=names[0]: (getattr(m, n),))
+    mid = cls.id
+    return _Layout(cls, cls.unpacker, cls.unpacker.size, bytes([cls.crc_extra]), order, wire,
+                   strings, mid, bytes([mid & 0xFF, (mid >> 8) & 0xFF, mid >> 16]))  # fmt: skip
+
+
+def _field_code(fmt: str, index: int) -> str:
+    """The struct code of the ``index``-th field of a pymavlink format ('<Iff10s...')."""
+    codes, count = [], ""
+    for ch in fmt.lstrip("<>=!@"):
+        if ch.isdigit():
+            count += ch
+            continue
+        codes.append(count + ch)
+        count = ""
+    return codes[index]
+
+
+class _Dialect:
+    """One pymavlink dialect module's layouts, built on first use."""
+
+    def __init__(self, module) -> None:
+        self.module = module
+        self.header = module.MAVLink_header
+        self.crc = getattr(module, "mcrf4xx", None)
+        self.x25 = module.x25crc
+        self.layouts: dict[int, _Layout | None] = {}
+        self.packing: dict[type, _Layout | None] = {}
+        self.map = module.mavlink_map
+        self.v2 = float(module.WIRE_PROTOCOL_VERSION) == 2.0  # a v1.0 module packs MAVLink 1
+
+    def layout(self, msg_id: int) -> _Layout | None:
+        try:
+            return self.layouts[msg_id]
+        except KeyError:
+            cls = self.map.get(msg_id)
+            lay = None if cls is None else _layout(cls)
+            self.layouts[msg_id] = lay
+            return lay
+
+    def layout_of(self, cls) -> _Layout | None:
+        """The layout of a message class (an id may name another class in ``mavlink_map``:
+        dialects that include others can reuse one)."""
+        try:
+            return self.packing[cls]
+        except KeyError:
+            lay = self.packing[cls] = _layout(cls)
+            return lay
+
+    def checksum(self, data, extra: bytes) -> int:
+        crc = self.crc
+        if crc is not None:
+            return crc(extra, crc(data, 0xFFFF))
+        c = self.x25(bytes(data))
+        c.accumulate(extra)
+        return c.crc
+
+
+_DIALECTS: dict[str, _Dialect] = {}
+
+
+def _dialect(obj) -> _Dialect:
+    """The dialect module of a pymavlink object (a ``MAVLink`` parser or a message)."""
+    name = type(obj).__module__
+    d = _DIALECTS.get(name)
+    if d is None:
+        d = _DIALECTS[name] = _Dialect(sys.modules[name])
+    return d
+
+
+def parse_buffer(mav, data) -> list | None:
+    """``mav.parse_buffer(data)``: the messages of one datagram (None when there are none)."""
+    d = _dialect(mav)
+    if (not d.v2 or len(mav.buf) != mav.buf_index or mav.signing.secret_key is not None
+            or mav.callback is not None or d.module.MAVLINK_IGNORE_CRC):  # fmt: skip
+        return mav.parse_buffer(data)
+    n = len(data)
+    out: list = []
+    i = 0
+    header, layout, checksum = d.header, d.layout, d.checksum
+    while i < n:
+        if n - i < _HEADER_LEN_V2 + 2 or data[i] != _MARKER_V2 or data[i + 2] != 0:
+            break  # MAVLink 1, signed, garbage or a cut frame: pymavlink's
+        mlen = data[i + 1]
+        end = i + _HEADER_LEN_V2 + mlen + 2
+        if end > n:
+            break
+        msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+        lay = layout(msg_id)
+        if lay is None:
+            break
+        frame = bytearray(data[i:end])
+        crc = frame[-2] | (frame[-1] << 8)
+        if checksum(memoryview(frame)[1:-2], lay.crc_extra) != crc:
+            break  # pymavlink names the bad CRC
+        payload = bytes(frame[_HEADER_LEN_V2:-2])
+        if mlen < lay.size:
+            payload += bytes(lay.size - mlen)
+        elif mlen > lay.size:
+            payload = payload[: lay.size]
+        args = lay.order(lay.unpacker.unpack(payload))
+        if lay.strings:
+            args = list(args)
+            for k in lay.strings:
+                args[k] = args[k].rstrip(b"\x00")
+        m = lay.cls(*args)
+        m._signed = False
+        m._msgbuf = frame
+        m._payload = frame[6:-2]  # pymavlink's own slice (from the v1 header's length)
+        m._crc = crc
+        m._header = header(msg_id, 0, frame[3], mlen, frame[4], frame[5], frame[6])
+        out.append(m)
+        i = end
+    if i:  # what pymavlink's parse_char would have counted for these frames
+        mav.total_bytes_received += i
+        mav.total_packets_received += len(out)
+        mav.expected_length = _HEADER_LEN_V2 + 2
+        mav.have_prefix_error = False
+    if i < n:
+        rest = mav.parse_buffer(data[i:] if i else data)
+        if rest:
+            out.extend(rest)
+    return out or None
+
+
+def pack(msg, mav) -> bytes:
+    """``msg.pack(mav)``: one message as the bytes pymavlink sends, with ``mav``'s
+    sequence number and ids (the caller advances the sequence, as ``MAVLink.send`` does)."""
+    d = _dialect(msg)  # its class's module packs it in pymavlink
+    lay = d.layout_of(type(msg))
+    if not d.v2 or lay is None or lay.wire is None or mav.signing.sign_outgoing:
+        return msg.pack(mav)
+    payload = lay.unpacker.pack(*lay.wire(msg))
+    stripped = payload.rstrip(b"\x00")  # MAVLink 2 drops trailing zeros, keeps one byte
+    payload = stripped if stripped else payload[:1]
+    plen = len(payload)
+    seq, system, component = mav.seq, mav.srcSystem, mav.srcComponent
+    head = _HEAD.pack(_MARKER_V2, plen, 0, 0, seq, system, component) + lay.id_bytes
+    body = head + payload
+    crc = d.checksum(memoryview(body)[1:], lay.crc_extra)
+    buf = body + _CRC.pack(crc)
+    msg._payload = payload
+    msg._header = d.header(lay.msg_id, incompat_flags=0, compat_flags=0, mlen=plen, seq=seq,
+                           srcSystem=system, srcComponent=component)  # fmt: skip
+    msg._msgbuf = bytearray(buf)
+    msg._crc = crc
+    return buf
+
+
+def send(mav, msg) -> None:
+    """``mav.send(msg)``: packed as above, written to ``mav.file``, numbered and counted,
+    and handed to the send callback (the recorder), as pymavlink's ``MAVLink.send`` does."""
+    buf = pack(msg, mav)
+    mav.file.write(buf)
+    mav.seq = (mav.seq + 1) % 256
+    mav.total_packets_sent += 1
+    mav.total_bytes_sent += len(buf)
+    cb = mav.send_callback
+    if (
+        cb is not None
+        and mav.send_callback_args is not None
+        and mav.send_callback_kwargs is not None
+    ):
+        cb(msg, *mav.send_callback_args, **mav.send_callback_kwargs)
