@@ -81,12 +81,14 @@ def codec_us_per_frame(frames: list[list], overrides: list, *, fast: bool = Fals
     from common import mavcodec
     from common.tlog import TlogWriter
 
-    if fast:
-        pack, parse = mavcodec.pack, mavcodec.parse_buffer
+    if fast:  # the bridge packs with ``frame``, the companion sends with ``pack``
+        tpack, pack, parse = mavcodec.frame, mavcodec.pack, mavcodec.parse_buffer
     else:
 
         def pack(m, mav):
             return m.pack(mav)
+
+        tpack = pack
 
         def parse(mav, d):
             return mav.parse_buffer(d)
@@ -95,7 +97,7 @@ def codec_us_per_frame(frames: list[list], overrides: list, *, fast: bool = Fals
     companion = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     n = len(frames)
     t0 = time.perf_counter()
-    datagrams = [b"".join(pack(m, bridge) for m in msgs) for msgs in frames]
+    datagrams = [b"".join(tpack(m, bridge) for m in msgs) for msgs in frames]
     t1 = time.perf_counter()
     parsed = 0
     for d in datagrams:
@@ -129,6 +131,24 @@ def codec_us_per_frame(frames: list[list], overrides: list, *, fast: bool = Fals
     return us
 
 
+def codec_both(frames: list[list], overrides: list, passes: int) -> tuple[dict, dict]:
+    """pymavlink's and mavcodec's work per frame, each piece the best of ``passes`` passes,
+    the two alternating pass by pass (so a busy moment of the machine hits both alike)."""
+    ref: list[dict] = []
+    fast: list[dict] = []
+    for _ in range(passes):
+        ref.append(codec_us_per_frame(frames, overrides))
+        fast.append(codec_us_per_frame(frames, overrides, fast=True))
+
+    def best(rows: list[dict]) -> dict:
+        out = {k: min(r[k] for r in rows) for k in rows[0] if k != "total"}
+        out["messages_per_frame"] = rows[0]["messages_per_frame"]
+        out["total"] = sum(v for k, v in out.items() if k != "messages_per_frame")
+        return out
+
+    return best(ref), best(fast)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
@@ -141,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bridge-config", default="configs/bridge/eval.yaml")
     ap.add_argument("--repeat", type=int, default=3, help="raw / codec / flight, alternating")
     ap.add_argument("--raw-sim-s", type=float, default=300.0, help="simulated s of raw JSBSim")
+    ap.add_argument("--passes", type=int, default=5,
+                    help="codec passes per repeat, each piece the best of them")  # fmt: skip
     ap.add_argument("--wall-timeout-s", type=float, default=900.0)
     ap.add_argument("--json", help="also write the results here")
     args = ap.parse_args(argv)
@@ -158,8 +180,7 @@ def main(argv: list[str] | None = None) -> int:
                 flight_us = 0.1e6 / f["sim_s_per_wall_s"]
                 tlog = Path(tmp) / f"f{i}" / "flight.tlog"
             msgs = frames_of(tlog)
-            codec = codec_us_per_frame(*msgs)
-            fast = codec_us_per_frame(*msgs, fast=True)
+            codec, fast = codec_both(*msgs, args.passes)
             rows.append({"raw_us": raw_us, "codec_us": codec, "fast_us": fast,
                          "flight_us": flight_us})  # fmt: skip
             print(f"[{i + 1}/{args.repeat}] raw JSBSim {raw_us:6.0f} us/frame, pymavlink "

@@ -15,8 +15,10 @@ built twice, and the CRC object.
   the rest of the datagram to ``mav.parse_buffer``, so errors, BAD_DATA reasons and
   statistics are pymavlink's own.
 - ``pack(msg, mav)`` returns ``msg.pack(mav)``'s bytes and sets the same attributes on
-  ``msg`` (``_payload``, ``_header``, ``_msgbuf``, ``_crc``); a signing link or a message
-  with arrays or strings is packed by pymavlink.
+  ``msg`` (``_payload``, ``_header``, ``_msgbuf``, ``_crc``); ``frame(msg, mav)`` returns
+  the same bytes and leaves ``msg`` alone (a sender that discards its messages); a signing
+  link or a message with arrays is packed by pymavlink. ``send(mav, msg)`` is
+  ``mav.send(msg)``.
 
 ``tests/common/test_mavcodec.py`` holds both equal to pymavlink on recorded flights (every
 message of a real bridge's tlogs, field for field and byte for byte, and the parser's state
@@ -32,8 +34,8 @@ from operator import attrgetter, itemgetter
 
 _MARKER_V2 = 253
 _HEADER_LEN_V2 = 10
-_HEAD = struct.Struct("<BBBBBBB")  # marker, length, incompat, compat, seq, system, component
 _CRC = struct.Struct("<H")
+_NONE = object()  # not looked up yet
 
 
 @dataclass(frozen=True)
@@ -63,11 +65,12 @@ def _layout(cls) -> _Layout | None:
     else:
         order = itemgetter(*orders)
     # pymavlink strips the zeros off every field that unpacks as bytes ('s' and 'c')
-    strings = tuple(i for i, w in enumerate(orders) if _field_code(fmt, w)[-1] in "sc")
-    plain = not strings
+    codes = [_field_code(fmt, w) for w in range(len(cls.ordered_fieldnames))]
+    strings = tuple(i for i, w in enumerate(orders) if codes[w][-1] in "sc")
     wire = None
-    if plain:
-        names = list(cls.ordered_fieldnames)
+    if "c" not in "".join(codes):  # pymavlink packs a string from its raw bytes, ``_NAME_raw``
+        names = [f"_{n}_raw" if c[-1] == "s" else n
+                 for n, c in zip(cls.ordered_fieldnames, codes, strict=True)]  # fmt: skip
         wire = attrgetter(*names) if len(names) > 1 else (lambda m, n=names[0]: (getattr(m, n),))
     mid = cls.id
     return _Layout(cls, cls.unpacker, cls.unpacker.size, bytes([cls.crc_extra]), order, wire,
@@ -92,8 +95,7 @@ class _Dialect:
     def __init__(self, module) -> None:
         self.module = module
         self.header = module.MAVLink_header
-        self.crc = getattr(module, "mcrf4xx", None)
-        self.x25 = module.x25crc
+        self.crc = getattr(module, "mcrf4xx", None)  # fastcrc's, as pymavlink uses it (or None)
         self.layouts: dict[int, _Layout | None] = {}
         self.packing: dict[type, _Layout | None] = {}
         self.map = module.mavlink_map
@@ -117,14 +119,6 @@ class _Dialect:
             lay = self.packing[cls] = _layout(cls)
             return lay
 
-    def checksum(self, data, extra: bytes) -> int:
-        crc = self.crc
-        if crc is not None:
-            return crc(extra, crc(data, 0xFFFF))
-        c = self.x25(bytes(data))
-        c.accumulate(extra)
-        return c.crc
-
 
 _DIALECTS: dict[str, _Dialect] = {}
 
@@ -134,20 +128,22 @@ def _dialect(obj) -> _Dialect:
     name = type(obj).__module__
     d = _DIALECTS.get(name)
     if d is None:
-        d = _DIALECTS[name] = _Dialect(sys.modules[name])
+        d = _dialect_of_module(name)
     return d
 
 
 def parse_buffer(mav, data) -> list | None:
     """``mav.parse_buffer(data)``: the messages of one datagram (None when there are none)."""
     d = _dialect(mav)
-    if (not d.v2 or len(mav.buf) != mav.buf_index or mav.signing.secret_key is not None
-            or mav.callback is not None or d.module.MAVLINK_IGNORE_CRC):  # fmt: skip
+    crcf = d.crc
+    if (not d.v2 or crcf is None or len(mav.buf) != mav.buf_index
+            or mav.signing.secret_key is not None or mav.callback is not None
+            or d.module.MAVLINK_IGNORE_CRC):  # fmt: skip
         return mav.parse_buffer(data)
     n = len(data)
     out: list = []
     i = 0
-    header, layout, checksum = d.header, d.layout, d.checksum
+    header, layouts = d.header, d.layouts
     while i < n:
         if n - i < _HEADER_LEN_V2 + 2 or data[i] != _MARKER_V2 or data[i + 2] != 0:
             break  # MAVLink 1, signed, garbage or a cut frame: pymavlink's
@@ -156,12 +152,14 @@ def parse_buffer(mav, data) -> list | None:
         if end > n:
             break
         msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
-        lay = layout(msg_id)
+        lay = layouts.get(msg_id, _NONE)
+        if lay is _NONE:
+            lay = d.layout(msg_id)
         if lay is None:
             break
         frame = bytearray(data[i:end])
         crc = frame[-2] | (frame[-1] << 8)
-        if checksum(memoryview(frame)[1:-2], lay.crc_extra) != crc:
+        if crcf(lay.crc_extra, crcf(memoryview(frame)[1:-2], 0xFFFF)) != crc:
             break  # pymavlink names the bad CRC
         payload = bytes(frame[_HEADER_LEN_V2:-2])
         if mlen < lay.size:
@@ -193,27 +191,65 @@ def parse_buffer(mav, data) -> list | None:
     return out or None
 
 
-def pack(msg, mav) -> bytes:
-    """``msg.pack(mav)``: one message as the bytes pymavlink sends, with ``mav``'s
-    sequence number and ids (the caller advances the sequence, as ``MAVLink.send`` does)."""
-    d = _dialect(msg)  # its class's module packs it in pymavlink
-    lay = d.layout_of(type(msg))
-    if not d.v2 or lay is None or lay.wire is None or mav.signing.sign_outgoing:
+_HEAD_ID = struct.Struct("<BBBBBBB3s")  # the MAVLink 2 header, the message id as 3 bytes
+_PACKERS: dict[type, tuple | None] = {}
+
+
+def _packer(cls) -> tuple | None:
+    """What packing ``cls`` needs, or None where pymavlink packs it (arrays, a char field,
+    a MAVLink 1 module, no fast CRC)."""
+    try:
+        return _PACKERS[cls]
+    except KeyError:
+        pass
+    d = _DIALECTS.get(cls.__module__) or _dialect_of_module(cls.__module__)
+    lay = d.layout_of(cls)
+    p = None
+    if d.v2 and d.crc is not None and lay is not None and lay.wire is not None:
+        p = (lay.unpacker.pack, lay.wire, lay.id_bytes, lay.crc_extra, d.crc, d.header,
+             lay.msg_id)  # fmt: skip
+    _PACKERS[cls] = p
+    return p
+
+
+def _dialect_of_module(name: str) -> _Dialect:
+    d = _DIALECTS[name] = _Dialect(sys.modules[name])
+    return d
+
+
+def frame(msg, mav) -> bytes:
+    """The bytes of ``msg.pack(mav)`` (``mav``'s sequence number and ids; the caller
+    advances the sequence, as ``MAVLink.send`` does), leaving ``msg`` as it was: for a
+    sender that discards its messages once packed (the bridge). pymavlink packs what this
+    does not (and then sets its attributes as it always does)."""
+    p = _PACKERS.get(type(msg), _NONE)
+    if p is _NONE:
+        p = _packer(type(msg))
+    if p is None or mav.signing.sign_outgoing:
         return msg.pack(mav)
-    payload = lay.unpacker.pack(*lay.wire(msg))
+    payload = p[0](*p[1](msg))
     stripped = payload.rstrip(b"\x00")  # MAVLink 2 drops trailing zeros, keeps one byte
     payload = stripped if stripped else payload[:1]
-    plen = len(payload)
-    seq, system, component = mav.seq, mav.srcSystem, mav.srcComponent
-    head = _HEAD.pack(_MARKER_V2, plen, 0, 0, seq, system, component) + lay.id_bytes
-    body = head + payload
-    crc = d.checksum(memoryview(body)[1:], lay.crc_extra)
-    buf = body + _CRC.pack(crc)
-    msg._payload = payload
-    msg._header = d.header(lay.msg_id, incompat_flags=0, compat_flags=0, mlen=plen, seq=seq,
-                           srcSystem=system, srcComponent=component)  # fmt: skip
+    body = _HEAD_ID.pack(_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem,
+                         mav.srcComponent, p[2]) + payload  # fmt: skip
+    crc = p[4]
+    return body + _CRC.pack(crc(p[3], crc(body[1:], 0xFFFF)))
+
+
+def pack(msg, mav) -> bytes:
+    """``msg.pack(mav)``: the same bytes, and the same attributes set on ``msg``
+    (``_payload``, ``_header``, ``_msgbuf``, ``_crc``), as pymavlink's ``_pack`` sets them."""
+    p = _PACKERS.get(type(msg), _NONE)
+    if p is _NONE:
+        p = _packer(type(msg))
+    if p is None or mav.signing.sign_outgoing:
+        return msg.pack(mav)
+    buf = frame(msg, mav)
+    plen = buf[1]
+    msg._payload = buf[10 : 10 + plen]
+    msg._header = p[5](p[6], 0, 0, plen, mav.seq, mav.srcSystem, mav.srcComponent)
     msg._msgbuf = bytearray(buf)
-    msg._crc = crc
+    msg._crc = buf[-2] | (buf[-1] << 8)
     return buf
 
 

@@ -205,7 +205,7 @@ class Link:
         """One message as bytes, as pymavlink packs it (sequence number, signature): what
         ``MAVLink.send`` writes, without its file write and statistics."""
         sender = self.sender
-        buf = mavcodec.pack(msg, sender)
+        buf = mavcodec.frame(msg, sender)
         sender.seq = (sender.seq + 1) % 256
         self.tx_messages += 1
         return buf

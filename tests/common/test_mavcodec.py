@@ -189,7 +189,7 @@ def test_signed_frames_and_signing_parsers_go_to_pymavlink(frames):
 def test_packing_a_flight_again(frames, module):
     """Every message of the flight decoded, then packed again by both with the frame's
     own sequence number and ids: the same bytes and the same attributes set."""
-    n = 0
+    n = fast_packed = 0
     for f in frames:
         a = module.MAVLink(None).decode(bytearray(f))
         b = module.MAVLink(None).decode(bytearray(f))
@@ -201,7 +201,14 @@ def test_packing_a_flight_again(frames, module):
         got = mavcodec.pack(b, fast)
         assert type(want) is type(got) and want == got
         assert _fields(a) == _fields(b)
+        c = module.MAVLink(None).decode(bytearray(f))
+        before = _fields(c)
+        assert mavcodec.frame(c, fast) == want  # the bytes alone, the message untouched
+        fast_packed += mavcodec._packer(type(c)) is not None
+        if mavcodec._packer(type(c)) is not None:  # (pymavlink's pack sets them)
+            assert _fields(c) == before
         n += bytes(want) == f
+    assert fast_packed == len(frames)  # every one, strings too
     # and they are the bytes that were on the wire (the companion's first heartbeats are
     # MAVLink 1, before it hears the vehicle's version)
     assert n == sum(f[0] == 253 for f in frames) > 1000
@@ -247,6 +254,7 @@ def test_every_plain_message_class(module):
             want = a.pack(ref)
             got = mavcodec.pack(b, fast)
             assert want == got, cls.__name__
+            assert mavcodec.frame(cls(**values), fast) == want, cls.__name__
             assert _fields(a) == _fields(b), cls.__name__
             packed += lay.wire is not None
             n, handed = _both(module, [bytes(want), bytes(want) + bytes(want)])
