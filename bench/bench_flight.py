@@ -304,7 +304,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--aircraft", default="f16")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--bridge-config", default="configs/bridge/eval.yaml")
-    ap.add_argument("--repeat", type=int, default=3, help="raw / flight per root, alternating")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="raw / flight per root, the roots' order reversed every other repeat")  # fmt: skip
     ap.add_argument("--raw-sim-s", type=float, default=300.0, help="simulated s of raw JSBSim")
     ap.add_argument("--profile", action="store_true", help="one more flight per root under py-spy")
     ap.add_argument("--inprocess", action="store_true",
@@ -327,7 +328,10 @@ def main(argv: list[str] | None = None) -> int:
         work = args.keep or Path(tmp)
         for i in range(args.repeat):
             res["raw"].append(raw_rate(args.aircraft, args.raw_sim_s))
-            for j, r in enumerate(roots):
+            order = list(enumerate(roots))
+            if i % 2:  # the roots take turns at going first
+                order.reverse()
+            for j, r in order:
                 rec = fly(r, args, work / f"r{j}_{i}")
                 res["flights"][str(r)].append(rec)
                 print(f"[{i + 1}/{args.repeat}] raw {res['raw'][-1]:6.1f}  {r}: "
@@ -373,6 +377,15 @@ def main(argv: list[str] | None = None) -> int:
         for k, b in res["profiles"].get(str(r), {}).items():
             print(f"  {k} (py-spy, {args.rate_hz} Hz):")
             print_budget(b, args.min_us, args.top)
+    if len(roots) > 1:
+        first = roots[0]
+        for r in roots[1:]:
+            for path, key in (("MAVLink", "flights"), ("in process", "inprocess")):
+                a, b = res[key].get(str(first), []), res[key].get(str(r), [])
+                if a and b:
+                    x = [q["sim_s_per_wall_s"] / p["sim_s_per_wall_s"]
+                         for p, q in zip(a, b, strict=True)]  # fmt: skip
+                    print(f"{r} against {first}, {path}, same repeat: {_spread(x, 2)}x")
     if args.json:
         args.json.write_text(json.dumps(res, indent=2))
     return 0
