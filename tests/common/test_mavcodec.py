@@ -118,11 +118,12 @@ def _datagrams(frames, per: int) -> list[bytes]:
 def test_a_flight_parses_as_pymavlink_parses_it(frames, module, per):
     n, handed = _both(module, _datagrams(frames, per))
     assert n == len(frames)
-    # the fast path decoded nearly all of it (not pymavlink behind it): what it handed on
-    # is the companion's first MAVLink 1 heartbeats and the rest of their datagrams
+    # the fast path decoded it (not pymavlink behind it): what it handed on is at most the
+    # companion's first heartbeats where they went out as MAVLink 1 (before the process
+    # chose MAVLink 2: it depends on what was imported first) and the rest of their datagrams
     v1 = [i for i, f in enumerate(frames) if f[0] != 253]
-    assert v1 and v1[-1] < 50
-    assert handed <= sum(len(f) for f in frames[: v1[-1] + per])
+    assert not v1 or v1[-1] < 50
+    assert handed <= sum(len(f) for f in frames[: v1[-1] + per if v1 else 0])
 
 
 @pytest.mark.parametrize("module", DIALECTS, ids=["ardupilotmega", "all"])
@@ -209,8 +210,7 @@ def test_packing_a_flight_again(frames, module):
             assert _fields(c) == before
         n += bytes(want) == f
     assert fast_packed == len(frames)  # every one, strings too
-    # and they are the bytes that were on the wire (the companion's first heartbeats are
-    # MAVLink 1, before it hears the vehicle's version)
+    # and they are the bytes that were on the wire (but any MAVLink 1 heartbeats, above)
     assert n == sum(f[0] == 253 for f in frames) > 1000
 
 
