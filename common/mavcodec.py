@@ -52,6 +52,8 @@ class _Layout:
 
 
 def _layout(cls) -> _Layout | None:
+    if not getattr(cls, "fieldnames", None):
+        return None  # not a message class (BAD_DATA, an unknown id): pymavlink's
     if cls.lengths and sum(cls.lengths) != len(cls.lengths):
         return None  # arrays: pymavlink's own regrouping
     fmt = cls.unpacker.format
@@ -123,23 +125,22 @@ class _Dialect:
 _DIALECTS: dict[str, _Dialect] = {}
 
 
-def _dialect(obj) -> _Dialect:
-    """The dialect module of a pymavlink object (a ``MAVLink`` parser or a message)."""
-    name = type(obj).__module__
-    d = _DIALECTS.get(name)
-    if d is None:
-        d = _dialect_of_module(name)
-    return d
+def _dialect(obj) -> _Dialect | None:
+    """The dialect module of a pymavlink object (a ``MAVLink`` parser or a message), or
+    None when its class is not one of a dialect module's own (a subclass elsewhere, which
+    may override what this module would bypass: pymavlink's then)."""
+    return _dialect_of_module(type(obj).__module__)
 
 
 def parse_buffer(mav, data) -> list | None:
     """``mav.parse_buffer(data)``: the messages of one datagram (None when there are none)."""
     d = _dialect(mav)
+    if (d is None or type(mav) is not d.module.MAVLink or not d.v2 or d.crc is None
+            or not isinstance(data, (bytes, bytearray)) or not data
+            or len(mav.buf) != mav.buf_index or mav.signing.secret_key is not None
+            or mav.callback is not None or d.module.MAVLINK_IGNORE_CRC):  # fmt: skip
+        return mav.parse_buffer(data)  # (an empty datagram too: it clears the prefix error)
     crcf = d.crc
-    if (not d.v2 or crcf is None or len(mav.buf) != mav.buf_index
-            or mav.signing.secret_key is not None or mav.callback is not None
-            or d.module.MAVLINK_IGNORE_CRC):  # fmt: skip
-        return mav.parse_buffer(data)
     n = len(data)
     out: list = []
     i = 0
@@ -202,18 +203,24 @@ def _packer(cls) -> tuple | None:
         return _PACKERS[cls]
     except KeyError:
         pass
-    d = _DIALECTS.get(cls.__module__) or _dialect_of_module(cls.__module__)
-    lay = d.layout_of(cls)
-    p = None
-    if d.v2 and d.crc is not None and lay is not None and lay.wire is not None:
+    d = _dialect_of_module(cls.__module__)
+    lay = None if d is None or d.map.get(cls.id) is not cls else d.layout_of(cls)
+    p = None  # (a class outside its dialect's map, a subclass, is pymavlink's)
+    if lay is not None and d.v2 and d.crc is not None and lay.wire is not None:
         p = (lay.unpacker.pack, lay.wire, lay.id_bytes, lay.crc_extra, d.crc, d.header,
              lay.msg_id)  # fmt: skip
     _PACKERS[cls] = p
     return p
 
 
-def _dialect_of_module(name: str) -> _Dialect:
-    d = _DIALECTS[name] = _Dialect(sys.modules[name])
+def _dialect_of_module(name: str) -> _Dialect | None:
+    try:
+        return _DIALECTS[name]
+    except KeyError:
+        pass
+    module = sys.modules.get(name)
+    ok = all(hasattr(module, a) for a in ("mavlink_map", "MAVLink_header", "MAVLink", "x25crc"))
+    d = _DIALECTS[name] = _Dialect(module) if ok else None
     return d
 
 
@@ -230,8 +237,12 @@ def frame(msg, mav) -> bytes:
     payload = p[0](*p[1](msg))
     stripped = payload.rstrip(b"\x00")  # MAVLink 2 drops trailing zeros, keeps one byte
     payload = stripped if stripped else payload[:1]
-    body = _HEAD_ID.pack(_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem,
-                         mav.srcComponent, p[2]) + payload  # fmt: skip
+    try:
+        head = _HEAD_ID.pack(_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem,
+                             mav.srcComponent, p[2])  # fmt: skip
+    except struct.error:  # a sequence number or id out of range: pymavlink's error
+        return msg.pack(mav)
+    body = head + payload
     crc = p[4]
     return body + _CRC.pack(crc(p[3], crc(body[1:], 0xFFFF)))
 
@@ -244,7 +255,7 @@ def pack(msg, mav) -> bytes:
         p = _packer(type(msg))
     if p is None or mav.signing.sign_outgoing:
         return msg.pack(mav)
-    buf = frame(msg, mav)
+    buf = frame(msg, mav)  # (an id out of range raises from pymavlink's pack, as it would)
     plen = buf[1]
     msg._payload = buf[10 : 10 + plen]
     msg._header = p[5](p[6], 0, 0, plen, mav.seq, mav.srcSystem, mav.srcComponent)

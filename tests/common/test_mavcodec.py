@@ -301,3 +301,51 @@ def test_send_is_pymavlink_s_send():
     assert (ref.seq, ref.total_packets_sent, ref.total_bytes_sent) == (
         fast.seq, fast.total_packets_sent, fast.total_bytes_sent)  # fmt: skip
     assert seen["ref"] == seen["fast"] and fast.seq == 4
+
+
+def test_what_a_review_found():
+    """An empty datagram clears the prefix error as pymavlink's does; a sender id out of
+    range, a message pymavlink cannot pack, a subclass elsewhere, input that is not bytes:
+    each as pymavlink has it (its errors, its attributes)."""
+    hb = mav_apm.MAVLink_heartbeat_message(1, 2, 3, 4, 5, 3).pack(_parser(mav_apm))
+    _both(mav_apm, [b"\x00", b"", b"\x00" + bytes(hb)], robust=False)
+    _both(mav_apm, [b"\x00", b"", b"\x00" + bytes(hb)], robust=True)
+
+    a = mav_apm.MAVLink_heartbeat_message(1, 2, 3, 4, 5, 3)
+    b = mav_apm.MAVLink_heartbeat_message(1, 2, 3, 4, 5, 3)
+    with pytest.raises(struct.error) as want:
+        a.pack(mav_apm.MAVLink(None, 300, 1))
+    for fn in (mavcodec.pack, mavcodec.frame):
+        with pytest.raises(struct.error) as got:
+            fn(b, mav_apm.MAVLink(None, 300, 1))
+        assert str(got.value) == str(want.value)
+    assert _fields(a) == _fields(b)  # pymavlink set its attributes before it raised
+
+    bad = mav_apm.MAVLink_bad_data(b"\x01\x02", "reason")
+    with pytest.raises(NotImplementedError):
+        mavcodec.pack(bad, _parser(mav_apm))
+
+    class Sub(mav_apm.MAVLink):
+        pass
+
+    class SubMsg(mav_apm.MAVLink_attitude_message):
+        pass
+
+    ref, sub = _parser(mav_apm), Sub(None, 1, 1)
+    frames = [bytes(hb), bytes(hb) + bytes(hb)]
+    for d in frames:
+        assert [_fields(m) for m in ref.parse_buffer(d)] == [
+            _fields(m) for m in mavcodec.parse_buffer(sub, d)
+        ]
+    m1, m2 = SubMsg(1, 0.1, 0.2, 0.3, 0, 0, 0), SubMsg(1, 0.1, 0.2, 0.3, 0, 0, 0)
+    assert m1.pack(_parser(mav_apm)) == mavcodec.pack(m2, _parser(mav_apm))
+
+    ref, fast = _parser(mav_apm), _parser(mav_apm)
+    with pytest.raises(ValueError):
+        ref.parse_buffer([*hb, 256])
+    with pytest.raises(ValueError):
+        mavcodec.parse_buffer(fast, [*hb, 256])
+    assert _state(ref) == _state(fast)
+    assert [_fields(m) for m in ref.parse_buffer(list(hb))] == [
+        _fields(m) for m in mavcodec.parse_buffer(fast, list(hb))
+    ]
