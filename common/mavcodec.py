@@ -113,8 +113,7 @@ class _Dialect:
             return lay
 
     def layout_of(self, cls) -> _Layout | None:
-        """The layout of a message class (an id may name another class in ``mavlink_map``:
-        dialects that include others can reuse one)."""
+        """The layout of a message class, for packing it."""
         try:
             return self.packing[cls]
         except KeyError:
@@ -122,7 +121,7 @@ class _Dialect:
             return lay
 
 
-_DIALECTS: dict[str, _Dialect] = {}
+_DIALECTS: dict[str, _Dialect | None] = {}  # module name -> its dialect (None: not one)
 
 
 def _dialect(obj) -> _Dialect | None:
