@@ -188,6 +188,21 @@ def cli_time(tree: Path, data: Path, out: Path, epochs: int) -> float:
     return time.perf_counter() - t0
 
 
+def same_checkpoints(a: Path, b: Path) -> dict:
+    """Whether two trainings' checkpoints hold the same weights bit for bit, and how far
+    their per-epoch histories (``MODEL.history.json``) differ."""
+    ca, cb = (torch.load(p, map_location="cpu", weights_only=True) for p in (a, b))
+    sa, sb = ca["state_dict"], cb["state_dict"]
+    weights = sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
+    ha, hb = (json.loads(p.with_suffix(".history.json").read_text()) for p in (a, b))
+    rel = {}
+    for k in ("train_loss", "train_clean_loss", "val_loss"):
+        x, y = np.asarray(ha[k], dtype=float), np.asarray(hb[k], dtype=float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        rel[k] = float(np.max(np.abs(x[ok] - y[ok]) / np.abs(y[ok]))) if ok.any() else 0.0
+    return {"weights": bool(weights), "history_max_rel_diff": rel}
+
+
 def ensemble_dataset(args: argparse.Namespace, tmp: Path) -> tuple[Dataset, str]:
     if args.data is not None:
         return subset(load_dataset(args.data), args.ensemble_rows), f"dataset {args.data}"
@@ -219,9 +234,11 @@ def run_ensemble(args: argparse.Namespace) -> dict:
         if args.baseline is not None:
             data = Path(tmp) / "ensemble.npz"
             save_dataset(data, ds.columns, ds.meta)
-            for _ in range(args.cli_repeats):
-                cli["old"].append(cli_time(args.baseline, data, Path(tmp) / "old.pt", args.epochs))
-                cli["new"].append(cli_time(REPO, data, Path(tmp) / "new.pt", args.epochs))
+            for i in range(args.cli_repeats):  # the trees take turns at going first
+                order = [("old", args.baseline), ("new", REPO)][:: 1 if i % 2 == 0 else -1]
+                for name, tree in order:
+                    cli[name].append(cli_time(tree, data, Path(tmp) / f"{name}.pt", args.epochs))
+            cli["same"] = same_checkpoints(Path(tmp) / "old.pt", Path(tmp) / "new.pt")
     old = [r for r in runs if r["engine"] == "old"]
     new = [r for r in runs if r["engine"] == "new"]
     same = all(torch.equal(twin["weights"], n["weights"]) and twin["train_loss"] == n["train_loss"]
@@ -259,6 +276,11 @@ def run_ensemble(args: argparse.Namespace) -> dict:
         print(f"  python -m training train, end to end (fresh process: imports, data, fit, "
               f"checkpoint, plot): {args.baseline}: {_spread(cli['old'])} s; this tree: "
               f"{_spread(cli['new'])} s; {c:.2f}x")  # fmt: skip
+        same_cli = cli["same"]
+        diffs = ", ".join(f"{k} {v:.1e}" for k, v in same_cli["history_max_rel_diff"].items())
+        print(f"  the two trees' checkpoints: same weights bit for bit: "
+              f"{'yes' if same_cli['weights'] else 'NO'}; history, largest relative "
+              f"difference per epoch: {diffs}")  # fmt: skip
     for r in runs + [twin] + rows:
         r.pop("weights")
     return {"runs": runs, "twin": twin, "recipe_rows": rows, "cli": cli, "same_weights": same,

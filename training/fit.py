@@ -108,12 +108,74 @@ def replay_rows_per_epoch(n_new: int, fraction: float) -> int:
 
 
 def policy_loss(model: PolicyNet, x: np.ndarray, u: np.ndarray, loss: str) -> float:
-    """The loss of the deployed (bounded) policy on (x, u); NaN for no rows."""
+    """The loss of the deployed (bounded) policy on (x, u), by torch; NaN for no rows.
+    The reference for ``PolicyScorer``, which scores the epochs."""
     if len(x) == 0:
         return float("nan")
     with torch.no_grad():
         d = model(torch.as_tensor(x, dtype=torch.float32)) - torch.as_tensor(u, dtype=torch.float32)
         return float(d.abs().mean() if loss == "mae" else (d * d).mean())
+
+
+class PolicyScorer:
+    """``policy_loss(model, x, u, loss)`` on fixed rows for the model's current weights: the
+    history's ``train_clean_loss`` and ``val_loss`` after every epoch.
+
+    The same function as ``policy_loss`` (clip, standardise, each member's layers, the
+    output bound, the mean over members, the loss), with the rows clipped and standardised
+    once, the layers' products by torch on its own thread into fixed buffers, numpy's
+    float32 tanh in place of torch's, and the loss summed in float64: it agrees with torch
+    to float32 rounding, not bit for bit (tests/training/test_training_fit.py), and it never
+    touches the weights or the generator, so the trained weights are the same. It costs
+    about a third of ``policy_loss`` (torch 2.16's CPU tanh is about 10x slower than
+    numpy's; BENCHMARKS.md), which had become a third of a training's time. (numpy's own
+    matrix product is not used: OpenBLAS would spin a second thread beside a study's other
+    jobs.)
+    """
+
+    def __init__(self, model: PolicyNet, x: np.ndarray, u: np.ndarray, loss: str) -> None:
+        self.model, self.loss, self.n = model, loss, len(x)
+        if self.n == 0:
+            return
+        with torch.no_grad():
+            self.z = model.standardise(model.clip(torch.as_tensor(x, dtype=torch.float32)))
+        self.u = np.asarray(u, dtype=np.float32)
+        widths = model.args.sizes[1:]
+        self.work = [torch.empty((self.n, w), dtype=torch.float32) for w in widths]
+        self.acc = np.empty((self.n, widths[-1]), dtype=np.float32)
+        self.tanh = model.args.activation == "tanh"
+        self.bound = model.args.output
+
+    def __call__(self) -> float:
+        if self.n == 0:
+            return float("nan")
+        members = self.model.member_layers
+        with torch.no_grad():
+            for m, layers in enumerate(members):
+                h = self.z
+                for i, layer in enumerate(layers):
+                    out = self.work[i]
+                    torch.addmm(layer.bias, h, layer.weight.t(), out=out)
+                    if i < len(layers) - 1:
+                        if self.tanh:
+                            np.tanh(out.numpy(), out=out.numpy())
+                        else:
+                            out.clamp_min_(0.0)
+                    h = out
+                y = h.numpy()
+                if self.bound == "clip":
+                    np.clip(y, -1.0, 1.0, out=y)
+                elif self.bound == "tanh":
+                    np.tanh(y, out=y)
+                if m == 0:
+                    self.acc[...] = y
+                else:
+                    self.acc += y
+        if len(members) > 1:
+            self.acc /= len(members)
+        d = np.subtract(self.acc, self.u, out=self.acc)
+        per = np.abs(d, out=d) if self.loss == "mae" else np.multiply(d, d, out=d)
+        return float(per.mean(dtype=np.float64))
 
 
 def fit(
@@ -158,12 +220,15 @@ def fit(
     if anchors is not None:
         history["l2sp_penalty"] = []
 
+    score_train = PolicyScorer(model, data.x_train, data.u_train, cfg.loss)
+    score_val = PolicyScorer(model, data.x_val, data.u_val, cfg.loss)
+
     def record(epoch: int, lr: float, train_loss: float, t: float) -> None:
         history["epoch"].append(epoch)
         history["lr"].append(lr)
         history["train_loss"].append(train_loss)
-        history["train_clean_loss"].append(policy_loss(model, data.x_train, data.u_train, cfg.loss))
-        history["val_loss"].append(policy_loss(model, data.x_val, data.u_val, cfg.loss))
+        history["train_clean_loss"].append(score_train())
+        history["val_loss"].append(score_val())
         history["time_s"].append(t)
         if anchors is not None:
             with torch.no_grad():

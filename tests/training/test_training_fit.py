@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import torch
 
+import training.fit as fit_module
 from common.errors import CheckpointError
 from common.policy_file import load_policy_file
 from training.checkpoint import load_checkpoint, policy_path_for, save_checkpoint
 from training.config import OptimConfig, SplitConfig, TrainConfig, load_train_config
-from training.fit import fit, lr_at, policy_loss, set_determinism, split_dataset
+from training.fit import PolicyScorer, fit, lr_at, policy_loss, set_determinism, split_dataset
 from training.model import ModelArgs, PolicyNet
 from training.train import new_model
 
@@ -224,6 +225,68 @@ def test_policy_loss_of_bounded_output():
     x = np.zeros((7, 12))
     assert policy_loss(model, x, np.ones((7, 3)), "mae") == pytest.approx(0.0)
     assert np.isnan(policy_loss(model, x[:0], np.ones((0, 3)), "mae"))
+
+
+@pytest.mark.parametrize("members", [1, 3])
+@pytest.mark.parametrize(
+    ("activation", "output", "clip_inputs"),
+    [("tanh", "clip", True), ("tanh", "tanh", False), ("relu", "linear", True)],
+)
+def test_policy_scorer_is_policy_loss(members, activation, output, clip_inputs):
+    """The epochs' numpy scorer gives torch's deployed-policy loss to float32 rounding, for
+    every activation, output bound and loss, inputs beyond the clipping range included."""
+    gen = torch.Generator().manual_seed(7)
+    args = ModelArgs(members=members, activation=activation, output=output,
+                     clip_inputs=clip_inputs)  # fmt: skip
+    model = PolicyNet(args)
+    model.init_weights(kind="xavier_uniform", gain=1.5, generator=gen)
+    with torch.no_grad():
+        for layers in model.member_layers:
+            for layer in layers:
+                layer.bias.uniform_(-0.5, 0.5, generator=gen)
+    rng = np.random.default_rng(3)
+    x = rng.normal(2.0, 3.0, (4001, 12))
+    u = rng.uniform(-1, 1, (4001, 3))
+    model.set_normalisation(x.mean(axis=0) + 0.1, x.std(axis=0) * 0.7)
+    if clip_inputs:
+        model.set_input_range(np.quantile(x, 0.1, axis=0), np.quantile(x, 0.9, axis=0))
+    for loss in ("mae", "mse"):
+        want = policy_loss(model, x, u, loss)
+        got = PolicyScorer(model, x, u, loss)()
+        assert got == pytest.approx(want, rel=2e-6, abs=0)
+        assert got != pytest.approx(want * (1 + 1e-4), rel=2e-6)  # the check can fail
+    # the scorer reads the weights as they are when called (every epoch's, not the first's)
+    scorer = PolicyScorer(model, x, u, "mae")
+    with torch.no_grad():
+        model.member_layers[-1][-1].bias.add_(0.3)
+    assert scorer() == pytest.approx(policy_loss(model, x, u, "mae"), rel=2e-6)
+    assert np.isnan(PolicyScorer(model, x[:0], u[:0], "mae")())
+
+
+def test_scorer_leaves_the_training_alone(synth_dataset, monkeypatch):
+    """The trained weights are bit for bit those of a fit scored by torch's policy_loss, and
+    the history's clean losses agree with torch's to float32 rounding."""
+    _, ds = synth_dataset
+
+    class TorchScorer:
+        def __init__(self, model, x, u, loss):
+            self.args = (model, x, u, loss)
+
+        def __call__(self):
+            return policy_loss(*self.args)
+
+    runs = []
+    for scorer in (PolicyScorer, TorchScorer):
+        monkeypatch.setattr(fit_module, "PolicyScorer", scorer)
+        cfg = TrainConfig(epochs=3, model=replace(TrainConfig().model, members=2))
+        split, gen, model = _setup(ds, cfg)
+        hist = fit(model, split, cfg, generator=gen, progress=False)
+        runs.append((hist, [p.detach().clone() for p in model.parameters()]))
+    (h_np, w_np), (h_t, w_t) = runs
+    assert all(torch.equal(a, b) for a, b in zip(w_np, w_t, strict=True))
+    np.testing.assert_array_equal(h_np["train_loss"], h_t["train_loss"])
+    for k in ("train_clean_loss", "val_loss"):
+        np.testing.assert_allclose(h_np[k], h_t[k], rtol=2e-6, atol=0)
 
 
 @pytest.mark.slow
