@@ -13,7 +13,9 @@ states as behaviour cloning's main weakness; this is the standard remedy.
               -> train -> policy r
 
 Every step is a documented command (``python -m companion ... --shadow expert``,
-``python -m training dataset ... --labels auto``, ``python -m training train``).
+``python -m training dataset ... --labels auto``, ``python -m training train``); the
+``python -m training`` ones run in this process (``run_training_here``: the same code, the
+same weights, without a fresh interpreter importing torch for each).
 Round r's dataset re-reads every earlier round's tlogs: each comes from the columns and
 samples cached beside it (``common.tlogcols``, ``training.dataset.log_samples``; keyed
 by the log's sha256, the config and the code), so only the new flights are decoded and
@@ -52,6 +54,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,12 +136,54 @@ class DaggerSettings:
                                  f"{getattr(self, name)} (at most 100)")  # fmt: skip
 
 
+#: The log format of ``python -m training`` (its ``logging.basicConfig``).
+_LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
+
+
 def _run(cmd: list[str], log_file) -> None:
+    """Run a documented command, its output into ``log_file``; BcpilotError unless it exits 0.
+    ``python -m training ...`` runs in this process (``run_training_here``)."""
     log_file.write("$ " + " ".join(cmd) + "\n")
     log_file.flush()
-    code = subprocess.run(cmd, stdout=log_file, stderr=subprocess.STDOUT).returncode
+    if cmd[:3] == [sys.executable, "-m", "training"]:
+        code = run_training_here(cmd[3:], log_file)
+    else:
+        code = subprocess.run(cmd, stdout=log_file, stderr=subprocess.STDOUT).returncode
     if code != 0:
         raise BcpilotError(f"exit {code} from {' '.join(cmd)} (see {log_file.name})")
+
+
+def run_training_here(argv: list[str], log_file) -> int:
+    """``python -m training ARGV`` in this process, its exit code returned: the same
+    ``training.__main__.main``, its log lines, prints and any traceback written to
+    ``log_file`` as the command's own process would write them, this process's logging
+    handlers set aside meanwhile. A DAgger loop runs six such commands (a dataset and a
+    training per round); a fresh interpreter for each spent about 2.5 s importing torch
+    and the training code per training (BENCHMARKS.md). The trained weights are the
+    same bit for bit (tests/training/experiments/test_dagger.py): each training seeds its
+    own generator and sets torch's threads and determinism itself."""
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from training.__main__ import main
+
+    root = logging.getLogger()
+    handlers, level = root.handlers[:], root.level
+    here = logging.StreamHandler(log_file)
+    here.setFormatter(logging.Formatter(_LOG_FORMAT))
+    root.handlers = [here]
+    root.setLevel(logging.DEBUG if {"-v", "--verbose"} & set(argv[:1]) else logging.INFO)
+    try:
+        with redirect_stdout(log_file), redirect_stderr(log_file):
+            return int(main(argv))
+    except SystemExit as exc:  # argparse's errors, or a command's sys.exit
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except Exception:  # noqa: BLE001 - the command failed: its traceback, as a process's
+        log_file.write(traceback.format_exc())
+        return 1
+    finally:
+        root.handlers, root.level = handlers, level
+        log_file.flush()
 
 
 def train_command(
