@@ -78,6 +78,9 @@ class RandomTurnsConfig:
     own (``training.experiments.dagger``)."""
     start_heading_deg: float = 0.0
     """Heading of the first leg, degrees from north."""
+    reverse_share: float | None = None
+    """Each turn after the first reverses the last one's side with this probability (1: a
+    zig-zag of random turns); None: every turn's side at even odds."""
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,7 @@ def build_track(spec: TrackFile, source: str = "<track>") -> tuple[Track, GeoOri
                 turn_deg_max=params.turn_deg_max,
                 alt_m=params.alt_m,
                 start_heading_deg=params.start_heading_deg,
+                reverse_share=params.reverse_share,
             )
         else:
             track = zigzag_track(

@@ -175,13 +175,19 @@ def random_turns_track(
     turn_deg_max: float,
     alt_m: float,
     start_heading_deg: float = 0.0,
+    reverse_share: float | None = None,
 ) -> Track:
     """An open track of random turns, one draw per ``seed`` (a training track: DAgger
     flights, never an evaluation task). The first leg is ``leg_m`` long (the nominal d, as
     on every task) on ``start_heading_deg``; every later leg turns by an angle drawn
     uniformly from [turn_deg_min, turn_deg_max], to the left or the right with equal odds
     (so some turns reverse the last one, as task 3's do, and some carry on, as tasks 1 and
-    2's do), and is drawn uniformly from [leg_m, leg_m_max] long."""
+    2's do), and is drawn uniformly from [leg_m, leg_m_max] long.
+
+    ``reverse_share``: instead of even odds for the side, each turn after the first reverses
+    the last one's side with this probability (1: a zig-zag of random turns, every turn
+    reversing, as all of task 3's do; 0: every turn to the first one's side). The first
+    turn's side stays at even odds; None draws exactly as without it."""
     if n_waypoints < 1:
         raise TrackError(f"track {name!r}: n_waypoints must be >= 1, got {n_waypoints}")
     if not (0 < leg_m <= leg_m_max and math.isfinite(leg_m_max)):
@@ -189,16 +195,23 @@ def random_turns_track(
     if not 0 <= turn_deg_min <= turn_deg_max <= 180:
         raise TrackError(f"track {name!r}: need 0 <= turn_deg_min <= turn_deg_max <= 180, "
                          f"got {turn_deg_min}, {turn_deg_max}")  # fmt: skip
+    if reverse_share is not None and not 0.0 <= reverse_share <= 1.0:
+        raise TrackError(f"track {name!r}: reverse_share must be in [0, 1], got {reverse_share}")
     rng = np.random.default_rng(seed)
     p = np.array([0.0, 0.0, alt_m])
     start = p.copy()
     heading = math.radians(start_heading_deg)
     wps = []
+    side = 0.0  # the last turn's side (+1 / -1), none yet
     for j in range(n_waypoints):
         lam = leg_m
         if j:
-            turn = rng.uniform(turn_deg_min, turn_deg_max) * (1.0 if rng.random() < 0.5 else -1.0)
-            heading += math.radians(turn)
+            size = rng.uniform(turn_deg_min, turn_deg_max)
+            if reverse_share is None or side == 0.0:
+                side = 1.0 if rng.random() < 0.5 else -1.0
+            else:
+                side = -side if rng.random() < reverse_share else side
+            heading += math.radians(size * side)
             lam = rng.uniform(leg_m, leg_m_max)
         p = p + lam * np.array([math.sin(heading), math.cos(heading), 0.0])
         wps.append(p.copy())

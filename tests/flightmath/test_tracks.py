@@ -114,6 +114,50 @@ def test_random_turns_turn_both_ways_and_differ_by_seed():
         random_turns_track("bad", seed=0, **{**kw, "turn_deg_max": 200.0})
 
 
+def _old_random_turns(seed, n_waypoints, leg_m, leg_m_max, turn_deg_min, turn_deg_max, alt_m):
+    """The draw as written before ``reverse_share`` existed (its default must not move)."""
+    rng = np.random.default_rng(seed)
+    p, heading, wps = np.array([0.0, 0.0, alt_m]), 0.0, []
+    for j in range(n_waypoints):
+        lam = leg_m
+        if j:
+            turn = rng.uniform(turn_deg_min, turn_deg_max) * (1.0 if rng.random() < 0.5 else -1.0)
+            heading += math.radians(turn)
+            lam = rng.uniform(leg_m, leg_m_max)
+        p = p + lam * np.array([math.sin(heading), math.cos(heading), 0.0])
+        wps.append(p.copy())
+    return np.array(wps)
+
+
+@pytest.mark.parametrize("seed", [0, 7, 12100])
+def test_reverse_share_sets_how_often_a_turn_reverses_the_last(seed):
+    kw = dict(n_waypoints=60, leg_m=10000.0, leg_m_max=20000.0, turn_deg_min=10.0,
+              turn_deg_max=80.0, alt_m=1524.0)  # fmt: skip
+    plain = random_turns_track("r", seed=seed, **kw)
+    np.testing.assert_array_equal(plain.waypoints_enu, _old_random_turns(seed, **kw))
+    zig = random_turns_track("r", seed=seed, reverse_share=1.0, **kw).turn_angles_deg()
+    assert np.all(np.sign(zig[1:]) == -np.sign(zig[:-1]))  # every turn reverses: a zig-zag
+    assert np.all((np.abs(zig) >= 10.0 - 1e-9) & (np.abs(zig) <= 80.0 + 1e-9))
+    same = random_turns_track("r", seed=seed, reverse_share=0.0, **kw).turn_angles_deg()
+    assert np.all(np.sign(same) == np.sign(same[0]))  # every turn to the first one's side
+    # the sizes are the same draws whatever the sides
+    np.testing.assert_allclose(np.abs(zig), np.abs(plain.turn_angles_deg()), atol=1e-9)
+    mostly = random_turns_track("r", seed=seed, reverse_share=0.8, **kw).turn_angles_deg()
+    reversed_ = np.sign(mostly[1:]) == -np.sign(mostly[:-1])
+    assert 0.6 < reversed_.mean() < 0.97
+    with pytest.raises(TrackError, match="reverse_share"):
+        random_turns_track("bad", seed=seed, reverse_share=1.5, **kw)
+
+
+def test_the_reversing_training_track_file_is_a_zigzag_of_random_turns():
+    t, _ = load_track("configs/tracks/train_reversing_turns.yaml")
+    turns = t.turn_angles_deg()
+    assert t.name == "train_reversing_turns" and t.n_waypoints == 10 and not t.closed
+    assert np.all(np.sign(turns[1:]) == -np.sign(turns[:-1]))
+    base, _ = load_track("configs/tracks/train_random_turns.yaml")
+    np.testing.assert_allclose(np.abs(turns), np.abs(base.turn_angles_deg()), atol=1e-9)
+
+
 def test_the_training_track_file_draws_from_its_seed(tmp_path):
     base, _ = load_track("configs/tracks/train_random_turns.yaml")
     assert base.name == "train_random_turns" and base.n_waypoints == 10 and not base.closed
