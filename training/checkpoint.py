@@ -14,6 +14,8 @@ A checkpoint (``torch.save`` of plain data, loadable with ``weights_only``):
     history       per-epoch lr, train loss, clean train loss, val loss
     epoch         epochs trained (0 = the initial weights)
     base          for fine-tuned policies, the checkpoint they started from
+    init          for warm-started trainings (``train --init``), the checkpoint whose
+                  weights they began from (absent otherwise)
 
 Every checkpoint gets its numpy export next to it: MODEL.pt -> MODEL.policy.npz.
 """

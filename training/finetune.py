@@ -55,12 +55,12 @@ from .fit import ReplayRows, set_determinism, split_dataset
 from .model import PolicyNet
 from .train import (
     add_common_arguments,
+    check_base_fits,
     config_from_args,
     data_provenance,
     delay_record,
     normalisation_info,
     parse_epochs,
-    perception_delay_of,
     run_fit,
 )
 
@@ -225,24 +225,7 @@ def run(args: argparse.Namespace) -> int:
         replay, replay_ds = (
             (None, None) if replay_path is None else load_replay(replay_path, base, model)
         )
-        delay = perception_delay_of(ds)
-        if delay != float(base.get("perception_delay_s", 0.0)):
-            raise DatasetError(f"{args.data} pairs its labels for a perception delay of "
-                               f"{delay} s and {args.base} flies with "
-                               f"{float(base.get('perception_delay_s', 0.0))} s: build the "
-                               "dataset with the base's perception_delay_s")  # fmt: skip
-        interp = bool(delay_record(ds).get("perception_delay_interpolated"))
-        if interp != bool(base.get("perception_delay_interpolated")):
-            how = ("between two frames", "of whole frames")
-            raise DatasetError(f"{args.data} pairs its labels with the state {how[not interp]} "
-                               f"and {args.base} flies with the state {how[interp]}: build the "
-                               "dataset with the base's perception_delay_interpolated")  # fmt: skip
-        if ds.meta.get("feature_spec") != base.get("feature_spec"):
-            raise DatasetError(f"{args.data} has feature spec "
-                               f"{(ds.meta.get('feature_spec') or {}).get('version')!r} and "
-                               f"{args.base} was trained on "
-                               f"{(base.get('feature_spec') or {}).get('version')!r}: build the "
-                               "dataset as the base's was (previous_stick)")  # fmt: skip
+        check_base_fits(ds, base, args.data, args.base)
         set_determinism(cfg.threads)
         split = split_dataset(ds, cfg)
     except (BcpilotError, DatasetError, ValueError) as exc:

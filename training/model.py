@@ -128,6 +128,28 @@ class PolicyNet(nn.Module):
         self.input_mean.copy_(torch.as_tensor(mean, dtype=self.input_mean.dtype))
         self.input_std.copy_(torch.as_tensor(std, dtype=self.input_std.dtype))
 
+    def load_weights_restandardised(self, base: PolicyNet) -> None:
+        """Take ``base``'s weights, rewritten for this network's input statistics so that
+        the network computes what ``base`` computes: with z = (x - m) / s for ``base`` and
+        z' = (x - m') / s' here, W z + b = (W diag(s'/s)) z' + (b + W (m' - m) / s) in the
+        first layer; every other layer is copied. The same function wherever neither
+        network clips its inputs (inside both input ranges); a warm start's first step
+        (``training train --init``). ValueError when the architectures differ."""
+        if base.args.to_dict() != self.args.to_dict():
+            raise ValueError(f"the initial network is {base.args.to_dict()}, this training "
+                             f"builds {self.args.to_dict()}")  # fmt: skip
+        scale = (self.input_std.double() / base.input_std.double())[None, :]
+        shift = (self.input_mean.double() - base.input_mean.double()) / base.input_std.double()
+        with torch.no_grad():
+            for mine, theirs in zip(self.member_layers, base.member_layers, strict=True):
+                for i, (a, b) in enumerate(zip(mine, theirs, strict=True)):
+                    w, bias = b.weight.double(), b.bias.double()
+                    if i == 0:
+                        bias = bias + w @ shift
+                        w = w * scale
+                    a.weight.copy_(w.to(a.weight.dtype))
+                    a.bias.copy_(bias.to(a.bias.dtype))
+
     def set_input_range(self, low: np.ndarray, high: np.ndarray) -> None:
         """The training split's per-feature range (only with ``clip_inputs``)."""
         if not self.args.clip_inputs:

@@ -121,6 +121,30 @@ def delay_record(ds: Dataset) -> dict:
     return rec
 
 
+def check_base_fits(ds: Dataset, base: dict, data_name, base_name) -> None:
+    """DatasetError unless the dataset ``ds`` pairs its labels as the checkpoint ``base``
+    flies (the same perception delay, whole frames or between two) and has its feature
+    spec: what a training that starts from ``base`` (``finetune``, ``train --init``) needs."""
+    delay = perception_delay_of(ds)
+    if delay != float(base.get("perception_delay_s", 0.0)):
+        raise DatasetError(f"{data_name} pairs its labels for a perception delay of "
+                           f"{delay} s and {base_name} flies with "
+                           f"{float(base.get('perception_delay_s', 0.0))} s: build the "
+                           "dataset with the base's perception_delay_s")  # fmt: skip
+    interp = bool(delay_record(ds).get("perception_delay_interpolated"))
+    if interp != bool(base.get("perception_delay_interpolated")):
+        how = ("between two frames", "of whole frames")
+        raise DatasetError(f"{data_name} pairs its labels with the state {how[not interp]} "
+                           f"and {base_name} flies with the state {how[interp]}: build the "
+                           "dataset with the base's perception_delay_interpolated")  # fmt: skip
+    if ds.meta.get("feature_spec") != base.get("feature_spec"):
+        raise DatasetError(f"{data_name} has feature spec "
+                           f"{(ds.meta.get('feature_spec') or {}).get('version')!r} and "
+                           f"{base_name} was trained on "
+                           f"{(base.get('feature_spec') or {}).get('version')!r}: build the "
+                           "dataset as the base's was (previous_stick)")  # fmt: skip
+
+
 def load_training_data(data: str) -> Dataset:
     """A dataset file, or a Minari dataset: ``minari:ID`` or its folder (training.minari_io)."""
     from .minari_io import is_minari_source, minari_to_dataset
@@ -222,6 +246,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", help="dataset file from `python -m training dataset`, or a Minari "
                    "dataset: minari:ID (in MINARI_DATASETS_PATH) or its folder")  # fmt: skip
     add_common_arguments(p)
+    p.add_argument("--init", metavar="CKPT.pt",
+                   help="warm start: begin from this checkpoint's weights instead of Xavier's "
+                        "(the same architecture, feature spec and perception delay). The "
+                        "inputs are standardised and clipped with this training split's "
+                        "statistics, as from scratch, and the first layer is rewritten for "
+                        "them, so the network starts as the checkpoint's function (inside both "
+                        "input ranges); the schedule is the config's (--lr sets where it "
+                        "starts). DAgger's warm-started rounds (dagger.warm_start_epochs)")  # fmt: skip
+
+
+def warm_start(model: PolicyNet, init: str, ds: Dataset, data_name: str) -> dict:
+    """``--init``: ``model`` (built for this split) takes the checkpoint's weights for its own
+    input statistics (``PolicyNet.load_weights_restandardised``); the checkpoint's record."""
+    from .checkpoint import load_checkpoint
+
+    base_model, base = load_checkpoint(init)
+    check_base_fits(ds, base, data_name, init)
+    try:
+        model.load_weights_restandardised(base_model)
+    except ValueError as exc:
+        raise ConfigError(f"--init {init}: {exc}: give a checkpoint of this config's "
+                          "network") from exc  # fmt: skip
+    return {
+        "path": str(init),
+        "sha256": hashlib.sha256(Path(init).read_bytes()).hexdigest(),
+        "epoch": base.get("epoch"),
+        "kind": base.get("kind"),
+        "data": base.get("data"),
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -237,9 +290,12 @@ def run(args: argparse.Namespace) -> int:
         split = split_dataset(ds, cfg)
         gen = torch.Generator().manual_seed(cfg.seed)
         model = new_model(cfg, split, gen)
+        init = None if args.init is None else warm_start(model, args.init, ds, args.data)
     except (BcpilotError, DatasetError, ValueError) as exc:
         log.error("%s", exc)
         return 1
+    if init is not None:
+        log.info("warm start from %s (epoch %s)", args.init, init["epoch"])
     log.info("training on %d samples, validating on %d (%s split)", split.info["train"],
              split.info["val"], split.info["mode"])  # fmt: skip
     info = {
@@ -251,6 +307,7 @@ def run(args: argparse.Namespace) -> int:
         "config_file": args.config,
         "data": data_provenance(args.data, ds, split),
         "base": None,
+        **({} if init is None else {"init": init}),
     }
     run_fit(model, split, cfg, info, generator=gen, out=Path(args.out), save_epochs=save_epochs,
             progress=not args.no_progress, plot=not args.no_plot)  # fmt: skip

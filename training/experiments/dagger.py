@@ -108,6 +108,12 @@ class DaggerSettings:
     """With ``track``: how many of each round's flights fly it (the last ones); the others
     fly the demonstration task, ``laps_per_flight`` laps each, as without ``track``
     (``waypoints_per_flight`` is then the track flights' alone). None: every flight."""
+    warm_start_epochs: int | None = None
+    """Warm-started rounds (a recipe change, issue 18): round r >= 1 trains this many epochs
+    from round r - 1's policy (``training train --init``) on the aggregate, its learning rate
+    going on from where the rounds before left it (lr0 decay^(epochs trained so far)), as one
+    training that sees more data as it goes. None: every round trains from scratch for the
+    config's epochs (the paper's DAgger)."""
 
     def __post_init__(self) -> None:
         if not (self.shadow in ("expert", "neutral") or self.shadow.startswith(("expert:", "bc:"))):
@@ -130,6 +136,14 @@ class DaggerSettings:
             if not 1 <= self.track_flights <= self.flights_per_round:
                 raise ValueError(f"dagger.track_flights must be 1..flights_per_round "
                                  f"({self.flights_per_round}), got {self.track_flights}")  # fmt: skip
+        if self.warm_start_epochs is not None:
+            if self.warm_start_epochs < 1:
+                raise ValueError(f"dagger.warm_start_epochs is too small: "
+                                 f"{self.warm_start_epochs}")  # fmt: skip
+            if self.select_candidates > 1:
+                raise ValueError("dagger.warm_start_epochs with select_candidates > 1: the "
+                                 "candidates would train from scratch beside a warm-started "
+                                 "round; use one or the other")  # fmt: skip
         for name in ("flights_per_round", "select_flights"):
             if getattr(self, name) > 100:
                 raise ValueError(f"dagger.{name} is too large for the seed layout: "
@@ -189,9 +203,11 @@ def run_training_here(argv: list[str], log_file) -> int:
 def train_command(
     data: Path, out: Path, *, train_config: str, seed: int, epochs: int | None,
     base_policy: Path | None = None, finetune_args: Sequence[str] = (),
+    init: Path | None = None, lr: float | None = None,
 ) -> list[str]:  # fmt: skip
     """``training train DATA`` or, from a pretrained policy, ``training finetune BASE DATA``
-    with the fine-tuning levers ``finetune_args``."""
+    with the fine-tuning levers ``finetune_args``; ``init`` (a warm start, ``train --init``)
+    and ``lr`` (where the schedule starts) are added where given."""
     py = [sys.executable, "-m", "training"]
     if base_policy is None:
         cmd = [*py, "train", str(data)]
@@ -200,38 +216,56 @@ def train_command(
     cmd += ["--config", train_config, "--out", str(out), "--seed", str(seed), "--no-progress"]
     if epochs is not None:
         cmd += ["--epochs", str(epochs)]
+    if init is not None:
+        cmd += ["--init", str(init)]
+    if lr is not None:
+        cmd += ["--lr", repr(float(lr))]
     return cmd + ([*finetune_args] if base_policy is not None else [])
 
 
-def _reads(base_policy: Path | None) -> list:
+def _reads(base_policy: Path | None, init: Path | None = None) -> list:
     """What a training reads besides its logs (kept keys without a base are as before)."""
-    return [] if base_policy is None else [file_sha(base_policy)]
+    return [file_sha(p) for p in (base_policy, init) if p is not None]
 
 
 def dataset_and_train(
     tlogs: list[str], out_dir: Path, *, preprocess_config: str, train_config: str, seed: int,
     epochs: int | None, log_file, base_policy: Path | None = None,
-    finetune_args: Sequence[str] = (), fresh: bool = False,
+    finetune_args: Sequence[str] = (), init: Path | None = None, lr: float | None = None,
+    fresh: bool = False,
 ) -> Path:  # fmt: skip
-    """The documented dataset (labels auto) and train (or, with ``base_policy``, finetune)
-    commands; returns the checkpoint. Kept where the same commands already ran on the same
-    logs (an interrupted loop resumes at the round it stopped in)."""
+    """The documented dataset (labels auto) and train (or, with ``base_policy``, finetune;
+    with ``init``, a warm start) commands; returns the checkpoint. Kept where the same
+    commands already ran on the same logs (an interrupted loop resumes at the round it
+    stopped in)."""
     data, policy = out_dir / "dataset.npz", out_dir / "policy.pt"
     py = [sys.executable, "-m", "training"]
     dataset = [*py, "dataset", *tlogs, "--out", str(data), "--config", preprocess_config,
                "--labels", "auto", "--no-progress"]  # fmt: skip
     train = train_command(data, policy, train_config=train_config, seed=seed, epochs=epochs,
-                          base_policy=base_policy, finetune_args=finetune_args)  # fmt: skip
+                          base_policy=base_policy, finetune_args=finetune_args, init=init,
+                          lr=lr)  # fmt: skip
 
     def do() -> None:
         _run(dataset, log_file)
         _run(train, log_file)
 
     step_kept(out_dir / "train.key.json",
-              key([dataset, train, [file_sha(t) for t in tlogs], *_reads(base_policy)]),
+              key([dataset, train, [file_sha(t) for t in tlogs], *_reads(base_policy, init)]),
               [data, policy, policy.with_suffix(".policy.npz")],
               do, what=f"{out_dir} training", fresh=fresh)  # fmt: skip
     return policy
+
+
+def warm_schedule(train_config: str, epochs: int | None, warm: int):
+    """Round r's starting learning rate in a warm-started loop: the config's schedule
+    (lr0 decay^(e - 1) at epoch e) gone on through round 0's epochs (``epochs`` or the
+    config's) and r - 1 warm rounds of ``warm`` epochs, lr0 decay^(E0 + warm (r - 1))."""
+    from training.config import load_train_config
+
+    cfg = load_train_config(train_config)
+    e0 = cfg.epochs if epochs is None else epochs
+    return lambda r: cfg.optim.lr * cfg.optim.lr_decay ** (e0 + warm * (r - 1))
 
 
 def fly_round(
@@ -339,6 +373,11 @@ def run_dagger(
     base = None if base_policy is None else Path(base_policy)
     if base is not None and not base.is_file():
         raise BcpilotError(f"dagger --base {base}: no such checkpoint")
+    warm = settings.warm_start_epochs
+    if warm is not None and base is not None:
+        raise BcpilotError("dagger: warm_start_epochs with a base policy: every round already "
+                           "fine-tunes the base; use one or the other")  # fmt: skip
+    schedule = None if warm is None else warm_schedule(train_config, epochs, warm)
     train_kw = dict(preprocess_config=preprocess_config, train_config=train_config, seed=seed,
                     epochs=epochs, base_policy=base, finetune_args=tuple(finetune_args),
                     fresh=fresh)  # fmt: skip
@@ -360,7 +399,11 @@ def run_dagger(
             if not new:
                 raise BcpilotError(f"dagger round {r}: no flight left a tlog")
             tlogs += new
-            policy = dataset_and_train(tlogs, rd, log_file=lf, **train_kw)
+            if schedule is None:
+                policy = dataset_and_train(tlogs, rd, log_file=lf, **train_kw)
+            else:
+                policy = dataset_and_train(tlogs, rd, log_file=lf, init=policy,
+                                           lr=schedule(r), **{**train_kw, "epochs": warm})  # fmt: skip
             rounds.append({
                 "round": r, "tlogs": list(tlogs), "policy": str(policy),
                 "flights": [{k: f.get(k) for k in FLIGHT_KEYS} for f in runs],
@@ -413,6 +456,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --track: only the last N of each round's flights fly it, the "
                         "others fly --task (--laps laps; --waypoints is the track flights'); "
                         "default all of them")  # fmt: skip
+    p.add_argument("--warm-start-epochs", type=int, default=None, metavar="E",
+                   help="warm-started rounds: round r >= 1 trains E epochs from round r - 1's "
+                        "policy, the learning-rate schedule going on from the rounds before "
+                        "(default: every round from scratch)")  # fmt: skip
     p.add_argument("--aircraft", default="f16", help="aircraft (default f16)")
     p.add_argument("--config", default="configs/train/paper.yaml", help="training config")
     p.add_argument("--preprocess-config", default="configs/train/preprocess.yaml",
@@ -450,7 +497,8 @@ def run(args: argparse.Namespace) -> int:
                                   select_candidates=args.select_candidates,
                                   select_flights=args.select_flights, track=args.track,
                                   waypoints_per_flight=args.waypoints,
-                                  track_flights=args.track_flights)  # fmt: skip
+                                  track_flights=args.track_flights,
+                                  warm_start_epochs=args.warm_start_epochs)  # fmt: skip
         rec = run_dagger(
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,

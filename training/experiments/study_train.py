@@ -66,6 +66,8 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
             cmd += ["--waypoints", str(d.waypoints_per_flight)]
         if d.track_flights is not None:  # only the last ones there, the others on the task
             cmd += ["--track-flights", str(d.track_flights)]
+        if d.warm_start_epochs is not None:  # rounds 1.. from the round before (issue 18)
+            cmd += ["--warm-start-epochs", str(d.warm_start_epochs)]
         if d.select_candidates > 1:
             cmd += ["--select-candidates", str(d.select_candidates),
                     "--select-flights", str(d.select_flights)]  # fmt: skip
