@@ -16,6 +16,9 @@ stages are also averaged over its two runs: a VM that slows over minutes of load
 of two back-to-back runs 20-25 % slower whatever its code, BENCHMARKS.md, 2026-12-25) then
 weighs on every root alike.
 
+With one ``--config`` per ``--root`` each checkout runs its own study config (a recipe
+change: the baseline's default recipe against this checkout's).
+
 Usage: python bench/bench_study.py [--config configs/study/default.yaml] [--seeds dev|report]
        [--root /tmp/base --root .] [--both-orders] [--keep DIR] [--json FILE]
 """
@@ -58,8 +61,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--config", default="configs/study/default.yaml",
-                    help="study config (read from this checkout, used for every root)")  # fmt: skip
+    ap.add_argument("--config", action="append",
+                    help="study config (read from this checkout; default "
+                         "configs/study/default.yaml): once for every root, or once per --root "
+                         "in the same order, when a recipe change makes each checkout's "
+                         "default another recipe")  # fmt: skip
     ap.add_argument("--seeds", choices=["dev", "report"], default="dev",
                     help="seed range (default dev: a benchmark is not a figure)")  # fmt: skip
     ap.add_argument("--root", type=Path, action="append",
@@ -74,15 +80,20 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="also write the figures here")
     args = ap.parse_args()
     roots = [r.resolve() for r in (args.root or [REPO])]
-    config = (REPO / args.config).resolve()
+    names = args.config or ["configs/study/default.yaml"]
+    if len(names) not in (1, len(roots)):
+        ap.error(f"--config: give one for every root or one per --root ({len(roots)}), "
+                 f"not {len(names)}")  # fmt: skip
+    per_root = names if len(names) == len(roots) else names * len(roots)
+    configs = {str(r): (REPO / c).resolve() for r, c in zip(roots, per_root, strict=True)}
     order = roots + roots[::-1] if args.both_orders else roots
     runs = []
     with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
         for i, root in enumerate(order):
-            runs.append(run_one(root, config, args.seeds, Path(args.keep or tmp) / f"study{i}",
-                                args.extra.split()))  # fmt: skip
+            runs.append(run_one(root, configs[str(root)], args.seeds,
+                                Path(args.keep or tmp) / f"study{i}", args.extra.split()))  # fmt: skip
     print(f"\nmachine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; {time.strftime('%Y-%m-%d %H:%M %Z')}; config {args.config}, "
+          f"{platform.python_version()}; {time.strftime('%Y-%m-%d %H:%M %Z')}; config {', '.join(names)}, "
           f"{args.seeds} seeds")  # fmt: skip
     stages = list(runs[0]["timings"])
     pair = len(runs) > 1 and not args.both_orders  # with both orders the ratio is below
