@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import dagger_fakes
 import numpy as np
 import pytest
 
@@ -160,16 +161,7 @@ def test_an_interrupted_loop_resumes_at_the_round_it_stopped_in(tmp_path, monkey
             out.with_suffix(".policy.npz").write_bytes(b"npz")
         ran.append((out.parent.name, cmd[3]))
 
-    def fake_flights(specs, **_kw):
-        out = []
-        for s in specs:
-            tlog = Path(s.out_dir) / f"{s.name}.tlog"
-            tlog.parent.mkdir(parents=True, exist_ok=True)
-            tlog.write_bytes(b"log")
-            flown.append(s.name)
-            out.append({"name": s.name, "seed": s.seed, "completed": True, "waypoints_passed": 5,
-                        "d_bar_m": 50.0, "failure": None, "tlog": str(tlog)})  # fmt: skip
-        return out
+    fake_flights = dagger_fakes.fake_flights(lambda s: flown.append(s.name))
 
     monkeypatch.setattr(dagger, "_run", fake_run)
     monkeypatch.setattr(evaluate, "run_many", fake_flights)
@@ -206,16 +198,9 @@ def test_dagger_from_a_base_policy_fine_tunes_it_every_round(tmp_path, monkeypat
             out.with_suffix(".policy.npz").write_bytes(b"npz")
         ran.append(cmd[3:])
 
-    def fake_flights(specs, **_kw):
-        out = []
-        for s in specs:
-            tlog = Path(s.out_dir) / f"{s.name}.tlog"
-            tlog.parent.mkdir(parents=True, exist_ok=True)
-            tlog.write_bytes(b"log")
-            flown.append((s.pilot, s.aircraft, s.shadow))
-            out.append({"name": s.name, "seed": s.seed, "completed": True, "waypoints_passed": 5,
-                        "d_bar_m": 50.0, "failure": None, "tlog": str(tlog)})  # fmt: skip
-        return out
+    fake_flights = dagger_fakes.fake_flights(
+        lambda s: flown.append((s.pilot, s.aircraft, s.shadow))
+    )
 
     monkeypatch.setattr(dagger, "_run", fake_run)
     monkeypatch.setattr(evaluate, "run_many", fake_flights)

@@ -84,26 +84,23 @@ def test_a_fixed_track_or_a_bad_template_is_refused_or_kept_as_it_is(tmp_path):
 
 
 def test_a_recipe_s_dagger_track_reaches_the_dagger_command(tmp_path):
-    from training.experiments.study import StudyDir, train_commands
+    from dagger_fakes import set0_train_commands
+
     from training.experiments.study_config import load_study_config
 
     row = {"name": "rt", "train_config": "configs/train/bcpilot.yaml",
            "dagger": {"rounds": 1, "flights_per_round": 1, "laps_per_flight": 1,
                       "track": TRAIN, "waypoints_per_flight": 10}}  # fmt: skip
     cfg = load_study_config("configs/study/quick.yaml", {"recipes": [row]})
-    sd = StudyDir(tmp_path)
-    demos = sd.demos(cfg.recipes[0], 0)
-    demos.mkdir(parents=True)
-    (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
-    (cmd,) = train_commands(cfg, sd, cfg.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, cfg)
     assert cmd[cmd.index("--track") + 1] == TRAIN and cmd[cmd.index("--waypoints") + 1] == "10"
     assert cmd[cmd.index("--task") + 1] == "task1"  # the selection's flights keep the task
     plain = load_study_config("configs/study/quick.yaml",
                               {"recipes": [{**row, "dagger": {"rounds": 1}}]})  # fmt: skip
-    (cmd,) = train_commands(plain, sd, plain.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, plain)
     assert "--track" not in cmd and "--waypoints" not in cmd and "--track-flights" not in cmd
     mixed = load_study_config("configs/study/quick.yaml", {"recipes": [
         {**row, "dagger": {**row["dagger"], "flights_per_round": 3, "track_flights": 1}}]})  # fmt: skip
-    (cmd,) = train_commands(mixed, sd, mixed.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, mixed)
     assert cmd[cmd.index("--track-flights") + 1] == "1"
     assert cmd[cmd.index("--flights") + 1] == "3"

@@ -4,6 +4,7 @@ r >= 1 trains from round r - 1's policy, its learning rate going on from the rou
 from pathlib import Path
 
 import pytest
+from dagger_fakes import fake_flights, set0_train_commands
 
 from common.config import ConfigError
 from training.config import load_train_config
@@ -41,18 +42,8 @@ def _fakes(monkeypatch, ran: list):
             out.with_suffix(".policy.npz").write_bytes(b"npz")
         ran.append(cmd[3:])
 
-    def fake_flights(specs, **_kw):
-        out = []
-        for s in specs:
-            tlog = Path(s.out_dir) / f"{s.name}.tlog"
-            tlog.parent.mkdir(parents=True, exist_ok=True)
-            tlog.write_bytes(b"log")
-            out.append({"name": s.name, "seed": s.seed, "completed": True, "waypoints_passed": 5,
-                        "d_bar_m": 50.0, "failure": None, "tlog": str(tlog)})  # fmt: skip
-        return out
-
     monkeypatch.setattr(dagger, "_run", fake_run)
-    monkeypatch.setattr(evaluate, "run_many", fake_flights)
+    monkeypatch.setattr(evaluate, "run_many", fake_flights())
 
 
 def test_warm_rounds_train_from_the_round_before(tmp_path, monkeypatch):
@@ -97,21 +88,15 @@ def test_warm_start_with_a_base_policy_is_refused(tmp_path):
 
 
 def test_a_warm_recipe_reaches_the_dagger_command(tmp_path):
-    from training.experiments.study import StudyDir, train_commands
-
     row = {"name": "warm", "train_config": BCPILOT,
            "dagger": {"rounds": 2, "flights_per_round": 1, "laps_per_flight": 1,
                       "warm_start_epochs": 25}}  # fmt: skip
     cfg = load_study_config("configs/study/quick.yaml", {"recipes": [row]})
-    sd = StudyDir(tmp_path)
-    demos = sd.demos(cfg.recipes[0], 0)
-    demos.mkdir(parents=True)
-    (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
-    (cmd,) = train_commands(cfg, sd, cfg.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, cfg)
     assert cmd[cmd.index("--warm-start-epochs") + 1] == "25"
     plain = load_study_config("configs/study/quick.yaml",
                               {"recipes": [{**row, "dagger": {"rounds": 2}}]})  # fmt: skip
-    (cmd,) = train_commands(plain, sd, plain.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, plain)
     assert "--warm-start-epochs" not in cmd
     with pytest.raises(ConfigError, match="too small"):
         load_study_config("configs/study/quick.yaml",

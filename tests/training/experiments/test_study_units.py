@@ -209,17 +209,13 @@ def test_a_row_that_shares_a_training_only_exports_its_sampling(tmp_path):
 
 def test_a_recipe_s_shadow_reaches_the_dagger_command(tmp_path):
     """Issue 19's label lever as a study row: dagger: {shadow: expert:no-tremor}."""
-    from training.experiments.study import StudyDir, train_commands
+    from dagger_fakes import set0_train_commands
 
     row = {"name": "notremor", "train_config": "configs/train/bcpilot.yaml",
            "dagger": {"rounds": 1, "flights_per_round": 1, "laps_per_flight": 1,
                       "shadow": "expert:no-tremor"}}  # fmt: skip
     cfg = load_study_config("configs/study/quick.yaml", {"recipes": [row]})
-    sd = StudyDir(tmp_path)
-    demos = sd.demos(cfg.recipes[0], 0)
-    demos.mkdir(parents=True)
-    (demos / "demos.json").write_text('{"runs": [{"tlog": "a.tlog", "completed": true}]}')
-    (cmd,) = train_commands(cfg, sd, cfg.recipes[0], 0)
+    (cmd,) = set0_train_commands(tmp_path, cfg)
     assert cmd[cmd.index("--shadow") + 1] == "expert:no-tremor"
     with pytest.raises(ConfigError, match="shadow 'expret'"):
         load_study_config("configs/study/quick.yaml",
