@@ -1,8 +1,8 @@
-# issue 18's study bench for this checkout's default recipe since 2026-12-25: bench_default_k2n2.yaml
-# (0bcb101's default recipe at K = 2 x N = 2) with the warm-started DAgger rounds adopted then (a
-# recipe change, docs/training.md "Warm-started DAgger rounds"), so that each checkout flies its own
-# default: python bench/bench_study.py --root BASELINE --root . --config
-#     configs/study/bench_default_k2n2.yaml --config configs/study/bench_default_k2n2_warm.yaml --both-orders
+# issue 18's study bench of the warm-started DAgger rounds (dagger.warm_start_epochs: 25, a recipe
+# switch measured 2026-12-25 and not adopted: docs/training.md "Warm-started DAgger rounds"):
+# bench_default_k2n2.yaml (0bcb101's default recipe at K = 2 x N = 2) with them, so that the bench
+# prints what the switch buys against issue 18's main: python bench/bench_study.py --root BASELINE
+#     --root . --config configs/study/bench_default_k2n2.yaml --config configs/study/bench_default_k2n2_warm.yaml --both-orders
 aircraft: f16
 demo_task: task1
 demo_flights: 2
@@ -24,4 +24,4 @@ recipes:
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6          # six 1-lap flights: the paper's six laps, six starts
     demo_laps_per_flight: 1
-    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, warm_start_epochs: 25}   # the warm-started rounds adopted 2026-12-25
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, warm_start_epochs: 25}   # rounds 1-2 warm-started, 25 epochs

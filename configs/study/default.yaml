@@ -28,7 +28,4 @@ recipes:
     demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
     demo_flights: 6          # six 1-lap flights: the paper's six laps, six starts
     demo_laps_per_flight: 1
-    # then 2 DAgger rounds, expert as shadow; rounds 1-2 warm-started from the round before,
-    # 25 epochs each (adopted 2026-12-25 on dev seeds, configs/study/warm_dagger_ablation.yaml;
-    # docs/training.md "Warm-started DAgger rounds"; remove warm_start_epochs for the old loop)
-    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, warm_start_epochs: 25}
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2}   # then 2 DAgger rounds, expert as shadow

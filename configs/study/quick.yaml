@@ -1,9 +1,8 @@
 # Smoke version of the study (python -m training study --quick; the study stage of
 # `make quick`): the project's default recipe, bcpilot (configs/study/default.yaml), at small
 # counts so that `make quick` stays near ten minutes on two cores: K = 2 sets of two 1-lap
-# demonstrations, one DAgger round of one 1-lap flight, 30 epochs and 8 for the warm-started
-# round (the full recipe: six demonstrations, two rounds of two 2-lap flights, 100 epochs and
-# 25 for each warm-started round), N = 2 seeds (two, so the
+# demonstrations, one DAgger round of one 1-lap flight, 30 epochs (the full recipe: six
+# demonstrations, two rounds of two 2-lap flights, 100 epochs), N = 2 seeds (two, so the
 # expert's run-to-run d-bar tau* exists) of the first three waypoints of each task (a 1-lap
 # flight of task 1 is 5 minutes of flight, about 50 s of a loaded core). The expert flies
 # the same evaluation flights (the "flies like its pilot" section). The paper's recipe is
@@ -29,7 +28,7 @@ recipes:
     demo_flights: 2
     demo_laps_per_flight: 1
     epochs: 30
-    dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1, warm_start_epochs: 8}
+    dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
   - name: bcpilot_ar1_offset  # issue 19's sampling lever: bcpilot's own policies (policy_of), AR(1) stick noise + mean residual
     policy_of: bcpilot
     preprocess_config: configs/train/preprocess.yaml
@@ -38,5 +37,5 @@ recipes:
     demo_flights: 2
     demo_laps_per_flight: 1
     epochs: 30
-    dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1, warm_start_epochs: 8}
+    dagger: {rounds: 1, flights_per_round: 1, laps_per_flight: 1}
     sampling: {noise_scale: 1.0, offset: true}
