@@ -114,6 +114,10 @@ class DaggerSettings:
     going on from where the rounds before left it (lr0 decay^(epochs trained so far)), as one
     training that sees more data as it goes. None: every round trains from scratch for the
     config's epochs (the paper's DAgger)."""
+    warm_start_lr: float | None = None
+    """With ``warm_start_epochs``: the learning rate every warm round starts at (then decaying
+    by the config's factor per epoch), instead of the schedule gone on from the rounds before
+    (None)."""
 
     def __post_init__(self) -> None:
         if not (self.shadow in ("expert", "neutral") or self.shadow.startswith(("expert:", "bc:"))):
@@ -130,6 +134,8 @@ class DaggerSettings:
             raise ValueError(
                 f"dagger.waypoints_per_flight is too small: {self.waypoints_per_flight}"
             )
+        if self.warm_start_lr is not None and self.warm_start_epochs is None:
+            raise ValueError("dagger.warm_start_lr needs dagger.warm_start_epochs")
         if self.track_flights is not None:
             if self.track is None:
                 raise ValueError("dagger.track_flights needs dagger.track (the track they fly)")
@@ -140,6 +146,8 @@ class DaggerSettings:
             if self.warm_start_epochs < 1:
                 raise ValueError(f"dagger.warm_start_epochs is too small: "
                                  f"{self.warm_start_epochs}")  # fmt: skip
+            if self.warm_start_lr is not None and not self.warm_start_lr > 0:
+                raise ValueError(f"dagger.warm_start_lr must be > 0, got {self.warm_start_lr}")
             if self.select_candidates > 1:
                 raise ValueError("dagger.warm_start_epochs with select_candidates > 1: the "
                                  "candidates would train from scratch beside a warm-started "
@@ -378,6 +386,8 @@ def run_dagger(
         raise BcpilotError("dagger: warm_start_epochs with a base policy: every round already "
                            "fine-tunes the base; use one or the other")  # fmt: skip
     schedule = None if warm is None else warm_schedule(train_config, epochs, warm)
+    if schedule is not None and settings.warm_start_lr is not None:
+        schedule = lambda _r: settings.warm_start_lr  # noqa: E731 - every warm round alike
     train_kw = dict(preprocess_config=preprocess_config, train_config=train_config, seed=seed,
                     epochs=epochs, base_policy=base, finetune_args=tuple(finetune_args),
                     fresh=fresh)  # fmt: skip
@@ -460,6 +470,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="warm-started rounds: round r >= 1 trains E epochs from round r - 1's "
                         "policy, the learning-rate schedule going on from the rounds before "
                         "(default: every round from scratch)")  # fmt: skip
+    p.add_argument("--warm-start-lr", type=float, default=None, metavar="LR",
+                   help="with --warm-start-epochs: every warm round's learning rate starts at "
+                        "LR (default: the schedule gone on from the rounds before)")  # fmt: skip
     p.add_argument("--aircraft", default="f16", help="aircraft (default f16)")
     p.add_argument("--config", default="configs/train/paper.yaml", help="training config")
     p.add_argument("--preprocess-config", default="configs/train/preprocess.yaml",
@@ -498,7 +511,8 @@ def run(args: argparse.Namespace) -> int:
                                   select_flights=args.select_flights, track=args.track,
                                   waypoints_per_flight=args.waypoints,
                                   track_flights=args.track_flights,
-                                  warm_start_epochs=args.warm_start_epochs)  # fmt: skip
+                                  warm_start_epochs=args.warm_start_epochs,
+                                  warm_start_lr=args.warm_start_lr)  # fmt: skip
         rec = run_dagger(
             args.demos, Path(args.out_dir), settings, aircraft=args.aircraft, task=args.task,
             preprocess_config=args.preprocess_config, train_config=args.config, seed=args.seed,

@@ -68,6 +68,8 @@ def _learn_commands(cfg: StudyConfig, sd: StudyDir, recipe: Recipe, j: int) -> l
             cmd += ["--track-flights", str(d.track_flights)]
         if d.warm_start_epochs is not None:  # rounds 1.. from the round before (issue 18)
             cmd += ["--warm-start-epochs", str(d.warm_start_epochs)]
+            if d.warm_start_lr is not None:
+                cmd += ["--warm-start-lr", repr(d.warm_start_lr)]
         if d.select_candidates > 1:
             cmd += ["--select-candidates", str(d.select_candidates),
                     "--select-flights", str(d.select_flights)]  # fmt: skip

@@ -31,6 +31,23 @@ def test_warm_start_settings_are_checked():
     with pytest.raises(ValueError, match="select_candidates"):
         DaggerSettings(warm_start_epochs=10, select_candidates=2)
     assert DaggerSettings(warm_start_epochs=10).warm_start_epochs == 10
+    with pytest.raises(ValueError, match="needs dagger.warm_start_epochs"):
+        DaggerSettings(warm_start_lr=0.01)
+    with pytest.raises(ValueError, match="must be > 0"):
+        DaggerSettings(warm_start_epochs=10, warm_start_lr=0.0)
+
+
+def test_a_given_warm_start_lr_starts_every_warm_round(tmp_path, monkeypatch):
+    ran: list = []
+    _fakes(monkeypatch, ran)
+    demo = tmp_path / "demo.tlog"
+    demo.write_bytes(b"demo")
+    s = DaggerSettings(rounds=2, flights_per_round=1, laps_per_flight=1, warm_start_epochs=20,
+                       warm_start_lr=0.01)  # fmt: skip
+    dagger.run_dagger([str(demo)], tmp_path / "d", s, train_config=BCPILOT, bridge_config=None)
+    trains = [c for c in ran if c[0] == "train"]
+    assert "--lr" not in trains[0]
+    assert [float(c[c.index("--lr") + 1]) for c in trains[1:]] == [0.01, 0.01]
 
 
 def _fakes(monkeypatch, ran: list):
@@ -94,6 +111,11 @@ def test_a_warm_recipe_reaches_the_dagger_command(tmp_path):
     cfg = load_study_config("configs/study/quick.yaml", {"recipes": [row]})
     (cmd,) = set0_train_commands(tmp_path, cfg)
     assert cmd[cmd.index("--warm-start-epochs") + 1] == "25"
+    assert "--warm-start-lr" not in cmd
+    restart = load_study_config("configs/study/quick.yaml", {"recipes": [
+        {**row, "dagger": {**row["dagger"], "warm_start_lr": 0.01}}]})  # fmt: skip
+    (cmd,) = set0_train_commands(tmp_path, restart)
+    assert cmd[cmd.index("--warm-start-lr") + 1] == "0.01"
     plain = load_study_config("configs/study/quick.yaml",
                               {"recipes": [{**row, "dagger": {"rounds": 2}}]})  # fmt: skip
     (cmd,) = set0_train_commands(tmp_path, plain)
