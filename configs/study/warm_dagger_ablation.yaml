@@ -47,3 +47,10 @@ recipes:
     demo_flights: 6
     demo_laps_per_flight: 1
     dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, warm_start_epochs: 10}
+  - name: bcpilot_warm25_restart   # rounds 1-2 from the round before, 25 epochs, the rate restarted at 0.01
+    preprocess_config: configs/train/preprocess.yaml
+    train_config: configs/train/bcpilot.yaml
+    demo_bridge_config: configs/bridge/bcpilot_demonstrations.yaml
+    demo_flights: 6
+    demo_laps_per_flight: 1
+    dagger: {rounds: 2, flights_per_round: 2, laps_per_flight: 2, warm_start_epochs: 25, warm_start_lr: 0.01}
