@@ -8,7 +8,7 @@
 # only if it still completes >= 95 % of every task (issue 18's rule for a change that alters
 # numbers), and is judged beside the default on the likeness figures too (issue 19).
 # python -m training study --config configs/study/warm_dagger_ablation.yaml --run-dir runs/warm-dagger-dev
-# Flown 2026-12-25: 60/60 for every row here, but the 25-epoch row left the altitude band on task 3
+# Flown 2026-12-25: 60/60 for the first three rows, but the 25-epoch row left the altitude band on task 3
 # on another dev set (bench_default_k2n2_warm.yaml): not adopted (docs/training.md). The fourth row
 # (the rate restarted) was added after: task 3 19/20, its paths the furthest from the pilot; not adopted.
 aircraft: f16
